@@ -1,0 +1,65 @@
+# The front door. Every target installs what is missing first (a venv from the hashed lock), then runs.
+PYTHON ?= python3
+VENV   := .venv
+TOOLS  := .tools
+UV     := $(TOOLS)/bin/uv
+PY     := $(VENV)/bin/python
+STAMP  := $(VENV)/.installed
+ARGS   ?=
+
+export JAX_PLATFORMS ?= cpu
+export WANDB_MODE ?= offline
+export WANDB_SILENT ?= true
+
+.PHONY: install test train sweep-grid sweep-arch evaluate figures paper-cpu bench runs lock clean
+
+install: $(STAMP)
+
+$(UV): requirements-tools.lock
+	$(PYTHON) -m venv $(TOOLS)
+	$(TOOLS)/bin/python -m pip install --quiet --disable-pip-version-check --require-hashes -r requirements-tools.lock
+	touch $@
+
+$(STAMP): requirements.lock pyproject.toml $(UV)
+	test -x $(PY) || $(UV) venv --quiet --python $(PYTHON) $(VENV)
+	$(UV) pip sync --quiet --python $(PY) --require-hashes requirements.lock
+	$(UV) pip install --quiet --python $(PY) --no-deps --no-build-isolation -e .
+	touch $@
+
+test: install  ## the whole test suite (what CI runs)
+	$(PY) -m pytest $(ARGS)
+
+train: install  ## train a TGR prober at the cpu preset (python -m isli.train +arch=tgr)
+	$(PY) -m isli.train +arch=tgr $(ARGS)
+
+sweep-grid: install  ## paper Table I: 16 TGR runs (clip x entropy x d_model x layers)
+	$(PY) -m isli.train -m +sweep=grid_search $(ARGS)
+
+sweep-arch: install  ## ds, gat_ds, gat_ds_rn, tgr with 5 vmapped seeds each
+	$(PY) -m isli.train -m +sweep=arch_comparison $(ARGS)
+
+evaluate: install  ## every evaluation experiment on the best TGR run in the index
+	$(PY) -m isli.evaluate_all $(ARGS)
+
+figures: install  ## every figure from the tracked runs into figures/
+	$(PY) -m isli.figures $(ARGS)
+
+paper-cpu: install  ## the whole pipeline at the cpu preset: arch comparison, evaluation, figures
+	$(MAKE) sweep-arch
+	$(MAKE) evaluate
+	$(MAKE) figures
+
+runs: install  ## the run index as a table
+	$(PY) -m isli.runs $(ARGS)
+
+bench: install  ## speed benchmarks; figures go to bench/RESULTS.md
+	$(PY) bench/env_throughput.py $(ARGS)
+	$(PY) bench/model_speed.py $(ARGS)
+	$(PY) bench/train_throughput.py $(ARGS)
+
+lock: $(UV)  ## re-pin requirements.lock from pyproject.toml (hashes, no download addresses)
+	$(UV) pip compile pyproject.toml --extra dev --generate-hashes --python-version 3.11 \
+	  --no-header --no-annotate -o requirements.lock
+
+clean:
+	rm -rf $(VENV) $(TOOLS) .pytest_cache

@@ -1,0 +1,4 @@
+defaults:
+  - base_env
+  - _self_
+num_agents: 15

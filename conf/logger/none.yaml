@@ -1,0 +1,9 @@
+defaults:
+  - base_logger
+  - _self_
+# local files only (metrics.parquet, summary.json); no wandb at all
+name: none
+mode: disabled
+project: isli
+entity: null
+init_timeout_s: 0

@@ -1,0 +1,19 @@
+defaults:
+  - base_ppo
+  - _self_
+
+lr: 3.0e-4              # Adam step size (chosen: the PureJaxRL/CleanRL default for PPO)
+anneal_lr: true         # linear decay of the learning rate to 0 over training
+num_envs: 64            # parallel envs per seed (presets override)
+num_steps: 128          # rollout length T per update = S5 training sequence length
+total_timesteps: 2000000  # env steps per seed (presets override)
+update_epochs: 4        # PPO epochs per update
+num_minibatches: 4      # minibatches per epoch, split over envs so that sequences stay whole
+gamma: 0.99             # discount
+gae_lambda: 0.95        # GAE lambda
+clip_eps: 0.2           # surrogate clip ratio (paper Table I: 0.2 or 0.3; 0.2 won)
+clip_value: true        # clip the value loss like the surrogate
+vf_coef: 0.5            # value-loss weight
+ent_coef: 0.01          # entropy bonus (paper Table I: 0.01 or 0.02; 0.01 won)
+max_grad_norm: 0.5      # global gradient-norm clip
+bootstrap_truncation: true  # at a time-limit truncation, bootstrap with V(final obs) instead of 0

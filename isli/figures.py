@@ -1,0 +1,422 @@
+"""`make figures`: every figure of the paper (and two beyond it) from the runs under outputs/.
+
+    python -m isli.figures [--root outputs] [--out figures] [--only NAME ...] [--dpi 150]
+
+Each figure is a `fig_<name>(inputs..., out_dir) -> list[Path]` that takes DataFrames or arrays
+and writes PNG + PDF (the drawing lives in `isli.plots`). `REGISTRY` maps each figure to a
+loader, which finds its inputs through the run index, and to the command that produces them.
+A figure whose inputs are missing is skipped with one line saying what to run; `INDEX.md` in
+the output folder lists what was written and how.
+"""
+from __future__ import annotations
+
+import argparse
+import functools
+import json
+import sys
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+
+from isli.plots.common import Written
+from isli.plots.episode import (check_trajectory, disconnection_event, fig_disconnection_timeline,
+                                fig_episode_gif, fig_episode_snapshots, fig_posterior_timeline)
+from isli.plots.evaluation import (fig_baseline_comparison, fig_confidence_histograms,
+                                   fig_generalization_surface, fig_reliability_diagram, learned_isli)
+from isli.plots.training import fig_grid_search_table, fig_return_curves
+
+__all__ = [
+    "fig_return_curves", "fig_generalization_surface", "fig_confidence_histograms",
+    "fig_posterior_timeline", "fig_disconnection_timeline", "fig_episode_snapshots", "fig_episode_gif",
+    "fig_grid_search_table", "fig_reliability_diagram", "fig_baseline_comparison",
+    "REGISTRY", "MissingInputs", "build_all", "main",
+]
+
+PAPER_ACCURACY = {"confidence_n19": 0.758, "confidence_n19_fast": 0.707}  # paper, "Leader identification"
+# Where one recorded episode is wanted, eval experiments are searched in this order.
+EPISODE_EXPERIMENTS = ("control_rate_5hz", "generalization", "confidence_n19", "confidence_n19_fast",
+                       "baselines", "disconnection")
+RELIABILITY_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "baselines", "generalization")
+# The commands that produce each kind of input (the Makefile's front door where it has a target).
+SWEEP_COMMANDS = {"arch_comparison": "make sweep-arch", "grid_search": "make sweep-grid"}
+EVAL_COMMANDS = {"generalization": "make generalize"}
+
+
+def eval_command(experiment: str) -> str:
+    """The command that makes the eval run of one experiment."""
+    return EVAL_COMMANDS.get(experiment, f"python -m isli.evaluate +experiment={experiment}")
+
+
+class MissingInputs(Exception):
+    """A figure's inputs are absent; the message names what is missing and the command that makes it."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Choosing runs from the index
+# ---------------------------------------------------------------------------------------------
+
+def _select(index: pd.DataFrame, **equal) -> pd.DataFrame:
+    """Rows of the index whose columns equal the given values (no rows if a column is absent)."""
+    mask = pd.Series(True, index=index.index)
+    for col, value in equal.items():
+        if col not in index:
+            return index.iloc[0:0]
+        mask &= index[col].eq(value)
+    return index[mask]
+
+
+def _mtime(path) -> float:
+    try:
+        return Path(path).stat().st_mtime
+    except (OSError, TypeError):
+        return -np.inf
+
+
+def _ordered(runs: pd.DataFrame) -> pd.DataFrame:
+    """Oldest first: by `created` if the index has it, else by folder mtime, else index order."""
+    if "created" in runs and runs["created"].notna().any():
+        return runs.sort_values("created", kind="stable", na_position="first")
+    key = runs["path"].map(_mtime) if "path" in runs else pd.Series(0.0, index=runs.index)
+    return runs.assign(_m=key).sort_values("_m", kind="stable").drop(columns="_m")
+
+
+def _has(row, *files: str) -> list[str]:
+    """The files of `files` missing from the run folder of `row`."""
+    folder = Path(str(row["path"])) if "path" in row and pd.notna(row["path"]) else None
+    return [f for f in files if folder is None or not (folder / f).is_file()]
+
+
+def latest_eval_run(index: pd.DataFrame, experiment: str, *files: str) -> pd.Series:
+    """The latest completed eval run of `experiment` whose folder holds all of `files`."""
+    runs = _select(index, job_type="eval", status="completed", experiment=experiment)
+    if runs.empty:
+        best = best_train_run(index)
+        on = f" on the best train run {best['run_id']} ({best['path']})" if best is not None else ""
+        raise MissingInputs(f"no completed eval run of experiment {experiment} — run `{eval_command(experiment)}`{on}")
+    runs = _ordered(runs)
+    for _, row in runs.iloc[::-1].iterrows():
+        if not _has(row, *files):
+            return row
+    latest = runs.iloc[-1]
+    raise MissingInputs(f"eval run {latest['run_id']} ({experiment}) has no {', '.join(_has(latest, *files))}"
+                        f" — run `{eval_command(experiment)}`")
+
+
+def best_train_run(index: pd.DataFrame) -> pd.Series | None:
+    """The completed train run with the highest final_return, or None."""
+    runs = _select(index, job_type="train", status="completed")
+    if runs.empty or "final_return" not in runs or runs["final_return"].isna().all():
+        return None
+    return runs.loc[runs["final_return"].idxmax()]
+
+
+def machine_of(path) -> str | None:
+    """The `machine` key of a run folder's summary.json, if there is one."""
+    try:
+        value = json.loads((Path(str(path)) / "summary.json").read_text()).get("machine")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return str(value) if value else None
+
+
+def provenance(runs: pd.DataFrame) -> str:
+    """The footer every figure carries: '<preset> preset · <machine> · runs ...' (or 'preset ?')."""
+    presets = sorted({str(p) for p in runs.get("preset", pd.Series(dtype=object)).dropna()})
+    parts = [f"{', '.join(presets)} preset" if presets else "preset ?"]
+    machines = sorted({m for m in map(machine_of, runs.get("path", [])) if m})
+    if machines:
+        parts.append(", ".join(machines))
+    ids = [str(r) for r in runs.get("run_id", [])]
+    if ids:
+        parts.append(("run " if len(ids) == 1 else f"{len(ids)} runs: ") + ", ".join(ids[:4])
+                     + (" …" if len(ids) > 4 else ""))
+    return " · ".join(parts)
+
+
+def _read_parquet(row, name: str, **assign) -> pd.DataFrame:
+    return pd.read_parquet(Path(str(row["path"])) / name).assign(**assign)
+
+
+# ---------------------------------------------------------------------------------------------
+# Loaders: index -> (keyword arguments of the figure function, the index rows used)
+# ---------------------------------------------------------------------------------------------
+
+Loaded = tuple[dict, pd.DataFrame]
+
+
+def load_return_curves(index: pd.DataFrame) -> Loaded:
+    """Train runs of sweep arch_comparison (else every train run), metrics concatenated, not failed ones."""
+    train = _select(index, job_type="train")
+    if "status" in train:
+        train = train[train["status"] != "failed"]
+    runs, source = _select(train, sweep="arch_comparison"), "sweep arch_comparison"
+    if runs.empty:
+        runs, source = train, "all train runs; no arch_comparison sweep yet"
+    if runs.empty:
+        raise MissingInputs(f"no runs of sweep arch_comparison (nor any train run) — run `{SWEEP_COMMANDS['arch_comparison']}`")
+    runs = runs[[not _has(r, "metrics.parquet") for _, r in runs.iterrows()]]
+    if runs.empty:
+        raise MissingInputs(f"no metrics.parquet in the train runs ({source}) — run `{SWEEP_COMMANDS['arch_comparison']}`")
+    metrics = pd.concat([_read_parquet(r, "metrics.parquet", run_id=r["run_id"], arch=r["arch"])
+                         for _, r in runs.iterrows()], ignore_index=True)
+    if metrics["episode_return"].isna().all():
+        raise MissingInputs(f"the train runs ({source}) logged no episode_return yet — run `{SWEEP_COMMANDS['arch_comparison']}`")
+    return {"metrics": metrics, "source": source}, runs
+
+
+def load_grid_search(index: pd.DataFrame) -> Loaded:
+    """Every train run of sweep grid_search (any status) and the metrics of those that have them."""
+    runs = _select(index, job_type="train", sweep="grid_search")
+    if runs.empty:
+        raise MissingInputs(f"no runs of sweep grid_search — run `{SWEEP_COMMANDS['grid_search']}`")
+    frames = [_read_parquet(r, "metrics.parquet", run_id=r["run_id"])
+              for _, r in runs.iterrows() if not _has(r, "metrics.parquet")]
+    metrics = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    return {"runs": runs, "metrics": metrics}, runs
+
+
+def load_generalization(index: pd.DataFrame) -> Loaded:
+    """surface.parquet of the latest completed generalization eval."""
+    run = latest_eval_run(index, "generalization", "surface.parquet")
+    surface = _read_parquet(run, "surface.parquet")
+    if surface.empty:
+        raise MissingInputs(f"surface.parquet of eval run {run['run_id']} is empty — run `{eval_command('generalization')}`")
+    return {"surface": surface}, run.to_frame().T
+
+
+def load_confidence(index: pd.DataFrame, experiment: str) -> Loaded:
+    """The learned prober's episodes in the latest completed eval of `experiment`."""
+    run = latest_eval_run(index, experiment, "episodes.parquet")
+    episodes = _read_parquet(run, "episodes.parquet")
+    if "experiment" in episodes and (episodes["experiment"] == experiment).any():
+        episodes = episodes[episodes["experiment"] == experiment]
+    episodes = learned_isli(episodes)
+    if episodes.empty:
+        raise MissingInputs(f"eval run {run['run_id']} has no episodes of the learned prober — run `{eval_command(experiment)}`")
+    return {"episodes": episodes, "experiment": experiment,
+            "paper_accuracy": PAPER_ACCURACY.get(experiment)}, run.to_frame().T
+
+
+def _latest_with(index: pd.DataFrame, experiments, *files: str) -> list[pd.Series]:
+    """The latest completed eval run holding `files`, for each experiment that has one, in order."""
+    found = []
+    for exp in experiments:
+        try:
+            found.append(latest_eval_run(index, exp, *files))
+        except MissingInputs:
+            continue
+    return found
+
+
+def load_posterior_timeline(index: pd.DataFrame) -> Loaded:
+    """Recorded posteriors of every eval experiment but disconnection (the figure picks N = 8 or the smallest)."""
+    exps = [e for e in EPISODE_EXPERIMENTS if e != "disconnection"]
+    runs = _latest_with(index, exps, "posterior.parquet")
+    frames = []
+    for r in runs:
+        p = _read_parquet(r, "posterior.parquet")
+        if "experiment" not in p:
+            p["experiment"] = r["experiment"]
+        frames.append(p)
+    posterior = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    if posterior.empty:
+        raise MissingInputs(f"no eval run with a recorded posterior.parquet ({', '.join(exps)}) — "
+                            f"run `{eval_command('generalization')}`")
+    return {"posterior": posterior}, pd.DataFrame(runs)
+
+
+def load_disconnection(index: pd.DataFrame) -> Loaded:
+    """posterior.parquet and meta.json of the latest completed disconnection eval."""
+    run = latest_eval_run(index, "disconnection", "posterior.parquet", "meta.json")
+    posterior = _read_parquet(run, "posterior.parquet")
+    meta = json.loads((Path(str(run["path"])) / "meta.json").read_text())
+    if "experiment" in posterior and (posterior["experiment"] == "disconnection").any():
+        posterior = posterior[posterior["experiment"] == "disconnection"]
+    if posterior.empty:
+        raise MissingInputs(f"posterior.parquet of eval run {run['run_id']} is empty — run `{eval_command('disconnection')}`")
+    first = posterior[posterior["episode"] == posterior["episode"].iloc[0]]
+    if disconnection_event(first, meta)[0] is None:
+        raise MissingInputs(f"eval run {run['run_id']}: meta.json has no hide_time_s and no agent turns "
+                            f"invisible — run `{eval_command('disconnection')}`")
+    return {"posterior": posterior, "meta": meta}, run.to_frame().T
+
+
+def load_trajectory(index: pd.DataFrame) -> Loaded:
+    """trajectory.npz of the first eval experiment (in EPISODE_EXPERIMENTS order) that recorded one."""
+    runs = _latest_with(index, EPISODE_EXPERIMENTS, "trajectory.npz")
+    if not runs:
+        raise MissingInputs(f"no eval run with a trajectory.npz ({', '.join(EPISODE_EXPERIMENTS)}) — "
+                            f"run `{eval_command('generalization')}`")
+    run = runs[0]
+    with np.load(Path(str(run["path"])) / "trajectory.npz") as npz:
+        traj = {k: npz[k] for k in npz.files}
+    try:
+        check_trajectory(traj)
+    except KeyError as err:
+        raise MissingInputs(f"trajectory.npz of eval run {run['run_id']}: {err.args[0]} — "
+                            f"run `{eval_command(str(run['experiment']))}`") from None
+    return {"traj": traj}, run.to_frame().T
+
+
+def load_reliability(index: pd.DataFrame) -> Loaded:
+    """The learned prober's episodes (paper setting) of each experiment in RELIABILITY_EXPERIMENTS."""
+    runs = _latest_with(index, RELIABILITY_EXPERIMENTS, "episodes.parquet")
+    frames = []
+    for r in runs:
+        e = learned_isli(_read_parquet(r, "episodes.parquet"))
+        if "experiment" not in e:
+            e = e.assign(experiment=r["experiment"])
+        frames.append(e)
+    episodes = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    if episodes.empty:
+        raise MissingInputs(f"no episodes of the learned prober ({', '.join(RELIABILITY_EXPERIMENTS)}) — "
+                            f"run `{eval_command('confidence_n19')}`")
+    return {"episodes": episodes}, pd.DataFrame(runs)
+
+
+def load_baselines(index: pd.DataFrame) -> Loaded:
+    """episodes.parquet of the latest completed baselines eval (every prober and env setting)."""
+    run = latest_eval_run(index, "baselines", "episodes.parquet")
+    episodes = _read_parquet(run, "episodes.parquet")
+    if "experiment" in episodes and (episodes["experiment"] == "baselines").any():
+        episodes = episodes[episodes["experiment"] == "baselines"]
+    if episodes.empty:
+        raise MissingInputs(f"episodes.parquet of eval run {run['run_id']} is empty — run `{eval_command('baselines')}`")
+    return {"episodes": episodes}, run.to_frame().T
+
+
+# ---------------------------------------------------------------------------------------------
+# The registry and the driver
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure: how to get its inputs from the index, the function that draws it, and what makes the inputs."""
+
+    name: str
+    load: Callable[[pd.DataFrame], Loaded]
+    draw: Callable[..., Written]
+    command: str
+
+
+REGISTRY: dict[str, FigureSpec] = {s.name: s for s in [
+    FigureSpec("return_curves", load_return_curves, fig_return_curves, SWEEP_COMMANDS["arch_comparison"]),
+    FigureSpec("grid_search_table", load_grid_search, fig_grid_search_table, SWEEP_COMMANDS["grid_search"]),
+    FigureSpec("generalization_surface", load_generalization, fig_generalization_surface,
+               eval_command("generalization")),
+    *[FigureSpec(f"confidence_histograms_{exp.removeprefix('confidence_')}",
+                 functools.partial(load_confidence, experiment=exp), fig_confidence_histograms,
+                 eval_command(exp)) for exp in PAPER_ACCURACY],
+    FigureSpec("posterior_timeline", load_posterior_timeline, fig_posterior_timeline,
+               eval_command("generalization")),
+    FigureSpec("disconnection_timeline", load_disconnection, fig_disconnection_timeline,
+               eval_command("disconnection")),
+    FigureSpec("episode_snapshots", load_trajectory, fig_episode_snapshots, eval_command("generalization")),
+    FigureSpec("episode_gif", load_trajectory, fig_episode_gif, eval_command("generalization")),
+    FigureSpec("reliability_diagram", load_reliability, fig_reliability_diagram, eval_command("confidence_n19")),
+    FigureSpec("baseline_comparison", load_baselines, fig_baseline_comparison, eval_command("baselines")),
+]}
+
+
+@dataclass
+class Report:
+    """What one pass wrote (figure, path, runs used), skipped (figure, why) and failed (figure, error)."""
+
+    written: list[tuple[str, Path, list[str]]] = field(default_factory=list)
+    skipped: list[tuple[str, str]] = field(default_factory=list)
+    failed: list[tuple[str, str]] = field(default_factory=list)
+
+
+def build_all(index: pd.DataFrame, out_dir: Path | str, *, dpi: int = 150, only=None,
+              log: Callable[[str], None] = print) -> Report:
+    """Draws every registered figure (or those in `only`) that has its inputs; never raises per figure."""
+    out = Path(out_dir)
+    report = Report()
+    for spec in REGISTRY.values():
+        if only and spec.name not in only:
+            continue
+        try:
+            kwargs, runs = spec.load(index)
+        except MissingInputs as why:
+            report.skipped.append((spec.name, str(why)))
+            log(f"{spec.name}: {why}")
+            continue
+        try:
+            written = spec.draw(**kwargs, out_dir=out, footer=provenance(runs), dpi=dpi)
+        except Exception as err:  # one broken figure must not stop the others; it is reported
+            report.failed.append((spec.name, f"{type(err).__name__}: {err}"))
+            log(f"{spec.name}: FAILED — {type(err).__name__}: {err}\n{traceback.format_exc(limit=3)}")
+            continue
+        ids = [str(r) for r in runs.get("run_id", [])]
+        report.written.extend((spec.name, Path(p), ids) for p in written)
+    return report
+
+
+def write_index(report: Report, out_dir: Path | str, root: Path | str) -> Path:
+    """INDEX.md: every written file with the command that made it, then what was skipped and why."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    lines = ["# Figures", "",
+             f"Regenerate all: `python -m isli.figures --root {root} --out {out}`", "",
+             "| file | figure | made by | from runs | inputs made by |", "|---|---|---|---|---|"]
+    for name, path, ids in report.written:
+        runs = ", ".join(ids[:6]) + (" …" if len(ids) > 6 else "")
+        lines.append(f"| [{path.name}]({path.name}) | {name} | "
+                     f"`python -m isli.figures --root {root} --out {out} --only {name}` | {runs} | "
+                     f"`{REGISTRY[name].command}` |")
+    if report.skipped or report.failed:
+        lines += ["", "## Not written", ""]
+        lines += [f"- {name}: {why}" for name, why in report.skipped]
+        lines += [f"- {name}: FAILED — {err}" for name, err in report.failed]
+    path = out / "INDEX.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _resolve_paths(index: pd.DataFrame, root: Path) -> pd.DataFrame:
+    """Run folders given relative to root (rather than to the working directory) are made usable."""
+    if "path" not in index:
+        return index
+
+    def fix(p):
+        if pd.isna(p) or Path(str(p)).exists() or not (root / str(p)).exists():
+            return p
+        return str(root / str(p))
+
+    return index.assign(path=index["path"].map(fix))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line: regenerate every figure from the runs under --root into --out."""
+    parser = argparse.ArgumentParser(prog="python -m isli.figures", description=__doc__.splitlines()[0])
+    parser.add_argument("--root", default="outputs", help="folder holding the run records (default: outputs)")
+    parser.add_argument("--out", default="figures", help="folder for the figures (default: figures)")
+    parser.add_argument("--only", nargs="+", choices=list(REGISTRY), help="draw only these figures")
+    parser.add_argument("--dpi", type=int, default=150, help="PNG resolution (default: 150)")
+    args = parser.parse_args(argv)
+    root = Path(args.root)
+    if root.is_dir():
+        from isli.tracking import run_index  # lazy: tracking is written alongside this module
+
+        index = _resolve_paths(run_index(root), root)
+    else:
+        print(f"figures: no run folder {root}/ — run `make train` (or pass --root)")
+        index = pd.DataFrame()
+    report = build_all(index, args.out, dpi=args.dpi, only=args.only)
+    index_md = write_index(report, args.out, args.root)
+    print(f"\nwrote {len(report.written)} file(s) and {index_md}:")
+    for name, path, _ in report.written:
+        print(f"  {path}  ({name})")
+    if report.skipped:
+        print(f"skipped {len(report.skipped)}: {', '.join(n for n, _ in report.skipped)}")
+    if report.failed:
+        print(f"FAILED {len(report.failed)}: {', '.join(n for n, _ in report.failed)}")
+    return 1 if report.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

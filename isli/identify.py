@@ -1,0 +1,741 @@
+"""Bayesian leader estimator with a Gaussian-KDE likelihood (paper, policy.tex "Final leader
+identification task"; sim_results.tex "Leader identification").
+
+Pipeline::
+
+    episodes (R[k, i], visibility V[k, i], leader) --dataset_from_episodes--> InteractionDataset
+    --fit_likelihood--> KDELikelihood (a tabulated log f_L - log f_F on a (time, feature) grid)
+    --posterior / posterior_batch--> p(L_k = j | q_{0:k}) per step  --identify--> prediction, confidence
+    --accuracy / brier_score / expected_calibration_error / time_to_identification--> metrics
+
+Shapes: E episodes, K steps, N agents (the prober is not an agent here).
+
+Choices the paper leaves open, and what this module does
+--------------------------------------------------------
+* Feature (``feature="scaled"``, the default): x_i = N_vis * R_i / sum_{visible} R, i.e. the
+  interaction share of agent i relative to the average visible agent (x = 1 is "average", the mean
+  of x over the visible agents is exactly 1 for every N). The paper collects its KDE data over
+  several swarm sizes and applies it to N = 19; the raw share R_i has follower values near 1/N, so a
+  density fit at N = 15 reads every N = 19 follower as "under-interacted". The scaled share keeps
+  the bulk (the followers, N-1 of every N rows) on one scale for all N, so one likelihood serves all
+  sizes. ``feature="raw"`` (R renormalised over the visible agents) is kept for comparison.
+  Before any interaction (sum R = 0) every visible agent gets the uniform value (1, or 1/N_vis for
+  "raw"), so that step carries no evidence. Shares are renormalised over the visible agents, so
+  raw counts q can be passed in place of R: only ratios matter.
+* Time: a fixed horizon in steps (default the longest training episode) maps step k to
+  k / (horizon - 1) in [0, 1], then ``time_scale="sqrt"`` (default) takes its square root. The
+  horizon is fixed rather than per-episode K because episodes end early at the goal and the
+  estimator runs online without knowing when its episode will end; steps past the horizon use the
+  last time column. Why time matters: a young episode's shares are noise (one interaction gives one
+  agent x = N) and late shares are concentrated, so the densities depend strongly on k. Why sqrt:
+  interactions accrue ~ k and the densities change fastest early, so one KDE bandwidth on a linear
+  axis smears later, more decisive evidence into the first steps. On synthetic data with a known
+  answer (a single interaction at step 0, true posterior 3/8 for that agent) the linear axis gave
+  0.98 and the sqrt axis 0.38, with the same final accuracy.
+* Conditioning on time: one 2-D Gaussian KDE per class over (time, feature), each time column then
+  normalised over the feature to give f(x | t) = f(t, x) / int f(t, x') dx'. Compared with 1-D KDEs
+  per time bin this shares data between neighbouring times (smooth in t, no bin edges, no empty
+  bins) and the column normalisation removes any difference in the two classes' time marginals
+  (masking can make them differ). ``time_bins=1`` gives the unconditioned 1-D likelihood. The
+  feature is reflected at 0 (x >= 0; never-interacted agents sit exactly at 0), so the KDE loses no
+  mass across the boundary.
+* Floor: f~ = (1 - epsilon) f(x | t) + epsilon / (x_max - x_min): an epsilon mass spread uniformly
+  over the grid, so the log ratio is finite and bounded everywhere.
+"""
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+from typing import NamedTuple, Sequence
+
+import numpy as np
+import pandas as pd
+from scipy import special, stats
+from scipy.optimize import minimize_scalar
+
+FEATURES = ("scaled", "raw")
+TIME_SCALES = ("sqrt", "linear")
+
+
+# --------------------------------------------------------------------------------------------------
+# Features
+# --------------------------------------------------------------------------------------------------
+def interaction_feature(proportions, mask=None, feature: str = "scaled") -> np.ndarray:
+    """Per-agent feature from shares R (or counts q): (..., N) -> (..., N); 0 where hidden."""
+    if feature not in FEATURES:
+        raise ValueError(f"feature must be one of {FEATURES}, got {feature!r}")
+    r = np.asarray(proportions, dtype=np.float64)
+    vis = np.ones(r.shape, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
+    r = np.where(vis, r, 0.0)
+    total = r.sum(axis=-1, keepdims=True)
+    n_vis = vis.sum(axis=-1, keepdims=True).astype(np.float64)
+    safe_total = np.where(total > 0, total, 1.0)
+    share = np.where(total > 0, r / safe_total, 1.0 / np.maximum(n_vis, 1.0))
+    x = share * n_vis if feature == "scaled" else share
+    return np.where(vis, x, 0.0)
+
+
+def _check_proportions(r: np.ndarray, name: str = "proportions") -> None:
+    if not np.all(np.isfinite(r)):
+        raise ValueError(f"{name} must be finite; found NaN or inf")
+    if np.any(r < 0):
+        raise ValueError(f"{name} must be >= 0; found min {r.min()!r}")
+
+
+# --------------------------------------------------------------------------------------------------
+# Dataset
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class InteractionDataset:
+    """Rows (one per visible agent per kept step) for fitting the likelihood.
+
+    step:        (M,) int   step index k within its episode
+    time:        (M,) float the likelihood's time coordinate: sqrt(k / (horizon - 1)) ("sqrt")
+                           or k / (horizon - 1) ("linear")
+    proportion:  (M,) float R_i renormalised over the visible agents (0 before any interaction)
+    feature:     (M,) float the fitted feature (see ``feature_name``)
+    is_leader:   (M,) bool
+    episode:     (M,) int   episode index
+    num_visible: (M,) int   visible agents at that step
+    horizon:     steps that map to time 1 (the longest episode unless given)
+    feature_name: "scaled" (N_vis * share) or "raw" (share)
+    time_scale:  "sqrt" or "linear"
+    """
+
+    step: np.ndarray
+    time: np.ndarray
+    proportion: np.ndarray
+    feature: np.ndarray
+    is_leader: np.ndarray
+    episode: np.ndarray
+    num_visible: np.ndarray
+    horizon: int
+    feature_name: str = "scaled"
+    time_scale: str = "sqrt"
+
+    def __len__(self) -> int:
+        return int(self.step.shape[0])
+
+    def to_frame(self) -> pd.DataFrame:
+        """The rows as a DataFrame."""
+        return pd.DataFrame({f.name: getattr(self, f.name) for f in dataclasses.fields(self)
+                             if isinstance(getattr(self, f.name), np.ndarray)})
+
+
+def _as_episode_list(x, name: str) -> list[np.ndarray]:
+    if isinstance(x, np.ndarray) or not isinstance(x, (list, tuple)):
+        arr = np.asarray(x)
+        if arr.ndim != 3:
+            raise ValueError(f"{name} must be (E, K, N) or a list of (K, N) arrays; got shape {arr.shape}")
+        return [arr[e] for e in range(arr.shape[0])]
+    out = [np.asarray(a) for a in x]
+    for e, a in enumerate(out):
+        if a.ndim != 2:
+            raise ValueError(f"{name}[{e}] must be (K, N); got shape {a.shape}")
+    return out
+
+
+def dataset_from_episodes(proportions, leaders, masks=None, num_agents=None, horizon: int | None = None,
+                          feature: str = "scaled", step_stride: int = 1,
+                          time_scale: str = "sqrt") -> InteractionDataset:
+    """Rows over visible agents from episodes: proportions (E, K, N) or a list of (K_e, N_e).
+
+    masks: same layout as proportions (True = visible), or None for all visible.
+    num_agents: (E,) real swarm sizes when episodes are padded to a common N; agents with index
+        >= num_agents[e] are treated as absent.
+    step_stride: keep every step_stride-th step (rows of one episode are strongly correlated;
+        1000 episodes x 2000 steps x 19 agents is 38M rows).
+    """
+    if feature not in FEATURES:
+        raise ValueError(f"feature must be one of {FEATURES}, got {feature!r}")
+    if time_scale not in TIME_SCALES:
+        raise ValueError(f"time_scale must be one of {TIME_SCALES}, got {time_scale!r}")
+    if int(step_stride) < 1:
+        raise ValueError(f"step_stride must be >= 1, got {step_stride!r}")
+    eps = _as_episode_list(proportions, "proportions")
+    if len(eps) == 0:
+        raise ValueError("no episodes: proportions is empty (E = 0)")
+    leaders = np.asarray(leaders).reshape(-1)
+    if leaders.shape[0] != len(eps):
+        raise ValueError(f"leaders has {leaders.shape[0]} entries but there are {len(eps)} episodes")
+    mks = [None] * len(eps) if masks is None else _as_episode_list(masks, "masks")
+    if len(mks) != len(eps):
+        raise ValueError(f"masks has {len(mks)} episodes but proportions has {len(eps)}")
+    if num_agents is not None:
+        num_agents = np.asarray(num_agents).reshape(-1)
+        if num_agents.shape[0] != len(eps):
+            raise ValueError(f"num_agents has {num_agents.shape[0]} entries but there are {len(eps)} episodes")
+    lengths = [a.shape[0] for a in eps]
+    for e, k_e in enumerate(lengths):
+        if k_e == 0:
+            raise ValueError(f"episode {e} has K = 0 steps")
+    if horizon is None:
+        horizon = max(lengths)
+    if int(horizon) < 1:
+        raise ValueError(f"horizon must be >= 1, got {horizon!r}")
+    horizon = int(horizon)
+    cols = {k: [] for k in ("step", "proportion", "feature", "is_leader", "episode", "num_visible")}
+    for e, (r, m) in enumerate(zip(eps, mks)):
+        k_e, n_e = r.shape
+        if k_e == 0:
+            raise ValueError(f"episode {e} has K = 0 steps")
+        if n_e == 0:
+            raise ValueError(f"episode {e} has N = 0 agents")
+        r = r.astype(np.float64)
+        _check_proportions(r, f"proportions[{e}]")
+        vis = np.ones((k_e, n_e), dtype=bool) if m is None else np.asarray(m, dtype=bool)
+        if vis.shape != r.shape:
+            raise ValueError(f"masks[{e}] has shape {vis.shape}, proportions[{e}] has {r.shape}")
+        if num_agents is not None:
+            n_real = int(num_agents[e])
+            if not 1 <= n_real <= n_e:
+                raise ValueError(f"num_agents[{e}] = {n_real} is outside [1, {n_e}]")
+            vis = vis & (np.arange(n_e) < n_real)[None, :]
+            n_e = n_real
+        lead = int(leaders[e])
+        if not 0 <= lead < n_e:
+            raise ValueError(f"leaders[{e}] = {lead} is outside [0, {n_e})")
+        share = interaction_feature(r, vis, "raw")
+        share = np.where((np.where(vis, r, 0.0).sum(-1, keepdims=True) > 0) & vis, share, 0.0)
+        x = interaction_feature(r, vis, feature)
+        keep = np.zeros(k_e, dtype=bool)
+        keep[::int(step_stride)] = True
+        sel = vis & keep[:, None]
+        kk, ii = np.nonzero(sel)
+        cols["step"].append(kk.astype(np.int64))
+        cols["proportion"].append(share[kk, ii])
+        cols["feature"].append(x[kk, ii])
+        cols["is_leader"].append(ii == lead)
+        cols["episode"].append(np.full(kk.shape, e, dtype=np.int64))
+        cols["num_visible"].append(vis.sum(-1)[kk].astype(np.int64))
+    data = {k: np.concatenate(v) for k, v in cols.items()}
+    if data["step"].shape[0] == 0:
+        raise ValueError("the dataset is empty: no visible agent in any kept step")
+    data["time"] = _time_of_step(data["step"], horizon, time_scale)
+    return InteractionDataset(horizon=horizon, feature_name=feature, time_scale=time_scale, **data)
+
+
+def _time_of_step(step, horizon: int, time_scale: str = "sqrt") -> np.ndarray:
+    if time_scale not in TIME_SCALES:
+        raise ValueError(f"time_scale must be one of {TIME_SCALES}, got {time_scale!r}")
+    frac = np.asarray(step, dtype=np.float64) / max(horizon - 1, 1)
+    return np.sqrt(frac) if time_scale == "sqrt" else frac
+
+
+# --------------------------------------------------------------------------------------------------
+# Likelihood
+# --------------------------------------------------------------------------------------------------
+@dataclass(frozen=True, eq=False)
+class KDELikelihood:
+    """Tabulated likelihoods on a regular (time, feature) grid; evaluation is bilinear interpolation.
+
+    time_grid:    (T,) in [0, 1], the time coordinate (see ``time_scale``); T = 1: not conditioned
+    feature_grid: (X,) regular, from 0 to the largest training feature (or feature_max)
+    log_leader:   (T, X) log f_L(x | t), floored
+    log_follower: (T, X) log f_F(x | t), floored
+    log_ratio_table: (T, X) log_leader - log_follower
+    Values outside the grid are clamped to its edge.
+    """
+
+    time_grid: np.ndarray
+    feature_grid: np.ndarray
+    log_leader: np.ndarray
+    log_follower: np.ndarray
+    log_ratio_table: np.ndarray
+    horizon: int
+    feature_name: str = "scaled"
+    time_scale: str = "sqrt"
+    epsilon: float = 1e-3
+    n_leader: int = 0
+    n_follower: int = 0
+
+    def __post_init__(self):
+        t, x = np.asarray(self.time_grid, np.float64), np.asarray(self.feature_grid, np.float64)
+        tab = np.asarray(self.log_ratio_table, np.float64)
+        if t.ndim != 1 or x.ndim != 1 or t.size < 1 or x.size < 2:
+            raise ValueError(f"grids must be 1-D with T >= 1, X >= 2; got {t.shape}, {x.shape}")
+        if tab.shape != (t.size, x.size):
+            raise ValueError(f"log_ratio_table has shape {tab.shape}, expected {(t.size, x.size)}")
+        if not np.all(np.isfinite(tab)):
+            raise ValueError("log_ratio_table must be finite")
+        if self.feature_name not in FEATURES:
+            raise ValueError(f"feature_name must be one of {FEATURES}, got {self.feature_name!r}")
+        if self.time_scale not in TIME_SCALES:
+            raise ValueError(f"time_scale must be one of {TIME_SCALES}, got {self.time_scale!r}")
+        for name in ("time_grid", "feature_grid", "log_leader", "log_follower", "log_ratio_table"):
+            a = np.array(getattr(self, name), dtype=np.float64)
+            a.setflags(write=False)
+            object.__setattr__(self, name, a)
+
+    @classmethod
+    def from_table(cls, time_grid, feature_grid, log_ratio_table, horizon: int,
+                   feature_name: str = "scaled", time_scale: str = "sqrt") -> "KDELikelihood":
+        """A likelihood from a hand-set log-ratio table (the class densities are left at 0)."""
+        tab = np.asarray(log_ratio_table, np.float64)
+        return cls(time_grid=time_grid, feature_grid=feature_grid, log_leader=tab,
+                   log_follower=np.zeros_like(tab), log_ratio_table=tab, horizon=int(horizon),
+                   feature_name=feature_name, time_scale=time_scale, epsilon=0.0)
+
+    def log_ratio(self, time, feature) -> np.ndarray:
+        """log f_L(x | t) - log f_F(x | t) at broadcast (time, feature), by bilinear interpolation."""
+        return _bilinear(self.time_grid, self.feature_grid, self.log_ratio_table,
+                         np.asarray(time, np.float64), np.asarray(feature, np.float64))
+
+    def time_of_step(self, step) -> np.ndarray:
+        """The likelihood's time coordinate for step indices."""
+        return _time_of_step(step, self.horizon, self.time_scale)
+
+    def save(self, path) -> None:
+        """Write to an .npz file."""
+        np.savez(path, time_grid=self.time_grid, feature_grid=self.feature_grid,
+                 log_leader=self.log_leader, log_follower=self.log_follower,
+                 log_ratio_table=self.log_ratio_table, horizon=np.int64(self.horizon),
+                 feature_name=np.str_(self.feature_name), time_scale=np.str_(self.time_scale),
+                 epsilon=np.float64(self.epsilon),
+                 n_leader=np.int64(self.n_leader), n_follower=np.int64(self.n_follower))
+
+    @classmethod
+    def load(cls, path) -> "KDELikelihood":
+        """Read a file written by ``save``."""
+        with np.load(path, allow_pickle=False) as z:
+            return cls(time_grid=z["time_grid"], feature_grid=z["feature_grid"],
+                       log_leader=z["log_leader"], log_follower=z["log_follower"],
+                       log_ratio_table=z["log_ratio_table"], horizon=int(z["horizon"]),
+                       feature_name=str(z["feature_name"]), time_scale=str(z["time_scale"]),
+                       epsilon=float(z["epsilon"]),
+                       n_leader=int(z["n_leader"]), n_follower=int(z["n_follower"]))
+
+
+def _axis_weights(grid: np.ndarray, v: np.ndarray):
+    """Lower index and weight of v on a regular grid (clamped to the ends)."""
+    n = grid.shape[0]
+    if n == 1:
+        i0 = np.zeros(v.shape, dtype=np.intp)
+        return i0, i0, np.zeros(v.shape)
+    u = np.clip((v - grid[0]) / (grid[1] - grid[0]), 0.0, n - 1)
+    i0 = np.minimum(u.astype(np.intp), n - 2)
+    return i0, i0 + 1, u - i0
+
+
+def _bilinear(tg, xg, tab, t, x) -> np.ndarray:
+    t, x = np.broadcast_arrays(t, x)
+    ti0, ti1, wt = _axis_weights(tg, t)
+    xi0, xi1, wx = _axis_weights(xg, x)
+    a = tab[ti0, xi0] * (1 - wx) + tab[ti0, xi1] * wx
+    b = tab[ti1, xi0] * (1 - wx) + tab[ti1, xi1] * wx
+    return a * (1 - wt) + b * wt
+
+
+def _subsample(rng, idx: np.ndarray, max_points: int) -> np.ndarray:
+    return idx if idx.size <= max_points else rng.choice(idx, size=max_points, replace=False)
+
+
+def _conditional_density(points: np.ndarray, tg: np.ndarray, xg: np.ndarray, bandwidth) -> np.ndarray:
+    """f(x | t) on the grid, (T, X), from a KDE of points (2, n) = (time, feature); x reflected at 0."""
+    try:
+        if tg.size == 1:
+            kde = stats.gaussian_kde(points[1], bw_method=bandwidth)
+            dens = (kde(xg) + kde(-xg))[None, :]
+        else:
+            kde = stats.gaussian_kde(points, bw_method=bandwidth)
+            tt, xx = np.meshgrid(tg, xg, indexing="ij")
+            q = np.stack([tt.ravel(), xx.ravel()])
+            qr = np.stack([tt.ravel(), -xx.ravel()])
+            dens = (kde(q) + kde(qr)).reshape(tt.shape)
+    except np.linalg.LinAlgError as err:
+        raise ValueError("KDE failed: the (time, feature) data of a class are degenerate "
+                         "(zero variance or collinear); add varied episodes") from err
+    col = np.trapezoid(dens, xg, axis=1)[:, None]
+    return np.where(col > 0, dens / np.where(col > 0, col, 1.0), 0.0)
+
+
+def fit_likelihood(dataset: InteractionDataset, time_bins: int = 24, grid_size: int = 96,
+                   max_points: int = 4000, bandwidth: float | str | None = None, seed: int = 0,
+                   epsilon: float = 1e-3, feature_max: float | None = None) -> KDELikelihood:
+    """Fit leader and follower KDEs over (time, feature) and tabulate their floored log ratio.
+
+    time_bins: T time nodes on [0, 1] (1 = no conditioning on time).
+    grid_size: X feature nodes on [0, feature_max] (default: the largest feature in the data).
+    max_points: rows per class kept (uniformly at random) for the KDE, for speed.
+    bandwidth: scipy's bw_method (None = Scott's rule; a float is a factor on the data covariance).
+    epsilon: mass of the uniform floor mixed into each conditional density.
+    """
+    if len(dataset) == 0:
+        raise ValueError("the dataset is empty (0 rows)")
+    if int(time_bins) < 1:
+        raise ValueError(f"time_bins must be >= 1, got {time_bins!r}")
+    if int(grid_size) < 2:
+        raise ValueError(f"grid_size must be >= 2, got {grid_size!r}")
+    if int(max_points) < 2:
+        raise ValueError(f"max_points must be >= 2, got {max_points!r}")
+    if not 0.0 < epsilon < 1.0:
+        raise ValueError(f"epsilon must be in (0, 1), got {epsilon!r}")
+    lead = np.flatnonzero(dataset.is_leader)
+    foll = np.flatnonzero(~dataset.is_leader)
+    if lead.size == 0:
+        raise ValueError("the dataset has no leader rows (is_leader is all False)")
+    if foll.size == 0:
+        raise ValueError("the dataset has no follower rows (is_leader is all True)")
+    if lead.size < 2 or foll.size < 2:
+        raise ValueError(f"need >= 2 rows per class for a KDE; got {lead.size} leader, {foll.size} follower")
+    x_max = float(dataset.feature.max()) if feature_max is None else float(feature_max)
+    if not x_max > 0:
+        raise ValueError(f"feature_max must be > 0, got {x_max!r}")
+    tg = np.linspace(0.0, 1.0, int(time_bins)) if int(time_bins) > 1 else np.zeros(1)
+    xg = np.linspace(0.0, x_max, int(grid_size))
+    rng = np.random.default_rng(seed)
+    pts = np.stack([dataset.time, dataset.feature])
+    uniform = 1.0 / (xg[-1] - xg[0])
+    logs = []
+    for idx in (lead, foll):
+        sub = _subsample(rng, idx, int(max_points))
+        f = _conditional_density(pts[:, sub], tg, xg, bandwidth)
+        logs.append(np.log((1.0 - epsilon) * f + epsilon * uniform))
+    return KDELikelihood(time_grid=tg, feature_grid=xg, log_leader=logs[0], log_follower=logs[1],
+                         log_ratio_table=logs[0] - logs[1], horizon=dataset.horizon,
+                         feature_name=dataset.feature_name, time_scale=dataset.time_scale,
+                         epsilon=float(epsilon),
+                         n_leader=int(min(lead.size, max_points)), n_follower=int(min(foll.size, max_points)))
+
+
+# --------------------------------------------------------------------------------------------------
+# Posterior
+# --------------------------------------------------------------------------------------------------
+def step_evidence(likelihood: KDELikelihood, proportions, mask=None) -> np.ndarray:
+    """Per-step log evidence e[k, j] for "agent j is the leader": (..., K, N); 0 where hidden.
+
+    With the agents' features conditionally independent given the leader,
+        p(x_1..x_N | L = j) = f_L(x_j) prod_{i != j} f_F(x_i) = [f_L(x_j) / f_F(x_j)] prod_i f_F(x_i),
+    and prod_i f_F(x_i) is the same for every j, so it cancels when the posterior is normalised:
+    up to a constant, the evidence is the log ratio of agent j. A hidden agent's feature is not
+    observed and marginalises out, so L = j hidden explains the data as well as "all followers": 0.
+    """
+    r = np.asarray(proportions, np.float64)
+    vis = np.ones(r.shape, bool) if mask is None else np.asarray(mask, bool)
+    x = interaction_feature(r, vis, likelihood.feature_name)
+    t = likelihood.time_of_step(np.arange(r.shape[-2]))[:, None]
+    return np.where(vis, likelihood.log_ratio(t, x), 0.0)
+
+
+def _normalise_visible(acc: np.ndarray, vis: np.ndarray) -> np.ndarray:
+    """softmax of acc over the visible agents (last axis); hidden -> 0; no visible agent -> all 0."""
+    acc = np.where(vis, acc, -np.inf)
+    m = acc.max(axis=-1, keepdims=True)
+    m = np.where(np.isfinite(m), m, 0.0)
+    p = np.exp(acc - m)
+    s = p.sum(axis=-1, keepdims=True)
+    return np.where(s > 0, p / np.where(s > 0, s, 1.0), 0.0)
+
+
+def _log_prior(prior, n: int, lead_shape) -> np.ndarray:
+    if prior is None:
+        return np.zeros(lead_shape + (n,))
+    p = np.asarray(prior, np.float64)
+    if p.shape[-1] != n:
+        raise ValueError(f"prior has {p.shape[-1]} agents, proportions have N = {n}")
+    if not np.all(np.isfinite(p)) or np.any(p < 0) or np.any(p.sum(-1) <= 0):
+        raise ValueError("prior must be finite, >= 0, with positive mass")
+    with np.errstate(divide="ignore"):
+        return np.broadcast_to(np.log(p), lead_shape + (n,))
+
+
+def _check_posterior_inputs(proportions, mask, ndim: int):
+    r = np.asarray(proportions, np.float64)
+    if r.ndim != ndim:
+        raise ValueError(f"proportions must have {ndim} dims ({'(E, K, N)' if ndim == 3 else '(K, N)'}); "
+                         f"got shape {r.shape}")
+    if r.shape[-2] == 0:
+        raise ValueError("proportions has K = 0 steps")
+    if r.shape[-1] == 0:
+        raise ValueError("proportions has N = 0 agents")
+    _check_proportions(r)
+    vis = np.ones(r.shape, bool) if mask is None else np.asarray(mask, bool)
+    if vis.shape != r.shape:
+        raise ValueError(f"mask has shape {vis.shape}, proportions has {r.shape}")
+    return r, vis
+
+
+def _check_temperature(temperature: float) -> float:
+    if not (np.isfinite(temperature) and temperature >= 0):
+        raise ValueError(f"temperature must be finite and >= 0, got {temperature!r}")
+    return float(temperature)
+
+
+def posterior(likelihood: KDELikelihood, proportions, mask=None, prior=None,
+              temperature: float = 1.0) -> np.ndarray:
+    """Recursive Bayes p(L_k = j | q_{0:k}) per step: proportions (K, N) -> (K, N).
+
+    log p_k(j) = log p_{k-1}(j) + temperature * e_k(j) - log Z_k, with p_{-1} the prior (uniform
+    over the visible agents by default, the paper's 1/N) and e_k the log ratio (``step_evidence``);
+    step k's evidence is already in row k. Since Z_k is a constant per step, this is
+    log p_0 + temperature * cumsum(e), normalised with logsumexp.
+
+    Visibility: only visible agents carry probability. The estimator keeps its belief over all N
+    agents (a hidden agent gets evidence 0, so its belief is frozen) and reports it conditioned on
+    "the leader is among the visible agents at k": hidden agents get 0 and the visible renormalise.
+    For a permanent disconnection (the paper's experiment) this is exactly "drop the hidden agents'
+    log-mass at the step they vanish and renormalise"; an agent that reappears gets its frozen
+    belief back. A step with no visible agent gives a row of zeros. Rows never hold NaN.
+
+    temperature: scales the per-step evidence; 1 is the paper's literal recursion. The features are
+    cumulative shares, so consecutive steps are strongly correlated and multiplying their
+    likelihoods as if independent is overconfident (the evidence grows linearly in K); that is why
+    calibration is measured, and ``fit_temperature`` picks a temperature < 1 on held-out episodes.
+    """
+    r, vis = _check_posterior_inputs(proportions, mask, 2)
+    return _posterior_core(likelihood, r[None], vis[None], _log_prior(prior, r.shape[-1], (1,)),
+                           _check_temperature(temperature))[0]
+
+
+def _posterior_core(likelihood, r, vis, log_prior, temperature) -> np.ndarray:
+    e = step_evidence(likelihood, r, vis)
+    acc = log_prior[:, None, :] + temperature * np.cumsum(e, axis=1)
+    return _normalise_visible(acc, vis)
+
+
+def posterior_batch(likelihood: KDELikelihood, proportions, masks=None, prior=None,
+                    temperature: float = 1.0, chunk_size: int = 64) -> np.ndarray:
+    """``posterior`` over episodes: proportions (E, K, N) -> (E, K, N), vectorised in chunks.
+
+    prior: None (uniform over the visible), (N,) for all episodes, or (E, N).
+    chunk_size: episodes per vectorised chunk (bounds the temporaries' memory).
+    """
+    r, vis = _check_posterior_inputs(proportions, masks, 3)
+    temperature = _check_temperature(temperature)
+    E, _, N = r.shape
+    if prior is not None and np.ndim(prior) == 2 and np.shape(prior)[0] != E:
+        raise ValueError(f"prior has {np.shape(prior)[0]} episodes, proportions have E = {E}")
+    lp = _log_prior(prior, N, (E,))
+    out = np.empty(r.shape, np.float64)
+    step = max(int(chunk_size), 1)
+    for s in range(0, E, step):
+        out[s:s + step] = _posterior_core(likelihood, r[s:s + step], vis[s:s + step], lp[s:s + step],
+                                          temperature)
+    return out
+
+
+def fit_temperature(likelihood: KDELikelihood, proportions, leaders, masks=None,
+                    bounds: tuple[float, float] = (1e-3, 10.0)) -> float:
+    """Temperature minimising the mean negative log final posterior of the true leader (E, K, N).
+
+    Fit it on episodes not used to fit the likelihood. Only the final cumulative evidence is needed,
+    so each trial temperature costs O(E N).
+    """
+    r, vis = _check_posterior_inputs(proportions, masks, 3)
+    leaders = np.asarray(leaders).reshape(-1).astype(np.intp)
+    if leaders.shape[0] != r.shape[0]:
+        raise ValueError(f"leaders has {leaders.shape[0]} entries, proportions have E = {r.shape[0]}")
+    if np.any((leaders < 0) | (leaders >= r.shape[-1])):
+        raise ValueError(f"leaders must be in [0, {r.shape[-1]}); got {leaders.min()}..{leaders.max()}")
+    ev = np.concatenate([step_evidence(likelihood, r[s:s + 64], vis[s:s + 64]).sum(axis=1)
+                         for s in range(0, r.shape[0], 64)])  # (E, N) final cumulative evidence
+    final_vis = vis[:, -1, :]
+    rows = np.arange(r.shape[0])
+    if not np.all(final_vis[rows, leaders]):
+        raise ValueError("every true leader must be visible at the final step to fit a temperature")
+
+    def nll(log_t: float) -> float:
+        a = np.where(final_vis, np.exp(log_t) * ev, -np.inf)
+        return float(np.mean(special.logsumexp(a, axis=-1) - a[rows, leaders]))
+
+    lo, hi = bounds
+    if not 0 < lo < hi:
+        raise ValueError(f"bounds must satisfy 0 < low < high, got {bounds!r}")
+    res = minimize_scalar(nll, bounds=(np.log(lo), np.log(hi)), method="bounded")
+    return float(np.exp(res.x))
+
+
+# --------------------------------------------------------------------------------------------------
+# Metrics
+# --------------------------------------------------------------------------------------------------
+class Identification(NamedTuple):
+    prediction: np.ndarray  # argmax of the final posterior; -1 if no agent is visible at the end
+    confidence: np.ndarray  # the final posterior of the predicted agent (paper's confidence score)
+
+
+def identify(posteriors) -> Identification:
+    """Prediction and confidence from the final step: (K, N) -> scalars, (E, K, N) -> (E,) arrays."""
+    p = np.asarray(posteriors, np.float64)
+    if p.ndim not in (2, 3):
+        raise ValueError(f"posteriors must be (K, N) or (E, K, N); got shape {p.shape}")
+    if p.shape[-2] == 0 or p.shape[-1] == 0:
+        raise ValueError(f"posteriors has an empty axis: shape {p.shape}")
+    final = p[..., -1, :]
+    pred = np.argmax(final, axis=-1)
+    conf = np.take_along_axis(final, pred[..., None], axis=-1)[..., 0]
+    pred = np.where(final.sum(-1) > 0, pred, -1)
+    return Identification(pred, conf)
+
+
+def true_leader_posterior(posteriors, leaders) -> np.ndarray:
+    """The true leader's posterior trajectory: (E, K, N), (E,) -> (E, K)."""
+    p = np.asarray(posteriors, np.float64)
+    leaders = np.asarray(leaders).reshape(-1).astype(np.intp)
+    if p.ndim != 3 or leaders.shape[0] != p.shape[0]:
+        raise ValueError(f"need posteriors (E, K, N) and leaders (E,); got {p.shape} and {leaders.shape}")
+    if np.any((leaders < 0) | (leaders >= p.shape[-1])):
+        raise ValueError(f"leaders must be in [0, {p.shape[-1]})")
+    return p[np.arange(p.shape[0]), :, leaders]
+
+
+def wilson_interval(successes: int, n: int, level: float = 0.95) -> tuple[float, float]:
+    """Wilson score interval for a binomial proportion."""
+    if n <= 0:
+        raise ValueError(f"n must be > 0, got {n!r}")
+    if not 0 <= successes <= n:
+        raise ValueError(f"successes must be in [0, n={n}], got {successes!r}")
+    if not 0 < level < 1:
+        raise ValueError(f"level must be in (0, 1), got {level!r}")
+    z = stats.norm.ppf(0.5 + level / 2)
+    p = successes / n
+    denom = 1 + z * z / n
+    centre = (p + z * z / (2 * n)) / denom
+    half = z * np.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / denom
+    low = 0.0 if successes == 0 else max(centre - half, 0.0)  # exact at the ends (no round-off)
+    high = 1.0 if successes == n else min(centre + half, 1.0)
+    return float(low), float(high)
+
+
+class Accuracy(NamedTuple):
+    accuracy: float
+    low: float  # Wilson interval
+    high: float
+    correct: int
+    n: int
+
+
+def accuracy(predictions, leaders, level: float = 0.95) -> Accuracy:
+    """Fraction of correct predictions, with a Wilson interval."""
+    pred = np.asarray(predictions).reshape(-1)
+    lead = np.asarray(leaders).reshape(-1)
+    if pred.shape != lead.shape:
+        raise ValueError(f"predictions has {pred.shape[0]} entries, leaders has {lead.shape[0]}")
+    if pred.size == 0:
+        raise ValueError("no episodes: predictions is empty")
+    c = int(np.sum(pred == lead))
+    lo, hi = wilson_interval(c, pred.size, level)
+    return Accuracy(c / pred.size, lo, hi, c, int(pred.size))
+
+
+def brier_score(final_posteriors, leaders) -> float:
+    """Multiclass Brier score, mean_e sum_j (p_ej - [j = L_e])^2: (E, N) (or (E, K, N): last step)."""
+    p = np.asarray(final_posteriors, np.float64)
+    if p.ndim == 3:
+        p = p[:, -1, :]
+    lead = np.asarray(leaders).reshape(-1).astype(np.intp)
+    if p.ndim != 2 or p.shape[0] != lead.shape[0] or p.shape[0] == 0:
+        raise ValueError(f"need final_posteriors (E, N) and leaders (E,), E > 0; got {p.shape}, {lead.shape}")
+    if np.any((lead < 0) | (lead >= p.shape[1])):
+        raise ValueError(f"leaders must be in [0, {p.shape[1]})")
+    onehot = np.zeros_like(p)
+    onehot[np.arange(p.shape[0]), lead] = 1.0
+    return float(np.mean(np.sum((p - onehot) ** 2, axis=1)))
+
+
+def _calibration_bins(confidence, correct, n_bins: int):
+    conf = np.asarray(confidence, np.float64).reshape(-1)
+    corr = np.asarray(correct).reshape(-1).astype(np.float64)
+    if conf.shape != corr.shape:
+        raise ValueError(f"confidence has {conf.size} entries, correct has {corr.size}")
+    if conf.size == 0:
+        raise ValueError("no episodes: confidence is empty")
+    if int(n_bins) < 1:
+        raise ValueError(f"n_bins must be >= 1, got {n_bins!r}")
+    if not np.all(np.isfinite(conf)) or np.any((conf < 0) | (conf > 1)):
+        raise ValueError("confidence must be in [0, 1]")
+    b = np.clip(np.floor(conf * n_bins).astype(np.intp), 0, n_bins - 1)
+    return conf, corr, b
+
+
+def reliability_table(confidence, correct, n_bins: int = 10) -> pd.DataFrame:
+    """Per equal-width bin [lo, hi) (1.0 in the last): bin, lower, upper, mean_confidence, accuracy, count.
+
+    Every bin is listed; empty bins have count 0 and NaN means.
+    """
+    conf, corr, b = _calibration_bins(confidence, correct, n_bins)
+    count = np.bincount(b, minlength=n_bins)
+    with np.errstate(invalid="ignore", divide="ignore"):
+        mconf = np.bincount(b, weights=conf, minlength=n_bins) / count
+        acc = np.bincount(b, weights=corr, minlength=n_bins) / count
+    edges = np.linspace(0.0, 1.0, n_bins + 1)
+    return pd.DataFrame({"bin": np.arange(n_bins), "lower": edges[:-1], "upper": edges[1:],
+                         "mean_confidence": mconf, "accuracy": acc, "count": count})
+
+
+def expected_calibration_error(confidence, correct, n_bins: int = 10) -> float:
+    """ECE = sum_b (n_b / n) |accuracy_b - mean confidence_b| over equal-width bins."""
+    t = reliability_table(confidence, correct, n_bins)
+    t = t[t["count"] > 0]
+    return float(np.sum(t["count"] / t["count"].sum() * np.abs(t["accuracy"] - t["mean_confidence"])))
+
+
+class IdentificationTime(NamedTuple):
+    step: np.ndarray  # first step from which the posterior stays above threshold; K when never
+    seconds: np.ndarray  # step * dt (K * dt when never: censored at the episode's end)
+    found: np.ndarray  # bool
+
+
+def _check_threshold(threshold: float) -> None:
+    if not (np.isfinite(threshold) and 0 < threshold < 1):
+        raise ValueError(f"threshold must be in (0, 1), got {threshold!r}")
+
+
+def _first_stay_above(p: np.ndarray, threshold: float) -> np.ndarray:
+    """(..., K) -> (...,) first k with p[k:] > threshold everywhere; K when p[-1] <= threshold."""
+    K = p.shape[-1]
+    below = p <= threshold
+    # index of the last step at or below the threshold, -1 if none
+    last_below = K - 1 - np.argmax(below[..., ::-1], axis=-1)
+    last_below = np.where(below.any(axis=-1), last_below, -1)
+    return last_below + 1
+
+
+def time_to_identification(posterior_of_true_leader, threshold: float = 0.9,
+                           dt: float = 0.05) -> IdentificationTime:
+    """First step k after which the true leader's posterior stays strictly above threshold: (K,).
+
+    Never identified (the final value is <= threshold): step = K, seconds = K * dt, found = False.
+    dt: seconds per step (the paper's 20 Hz policy rate).
+    """
+    p = np.asarray(posterior_of_true_leader, np.float64)
+    if p.ndim != 1:
+        raise ValueError(f"posterior_of_true_leader must be (K,); got shape {p.shape}")
+    r = time_to_identification_batch(p[None], threshold, dt)
+    return IdentificationTime(int(r.step[0]), float(r.seconds[0]), bool(r.found[0]))
+
+
+def time_to_identification_batch(posterior_of_true_leader, threshold: float = 0.9,
+                                 dt: float = 0.05) -> IdentificationTime:
+    """``time_to_identification`` over episodes: (E, K) -> step (E,), seconds (E,), found (E,)."""
+    _check_threshold(threshold)
+    if not (np.isfinite(dt) and dt > 0):
+        raise ValueError(f"dt must be > 0, got {dt!r}")
+    p = np.asarray(posterior_of_true_leader, np.float64)
+    if p.ndim != 2:
+        raise ValueError(f"posterior_of_true_leader must be (E, K); got shape {p.shape}")
+    if p.shape[1] == 0:
+        raise ValueError("posterior_of_true_leader has K = 0 steps")
+    if not np.all(np.isfinite(p)):
+        raise ValueError("posterior_of_true_leader must be finite")
+    step = _first_stay_above(p, threshold)
+    found = step < p.shape[1]
+    return IdentificationTime(step, step * float(dt), found)
+
+
+def summarize(posteriors, leaders, threshold: float = 0.9, dt: float = 0.05, n_bins: int = 10) -> dict:
+    """Headline metrics of a batch (E, K, N): accuracy + Wilson CI, Brier, ECE, confidences, times."""
+    ident = identify(posteriors)
+    leaders = np.asarray(leaders).reshape(-1)
+    acc = accuracy(ident.prediction, leaders)
+    correct = ident.prediction == leaders
+    tti = time_to_identification_batch(true_leader_posterior(posteriors, leaders), threshold, dt)
+    return {
+        "accuracy": acc.accuracy, "accuracy_low": acc.low, "accuracy_high": acc.high, "n": acc.n,
+        "brier": brier_score(posteriors, leaders),
+        "ece": expected_calibration_error(ident.confidence, correct, n_bins),
+        "mean_confidence_correct": float(ident.confidence[correct].mean()) if correct.any() else float("nan"),
+        "mean_confidence_wrong": float(ident.confidence[~correct].mean()) if (~correct).any() else float("nan"),
+        "identified_fraction": float(tti.found.mean()),
+        "median_time_to_identification_s": float(np.median(tti.seconds[tti.found])) if tti.found.any()
+        else float("nan"),
+    }

@@ -1,0 +1,218 @@
+"""One training job: find or create its run record, resume from its checkpoint, train in jitted
+chunks, and leave metrics, a summary and checkpoints behind. `isli.train` calls `run_training`
+in-process for a single run, and `python -m isli.job CONFIG.yaml` in a fresh process for each
+job of a multirun (so no JAX state or memory carries from one job to the next).
+"""
+from __future__ import annotations
+
+import logging
+import math
+import sys
+import time
+import traceback
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+from omegaconf import DictConfig, OmegaConf
+
+from isli.config import IsliConfig, to_container
+from isli.tracking import RunRecord, machine_description, run_id_for
+
+FINAL_FRACTION = 0.1  # final metrics average the last 10% of updates (at least one)
+logging.getLogger("absl").setLevel(logging.WARNING)  # orbax logs every save at INFO
+
+
+class NonFiniteLoss(FloatingPointError):
+    """Training produced NaN or inf; the run is marked failed instead of continuing silently."""
+
+
+def typed(container: dict) -> DictConfig:
+    """Re-apply the schema to a plain config dict (the fresh-process path skips Hydra)."""
+    return OmegaConf.merge(OmegaConf.structured(IsliConfig), container)
+
+
+def chunk_rows(metrics: dict, first_update: int, steps_per_update: int, elapsed: float,
+               wall_start: float) -> pd.DataFrame:
+    """Metrics of one chunk (leaves (seeds, updates)) as rows: one per update and seed."""
+    arrays = {k: np.asarray(v) for k, v in metrics.items()}
+    num_seeds, num_updates = next(iter(arrays.values())).shape
+    frame = pd.DataFrame({k: v.reshape(-1) for k, v in arrays.items()})
+    frame.insert(0, "seed", np.repeat(np.arange(num_seeds), num_updates))
+    updates = first_update + np.tile(np.arange(num_updates), num_seeds)
+    frame.insert(0, "update", updates)
+    frame.insert(2, "env_steps", (updates + 1) * steps_per_update)
+    frame["steps_per_sec"] = num_seeds * num_updates * steps_per_update / max(elapsed, 1e-9)
+    frame["wall_time_s"] = wall_start + elapsed
+    return frame
+
+
+def check_finite(rows: pd.DataFrame) -> None:
+    """Fail loudly on the first NaN/inf loss, naming the update and the seed."""
+    losses = rows[["loss_total", "loss_value", "loss_actor"]].to_numpy()
+    bad = ~np.isfinite(losses).all(axis=1)
+    if bad.any():
+        first = rows[bad].iloc[0]
+        raise NonFiniteLoss(
+            f"non-finite loss at update {int(first['update'])}, seed {int(first['seed'])}: "
+            f"loss_total={first['loss_total']}, loss_value={first['loss_value']}; try a lower ppo.lr"
+        )
+
+
+def final_metrics(metrics: pd.DataFrame) -> dict:
+    """The summary's final numbers: per-seed means over the last updates, then across seeds."""
+    last = metrics["update"].max()
+    window = max(1, math.ceil((last + 1) * FINAL_FRACTION))
+    tail = metrics[metrics["update"] > last - window]
+    per_seed = tail.groupby("seed")[["episode_return", "leader_share", "episode_length"]].mean()
+    out = {
+        "final_return": float(np.nanmean(per_seed["episode_return"])) if per_seed["episode_return"].notna().any() else None,
+        "final_return_per_seed": [None if np.isnan(x) else float(x) for x in per_seed["episode_return"]],
+        "final_leader_share": float(np.nanmean(per_seed["leader_share"])) if per_seed["leader_share"].notna().any() else None,
+        "env_steps": int(metrics["env_steps"].max()),
+    }
+    return out
+
+
+def describe_overrides(container: dict) -> str:
+    return str(container.get("_overrides", ""))
+
+
+class Progress:
+    """A rich progress bar on a terminal; one log line per chunk elsewhere (CI, multirun children)."""
+
+    def __init__(self, enabled: bool, total_steps: int, done_steps: int, label: str):
+        self.live = None
+        self.label = label
+        self.total = total_steps
+        if enabled and sys.stdout.isatty():
+            from rich.progress import BarColumn, MofNCompleteColumn, Progress as RichProgress, TextColumn, TimeRemainingColumn
+
+            self.live = RichProgress(
+                TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
+                TextColumn("{task.fields[rate]} steps/s · return {task.fields[ret]}"), TimeRemainingColumn(),
+            )
+            self.task = self.live.add_task(label, total=total_steps, completed=done_steps, rate="-", ret="-")
+            self.live.start()
+
+    def update(self, done_steps: int, rate: float, mean_return: float) -> None:
+        ret = "-" if np.isnan(mean_return) else f"{mean_return:.1f}"
+        if self.live is not None:
+            self.live.update(self.task, completed=done_steps, rate=f"{rate:,.0f}", ret=ret)
+        else:
+            print(f"[{self.label}] {done_steps:,}/{self.total:,} steps · {rate:,.0f} steps/s · return {ret}", flush=True)
+
+    def close(self) -> None:
+        if self.live is not None:
+            self.live.stop()
+
+
+def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | None = None) -> dict:
+    """Train (or resume, or skip) the run this config identifies; return its summary."""
+    container = to_container(cfg)
+    cfg = typed(container)
+    run_id = run_id_for(container)
+    record = RunRecord(Path(cfg.output_root) / "runs" / run_id)
+    previous = record.read_summary()
+    if cfg.resume and previous.get("status") == "completed":
+        print(f"[isli] run {run_id} is already completed: nothing to train ({record.path})", flush=True)
+        return previous
+
+    # imported here so that config errors above never wait for JAX
+    import jax
+
+    from isli.checkpoint import Checkpoints
+    from isli.ppo import make_train, seed_keys
+    from isli.wandb_log import WandbRun
+
+    setup, init, chunk = make_train(cfg)  # validates env, model and PPO settings before compiling
+    record.write_config(container)
+    summary = record.update_summary(
+        run_id=run_id, job_type="train", status="running", arch=cfg.arch.name, sweep=cfg.sweep_name,
+        preset=cfg.preset_name, num_seeds=cfg.num_seeds, overrides=overrides, error=None,
+        created=previous.get("created", time.time()), machine=machine_description(), hydra_dir=hydra_dir,
+        num_updates=setup.num_updates,
+    )
+    steps_per_update = setup.ppo.num_envs * setup.ppo.num_steps
+    wandb_run = WandbRun(
+        cfg.logger, record.path, run_id, "train", cfg.sweep_name,
+        [cfg.arch.name, cfg.preset_name] + [o for o in overrides.split() if "=" in o], container,
+    )
+    checkpoints = Checkpoints(record.checkpoint_dir, keep=cfg.train.keep_checkpoints)
+    progress = None
+    exit_code = 1
+    try:
+        runners = init(seed_keys(cfg.seed, cfg.num_seeds))
+        done = 0
+        if cfg.resume and checkpoints.latest_step() is not None:
+            runners = checkpoints.restore(runners)
+            done = int(np.asarray(runners.update)[0])
+            record.truncate_metrics(done)
+            print(f"[isli] resuming {run_id} from update {done}/{setup.num_updates}", flush=True)
+        else:
+            record.truncate_metrics(0)
+        metrics = record.read_metrics()
+        wall = float(metrics["wall_time_s"].max()) if metrics is not None and len(metrics) else 0.0
+        progress = Progress(cfg.progress, setup.num_updates * steps_per_update, done * steps_per_update, run_id)
+        chunks_done = 0
+        while done < setup.num_updates:
+            n = min(cfg.train.updates_per_chunk, setup.num_updates - done)
+            start = time.perf_counter()
+            runners, chunk_metrics = chunk(runners, n)
+            chunk_metrics = jax.device_get(chunk_metrics)
+            elapsed = time.perf_counter() - start
+            rows = chunk_rows(chunk_metrics, done, steps_per_update, elapsed, wall)
+            check_finite(rows)
+            wall += elapsed
+            done += n
+            chunks_done += 1
+            # metrics first, checkpoint second: a kill in between leaves rows that a resume truncates
+            metrics = record.append_metrics(rows)
+            if chunks_done % cfg.train.checkpoint_every_chunks == 0 or done == setup.num_updates:
+                checkpoints.save(done, runners)
+            means = rows.groupby("update").mean(numeric_only=True)
+            for update, row in means.iterrows():
+                wandb_run.log({k: float(v) for k, v in row.items() if k != "seed"}, step=int(update))
+            progress.update(done * steps_per_update, float(rows["steps_per_sec"].iloc[0]),
+                            float(np.nanmean(rows["episode_return"])) if rows["episode_return"].notna().any() else float("nan"))
+        finals = final_metrics(metrics)
+        summary = record.update_summary(status="completed", wall_time_s=wall, **finals)
+        wandb_run.summary(finals)
+        exit_code = 0
+        return summary
+    except KeyboardInterrupt:
+        record.update_summary(status="interrupted", error="KeyboardInterrupt: rerun the same command to resume")
+        raise
+    except BaseException as err:
+        record.update_summary(status="failed", error=f"{type(err).__name__}: {err}",
+                              traceback=traceback.format_exc()[-4000:])
+        raise
+    finally:
+        if progress is not None:
+            progress.close()
+        checkpoints.close()
+        wandb_run.finish(exit_code=exit_code)
+
+
+def main(argv: list[str]) -> int:
+    """`python -m isli.job CONFIG.yaml [OVERRIDES]`: one job in a fresh process."""
+    if not argv:
+        print("usage: python -m isli.job CONFIG.yaml [overrides text]", file=sys.stderr)
+        return 2
+    path = Path(argv[0])
+    if not path.exists():
+        print(f"error: job config {path} does not exist", file=sys.stderr)
+        return 2
+    container: Any = OmegaConf.to_container(OmegaConf.load(path))
+    hydra_dir = str(path.parent)
+    try:
+        run_training(container, overrides=" ".join(argv[1:]), hydra_dir=hydra_dir)
+    except Exception as err:
+        print(f"error: {type(err).__name__}: {err}", file=sys.stderr)
+        return 1
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

@@ -1,0 +1,136 @@
+"""Shared plumbing for the figures: figure creation, style, saving, and the statistics they print.
+
+Figures are built on `matplotlib.figure.Figure` with an Agg canvas, never through pyplot, so no
+global figure state leaks between figures or tests and no display is needed.
+"""
+from __future__ import annotations
+
+import contextlib
+from collections.abc import Iterator
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import seaborn as sns
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+
+FOOTER_FALLBACK = "preset ?"
+FOOTER_HEIGHT_IN = 0.25  # room kept at the bottom of every figure for the provenance footer
+
+
+class Written(list):
+    """The paths a figure function wrote (a plain `list[Path]`), with what it drew attached.
+
+    `figure` is the matplotlib Figure (None for tables); `table` is the summary DataFrame, if any.
+    """
+
+    def __init__(self, paths=(), figure: Figure | None = None, table: pd.DataFrame | None = None):
+        super().__init__(Path(p) for p in paths)
+        self.figure = figure
+        self.table = table
+
+
+@contextlib.contextmanager
+def style() -> Iterator[None]:
+    """The house style for every figure, scoped so it never changes global rcParams."""
+    with sns.axes_style("whitegrid"), sns.plotting_context("paper", font_scale=1.1):
+        yield
+
+
+def new_figure(width: float, height: float, footer: str | None, layout: str | None = "constrained") -> Figure:
+    """A Figure (constrained layout by default) on an Agg canvas, with the provenance footer at the bottom."""
+    fig = Figure(figsize=(width, height), layout=layout)
+    FigureCanvasAgg(fig)
+    add_footer(fig, footer, height)
+    return fig
+
+
+def add_footer(fig: Figure, footer: str | None, height: float) -> None:
+    """Writes the footer (preset · machine · runs) bottom right and keeps the layout clear of it."""
+    frac = min(0.2, FOOTER_HEIGHT_IN / height)
+    engine = fig.get_layout_engine()
+    if engine is not None and hasattr(engine, "set"):
+        engine.set(rect=(0, frac, 1, 1 - frac))
+    fig.text(0.995, frac * 0.3, footer or FOOTER_FALLBACK, ha="right", va="bottom",
+             fontsize=7, color="0.35")
+
+
+def save_figure(fig: Figure, out_dir: Path | str, stem: str, dpi: int) -> Written:
+    """Writes `stem`.png and `stem`.pdf into out_dir; returns both paths with the Figure."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [out / f"{stem}.png", out / f"{stem}.pdf"]
+    fig.savefig(paths[0], dpi=dpi)
+    fig.savefig(paths[1])
+    return Written(paths, figure=fig)
+
+
+def bootstrap_mean_ci(values: np.ndarray, level: float = 0.95, n_boot: int = 1000,
+                      seed: int = 0) -> tuple[np.ndarray, np.ndarray]:
+    """Percentile bootstrap CI of the mean across columns, for every row at once.
+
+    values: (U, S), one row per x position and one column per seed; NaN marks a missing seed.
+    Returns (lo, hi), each (U,). Rows with a single finite value get lo = hi = that value.
+    """
+    values = np.asarray(values, dtype=float)
+    rng = np.random.default_rng(seed)
+    idx = rng.integers(0, values.shape[1], size=(n_boot, values.shape[1]))
+    tail = (1.0 - level) / 2.0 * 100.0
+    lo, hi = np.full(len(values), np.nan), np.full(len(values), np.nan)
+    with np.errstate(all="ignore"), _quiet_nan_warnings():
+        for start in range(0, len(values), 256):  # chunks bound the (rows, n_boot, S) temporary
+            rows = slice(start, start + 256)
+            means = np.nanmean(values[rows][:, idx], axis=2)  # (rows, n_boot)
+            lo[rows], hi[rows] = np.nanpercentile(means, [tail, 100.0 - tail], axis=1)
+    return lo, hi
+
+
+@contextlib.contextmanager
+def _quiet_nan_warnings() -> Iterator[None]:
+    import warnings
+
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", RuntimeWarning)
+        yield
+
+
+def wilson_interval(k, n, z: float = 1.96) -> tuple[np.ndarray, np.ndarray]:
+    """Wilson score interval for a binomial proportion k/n (95% for z = 1.96); vectorised."""
+    k = np.asarray(k, dtype=float)
+    n = np.asarray(n, dtype=float)
+    p = k / n
+    denom = 1.0 + z**2 / n
+    centre = (p + z**2 / (2 * n)) / denom
+    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / denom
+    return np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
+
+
+def calibration_table(confidence, correct, bins: int = 10) -> tuple[pd.DataFrame, float]:
+    """Equal-width confidence bins on [0, 1]: count, mean confidence and accuracy per bin, and the ECE.
+
+    ECE = sum_b (n_b / n) |accuracy_b - mean confidence_b| over the non-empty bins.
+    """
+    conf = np.clip(np.asarray(confidence, dtype=float), 0.0, 1.0)
+    hit = np.asarray(correct, dtype=bool)
+    edges = np.linspace(0.0, 1.0, bins + 1)
+    which = np.clip(np.digitize(conf, edges[1:-1], right=True), 0, bins - 1)
+    df = pd.DataFrame({"bin": which, "confidence": conf, "correct": hit.astype(float)})
+    per = df.groupby("bin").agg(count=("correct", "size"), mean_confidence=("confidence", "mean"),
+                                accuracy=("correct", "mean"))
+    per = per.reindex(range(bins))
+    per["count"] = per["count"].fillna(0).astype(int)
+    per.insert(0, "bin_lo", edges[:-1])
+    per.insert(1, "bin_hi", edges[1:])
+    filled = per[per["count"] > 0]
+    ece = float((filled["count"] / filled["count"].sum()
+                 * (filled["accuracy"] - filled["mean_confidence"]).abs()).sum())
+    return per.reset_index(drop=True), ece
+
+
+def markdown_table(df: pd.DataFrame) -> str:
+    """A GitHub-flavoured markdown table of df's values as strings (no tabulate dependency)."""
+    head = "| " + " | ".join(map(str, df.columns)) + " |"
+    rule = "|" + "|".join("---" for _ in df.columns) + "|"
+    rows = ["| " + " | ".join(map(str, r)) + " |" for r in df.itertuples(index=False)]
+    return "\n".join([head, rule, *rows])

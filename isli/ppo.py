@@ -1,0 +1,291 @@
+"""PPO for the recurrent S5 prober, in the PureJaxRL style: the rollout, GAE, epochs, minibatches and
+the loss are named functions that read top to bottom, and one update is a pure function of the
+runner state, so `jax.vmap` over seeds trains several independent probers in one compiled program.
+
+Shapes: T = ppo.num_steps (rollout length = S5 training sequence), B = ppo.num_envs.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import partial
+from typing import Any, Callable, NamedTuple
+
+import flax.linen as nn
+import jax
+import jax.numpy as jnp
+import optax
+from flax.training.train_state import TrainState
+
+from isli import env as isli_env
+from isli.config import PPOConfig
+from isli.env.types import Graph
+from isli.models import make_actor_critic
+
+# per-step quantities averaged over the episodes that end inside an update
+EPISODE_METRICS = ("episode_return", "episode_length", "leader_share")
+STEP_METRICS = ("r_mli", "r_ld", "r_as")
+LOSS_METRICS = ("loss_total", "loss_actor", "loss_value", "entropy", "approx_kl", "clip_frac")
+
+
+class Transition(NamedTuple):
+    """One rollout step of all B envs."""
+
+    obs: Graph  # leaves (B, ...)
+    reset: jnp.ndarray  # (B,) obs is the first of an episode: the S5 state is zeroed before it
+    action: jnp.ndarray  # (B, 2) int32
+    log_prob: jnp.ndarray  # (B,)
+    value: jnp.ndarray  # (B,)
+    reward: jnp.ndarray  # (B,) with gamma * V(final obs) added where the episode was truncated
+    done: jnp.ndarray  # (B,) terminated | truncated
+    info: dict  # (B,) episode and reward-term metrics
+
+
+class RunnerState(NamedTuple):
+    """Everything the training loop carries; a checkpoint is exactly this."""
+
+    train_state: TrainState
+    env_state: Any  # isli.env.EnvState with leaves (B, ...)
+    obs: Graph
+    reset: jnp.ndarray  # (B,)
+    carry: Any  # S5 state before `obs`
+    key: jnp.ndarray
+    update: jnp.ndarray  # () int32: updates done so far
+
+
+@dataclass(frozen=True)
+class Setup:
+    """The frozen pieces every PPO function takes first (bound with functools.partial)."""
+
+    ppo: PPOConfig
+    net: nn.Module
+    env_params: Any
+    tx: optax.GradientTransformation
+    num_updates: int
+
+    @property
+    def minibatch_envs(self) -> int:
+        return self.ppo.num_envs // self.ppo.num_minibatches
+
+
+def make_setup(cfg) -> Setup:
+    """Build the frozen setup from a composed config, validating the PPO sizes."""
+    ppo = cfg.ppo if isinstance(cfg.ppo, PPOConfig) else PPOConfig(**dict(cfg.ppo))
+    validate_ppo(ppo)
+    steps_per_update = ppo.num_envs * ppo.num_steps
+    num_updates = max(1, ppo.total_timesteps // steps_per_update)
+    grad_steps = num_updates * ppo.update_epochs * ppo.num_minibatches
+    lr = optax.linear_schedule(ppo.lr, 0.0, grad_steps) if ppo.anneal_lr else ppo.lr
+    tx = optax.chain(optax.clip_by_global_norm(ppo.max_grad_norm), optax.adam(lr, eps=1e-5))
+    net = make_actor_critic(cfg.arch, cfg.model)
+    return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates)
+
+
+def validate_ppo(ppo: PPOConfig) -> None:
+    """Clear errors for PPO settings that would fail deep inside JAX."""
+    positive = ("num_envs", "num_steps", "total_timesteps", "update_epochs", "num_minibatches", "lr")
+    for name in positive:
+        if getattr(ppo, name) <= 0:
+            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be > 0")
+    if ppo.num_envs % ppo.num_minibatches:
+        raise ValueError(
+            f"ppo.num_envs={ppo.num_envs} must be divisible by ppo.num_minibatches={ppo.num_minibatches} "
+            "(minibatches split the envs so that sequences stay whole)"
+        )
+    for name in ("gamma", "gae_lambda"):
+        if not 0.0 <= getattr(ppo, name) <= 1.0:
+            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must lie in [0, 1]")
+    if ppo.clip_eps <= 0.0:
+        raise ValueError(f"ppo.clip_eps={ppo.clip_eps!r} must be > 0")
+
+
+# ----------------------------------------------------------------------------- acting
+
+
+def policy_step(setup: Setup, params, carry, obs: Graph, reset, key):
+    """One acting step for B envs: returns (new carry, action (B,2), log_prob (B,), value (B,))."""
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    carry, (logits, value) = setup.net.apply(params, carry, seq, reset[None])
+    logits, value = logits[0], value[0]
+    action = jax.random.categorical(key, logits)  # (B, 2): one categorical per velocity axis
+    return carry, action.astype(jnp.int32), log_prob_of(logits, action), value
+
+
+def log_prob_of(logits, action):
+    """Log-probability of the factorized action: the sum over the two axes. logits (..., 2, 13)."""
+    logp = jax.nn.log_softmax(logits)
+    return jnp.take_along_axis(logp, action[..., None], axis=-1)[..., 0].sum(-1)
+
+
+def entropy_of(logits):
+    """Entropy of the factorized action distribution, summed over the two axes."""
+    logp = jax.nn.log_softmax(logits)
+    return -(jnp.exp(logp) * logp).sum(-1).sum(-1)
+
+
+def value_of(setup: Setup, params, carry, obs: Graph, reset):
+    """Critic value (B,) of one observation per env, given the S5 state before it."""
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    _, (_, value) = setup.net.apply(params, carry, seq, reset[None])
+    return value[0]
+
+
+# ----------------------------------------------------------------------------- rollout
+
+
+def env_step(setup: Setup, runner: RunnerState, _):
+    """Act in all B envs once and record the transition."""
+    key, k_act, k_env = jax.random.split(runner.key, 3)
+    params = runner.train_state.params
+    carry, action, log_prob, value = policy_step(setup, params, runner.carry, runner.obs, runner.reset, k_act)
+    env_keys = jax.random.split(k_env, setup.ppo.num_envs)
+    step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
+    obs, env_state, reward, done, info = step(env_keys, runner.env_state, action, setup.env_params)
+    if setup.ppo.bootstrap_truncation:
+        # the time limit is not a real end: credit the value of the state the episode was cut in
+        v_final = value_of(setup, params, carry, info["final_obs"], jnp.zeros_like(done))
+        reward = reward + setup.ppo.gamma * jnp.where(info["truncated"], v_final, 0.0)
+    logged = {name: info[name] for name in EPISODE_METRICS + STEP_METRICS}
+    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged)
+    runner = runner._replace(env_state=env_state, obs=obs, reset=done, carry=carry, key=key)
+    return runner, transition
+
+
+def compute_gae(setup: Setup, traj: Transition, last_value):
+    """Generalized advantage estimates and value targets, (T, B) each, by a reverse scan."""
+    gamma, lam = setup.ppo.gamma, setup.ppo.gae_lambda
+
+    def backward(carry, t):
+        gae, next_value = carry
+        not_done = 1.0 - t.done.astype(jnp.float32)
+        delta = t.reward + gamma * next_value * not_done - t.value
+        gae = delta + gamma * lam * not_done * gae
+        return (gae, t.value), gae
+
+    _, advantages = jax.lax.scan(
+        backward, (jnp.zeros_like(last_value), last_value), traj, reverse=True, unroll=8
+    )
+    return advantages, advantages + traj.value
+
+
+# ----------------------------------------------------------------------------- update
+
+
+def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, targets):
+    """Clipped surrogate + (clipped) value loss - entropy bonus, re-running whole sequences."""
+    _, (logits, value) = setup.net.apply(params, init_carry, batch.obs, batch.reset)
+    log_prob = log_prob_of(logits, batch.action)
+    ratio = jnp.exp(log_prob - batch.log_prob)
+    adv = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    eps = setup.ppo.clip_eps
+    loss_actor = -jnp.minimum(ratio * adv, jnp.clip(ratio, 1 - eps, 1 + eps) * adv).mean()
+    value_err = jnp.square(value - targets)
+    if setup.ppo.clip_value:
+        clipped = batch.value + jnp.clip(value - batch.value, -eps, eps)
+        value_err = jnp.maximum(value_err, jnp.square(clipped - targets))
+    loss_value = 0.5 * value_err.mean()
+    entropy = entropy_of(logits).mean()
+    total = loss_actor + setup.ppo.vf_coef * loss_value - setup.ppo.ent_coef * entropy
+    stats = {
+        "loss_total": total,
+        "loss_actor": loss_actor,
+        "loss_value": loss_value,
+        "entropy": entropy,
+        "approx_kl": ((ratio - 1) - jnp.log(ratio)).mean(),
+        "clip_frac": (jnp.abs(ratio - 1) > eps).mean(),
+    }
+    return total, stats
+
+
+def update_minibatch(setup: Setup, train_state: TrainState, minibatch):
+    """One gradient step on a minibatch of whole sequences."""
+    init_carry, batch, advantages, targets = minibatch
+    grads, stats = jax.grad(partial(ppo_loss, setup), has_aux=True)(
+        train_state.params, init_carry, batch, advantages, targets
+    )
+    return train_state.apply_gradients(grads=grads), stats
+
+
+def update_epoch(setup: Setup, state, _):
+    """Shuffle the envs, split them into minibatches (sequences stay whole), and step on each."""
+    train_state, init_carry, traj, advantages, targets, key = state
+    key, k_perm = jax.random.split(key)
+    perm = jax.random.permutation(k_perm, setup.ppo.num_envs)
+    groups = perm.reshape(setup.ppo.num_minibatches, setup.minibatch_envs)
+
+    def take(group):
+        pick_env = lambda x: jnp.take(x, group, axis=1)  # time-major (T, B, ...)
+        carry = jax.tree_util.tree_map(lambda x: jnp.take(x, group, axis=0), init_carry)
+        return carry, jax.tree_util.tree_map(pick_env, traj), pick_env(advantages), pick_env(targets)
+
+    minibatches = jax.vmap(take)(groups)
+    train_state, stats = jax.lax.scan(partial(update_minibatch, setup), train_state, minibatches)
+    return (train_state, init_carry, traj, advantages, targets, key), stats
+
+
+def update_step(setup: Setup, runner: RunnerState, _):
+    """Collect T steps in B envs, compute GAE, run the PPO epochs; returns this update's metrics."""
+    init_carry = runner.carry
+    runner, traj = jax.lax.scan(partial(env_step, setup), runner, None, setup.ppo.num_steps)
+    advantages, targets = compute_gae(
+        setup, traj, value_of(setup, runner.train_state.params, runner.carry, runner.obs, runner.reset)
+    )
+    key, k_epochs = jax.random.split(runner.key)
+    state = (runner.train_state, init_carry, traj, advantages, targets, k_epochs)
+    state, stats = jax.lax.scan(partial(update_epoch, setup), state, None, setup.ppo.update_epochs)
+    runner = runner._replace(train_state=state[0], key=key, update=runner.update + 1)
+    return runner, update_metrics(traj, stats)
+
+
+def update_metrics(traj: Transition, stats) -> dict:
+    """Per-update scalars: episode metrics over the episodes that ended, step means, loss means."""
+    done = traj.done.astype(jnp.float32)
+    ended = done.sum()
+    out = {"episodes_done": ended}
+    for name in EPISODE_METRICS:
+        # NaN marks "no episode ended in this update"; the figures drop such rows, training never reads them
+        out[name] = jnp.where(ended > 0, (traj.info[name] * done).sum() / jnp.maximum(ended, 1.0), jnp.nan)
+    for name in STEP_METRICS:
+        out[name] = traj.info[name].mean()
+    out["reward"] = traj.reward.mean()
+    for name in LOSS_METRICS:
+        out[name] = stats[name].mean()
+    return out
+
+
+# ----------------------------------------------------------------------------- the train function
+
+
+def init_runner(setup: Setup, key) -> RunnerState:
+    """Fresh envs, network parameters and optimizer state for one seed."""
+    key, k_net, k_env = jax.random.split(key, 3)
+    reset = jax.vmap(isli_env.reset, in_axes=(0, None))
+    obs, env_state = reset(jax.random.split(k_env, setup.ppo.num_envs), setup.env_params)
+    carry = setup.net.initialize_carry(setup.ppo.num_envs)
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    starts = jnp.ones((1, setup.ppo.num_envs), dtype=bool)
+    params = setup.net.init(k_net, carry, seq, starts)
+    train_state = TrainState.create(apply_fn=setup.net.apply, params=params, tx=setup.tx)
+    return RunnerState(train_state, env_state, obs, starts[0], carry, key, jnp.zeros((), jnp.int32))
+
+
+def train_chunk(setup: Setup, runner: RunnerState, num_updates: int):
+    """`num_updates` PPO updates as one scan; metrics have a leading (num_updates,) axis."""
+    return jax.lax.scan(partial(update_step, setup), runner, None, num_updates)
+
+
+def make_train(cfg) -> tuple[Setup, Callable, Callable]:
+    """Return (setup, init(keys), chunk(runners, n)): both jitted and vmapped over a leading seed axis.
+
+    `train(key)` for a single seed is `train_chunk(setup, init_runner(setup, key), setup.num_updates)`,
+    a pure function: `jax.vmap` over keys gives independent seeds for free.
+    """
+    setup = make_setup(cfg)
+    init = jax.jit(jax.vmap(partial(init_runner, setup)))
+    chunk = jax.jit(jax.vmap(partial(train_chunk, setup), in_axes=(0, None)), static_argnums=1)
+    return setup, init, chunk
+
+
+def seed_keys(seed: int, num_seeds: int):
+    """One PRNG key per seed, reproducible from the base seed."""
+    base = jax.random.PRNGKey(seed)
+    return jax.vmap(lambda s: jax.random.fold_in(base, s))(jnp.arange(num_seeds))

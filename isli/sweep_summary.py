@@ -1,0 +1,41 @@
+"""A Hydra callback that ends every multirun with one table: which jobs completed and which failed."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from hydra.experimental.callback import Callback
+from omegaconf import DictConfig
+
+
+def job_outcomes(sweep_dir: Path) -> list[dict]:
+    """Status of each job folder of a multirun, read from the run record it points to."""
+    outcomes = []
+    for job_dir in sorted((p for p in sweep_dir.iterdir() if p.is_dir() and p.name.isdigit()), key=lambda p: int(p.name)):
+        pointer = job_dir / "run.json"
+        entry = {"job": int(job_dir.name), "run_id": None, "status": "failed", "error": "the job wrote no run record"}
+        if pointer.exists():
+            info = json.loads(pointer.read_text())
+            summary_path = Path(info["run_dir"]) / "summary.json"
+            summary = json.loads(summary_path.read_text()) if summary_path.exists() else {}
+            entry.update(run_id=info.get("run_id"), status=summary.get("status", "failed"), error=summary.get("error"),
+                         overrides=info.get("overrides", ""))
+        outcomes.append(entry)
+    return outcomes
+
+
+class SweepSummary(Callback):
+    def on_multirun_end(self, config: DictConfig, **kwargs: Any) -> None:
+        sweep_dir = Path(config.hydra.sweep.dir)
+        if not sweep_dir.exists():
+            return
+        outcomes = job_outcomes(sweep_dir)
+        failed = [o for o in outcomes if o["status"] != "completed"]
+        print(f"\n[isli] sweep {sweep_dir}: {len(outcomes) - len(failed)} of {len(outcomes)} jobs completed")
+        for o in outcomes:
+            mark = "ok  " if o["status"] == "completed" else "FAIL"
+            line = f"  {mark} job {o['job']:>3} {o.get('run_id') or '-':<24} {o.get('overrides', '')}"
+            if o["status"] != "completed":
+                line += f"  <- {o['status']}: {o.get('error')}"
+            print(line)

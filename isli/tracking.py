@@ -1,0 +1,188 @@
+"""Run records and the run index.
+
+Every run (training or evaluation) owns one folder holding `config.yaml`, `summary.json` (status:
+running, interrupted, completed or failed, with the error) and its tables. A run is identified by a
+hash of its resolved config, so the same command finds the same folder again: that is how reruns
+resume or skip. Files are replaced atomically, so a kill never leaves a finished run's data half-written.
+The run index reads every record under a root into one pandas DataFrame; figures read only this.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import os
+import platform
+import time
+from pathlib import Path
+from typing import Any, Iterable
+
+import pandas as pd
+import yaml
+
+# keys that change how a run is watched, not what it computes: left out of the run's identity
+NON_IDENTITY_KEYS = ("logger", "progress", "resume", "output_root", "train")
+# hyper-parameters copied from the config into index columns (the grid-search table reads these)
+INDEX_HPARAMS = ("ppo.clip_eps", "ppo.ent_coef", "model.d_model", "model.n_layers", "env.num_agents", "env.v_max")
+INDEX_COLUMNS = (
+    "run_id", "job_type", "sweep", "arch", "status", "overrides", "env_steps", "wall_time_s",
+    "final_return", "path", "num_seeds", "preset", "experiment", "source_run", "created", "error",
+) + INDEX_HPARAMS
+STATUSES = ("running", "interrupted", "completed", "failed")
+
+
+def config_hash(container: dict) -> str:
+    """A stable hash of the config keys that determine the result."""
+    identity = {k: v for k, v in container.items() if k not in NON_IDENTITY_KEYS}
+    text = json.dumps(identity, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def run_id_for(container: dict, prefix: str | None = None) -> str:
+    """`<arch>-<10 hex of the config hash>`, readable in listings and unique per config."""
+    arch = prefix or (container.get("arch") or {}).get("name", "run")
+    return f"{arch}-{config_hash(container)[:10]}"
+
+
+def machine_description() -> str:
+    """What ran this, in words, for every figure's footer."""
+    try:
+        import jax
+
+        device = jax.devices()[0]
+        kind = device.platform.upper() if device.platform != "gpu" else device.device_kind
+    except Exception:  # pragma: no cover - jax always imports in this project
+        kind = "CPU"
+    cores = os.cpu_count() or 0
+    return f"{kind} · {cores}-core {platform.machine()} host"
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    tmp.write_text(text)
+    os.replace(tmp, path)
+
+
+def _atomic_write_parquet(path: Path, frame: pd.DataFrame) -> None:
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    frame.to_parquet(tmp, index=False)
+    os.replace(tmp, path)
+
+
+class RunRecord:
+    """The folder of one run and the files in it."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+
+    # ---- paths
+    @property
+    def summary_path(self) -> Path:
+        return self.path / "summary.json"
+
+    @property
+    def metrics_path(self) -> Path:
+        return self.path / "metrics.parquet"
+
+    @property
+    def config_path(self) -> Path:
+        return self.path / "config.yaml"
+
+    @property
+    def checkpoint_dir(self) -> Path:
+        return self.path / "checkpoints"
+
+    # ---- summary
+    def read_summary(self) -> dict:
+        if not self.summary_path.exists():
+            return {}
+        return json.loads(self.summary_path.read_text())
+
+    def update_summary(self, **fields: Any) -> dict:
+        """Merge fields into summary.json (atomically) and return the result."""
+        if "status" in fields and fields["status"] not in STATUSES:
+            raise ValueError(f"status={fields['status']!r}; allowed: {', '.join(STATUSES)}")
+        self.path.mkdir(parents=True, exist_ok=True)
+        summary = self.read_summary()
+        summary.update(fields)
+        summary["updated"] = time.time()
+        _atomic_write_text(self.summary_path, json.dumps(summary, indent=2, sort_keys=True, default=str))
+        return summary
+
+    @property
+    def status(self) -> str | None:
+        return self.read_summary().get("status")
+
+    # ---- config
+    def write_config(self, container: dict) -> None:
+        self.path.mkdir(parents=True, exist_ok=True)
+        _atomic_write_text(self.config_path, yaml.safe_dump(container, sort_keys=False))
+
+    def read_config(self) -> dict:
+        return yaml.safe_load(self.config_path.read_text())
+
+    # ---- tables
+    def read_table(self, name: str) -> pd.DataFrame | None:
+        path = self.path / name
+        return pd.read_parquet(path) if path.exists() else None
+
+    def write_table(self, name: str, frame: pd.DataFrame) -> Path:
+        self.path.mkdir(parents=True, exist_ok=True)
+        path = self.path / name
+        _atomic_write_parquet(path, frame)
+        return path
+
+    def read_metrics(self) -> pd.DataFrame | None:
+        return self.read_table("metrics.parquet")
+
+    def append_metrics(self, rows: pd.DataFrame) -> pd.DataFrame:
+        """Add rows for new updates; rows for updates already stored are replaced, never duplicated."""
+        old = self.read_metrics()
+        if old is not None and len(old):
+            old = old[old["update"] < rows["update"].min()]
+            rows = pd.concat([old, rows], ignore_index=True)
+        self.write_table("metrics.parquet", rows)
+        return rows
+
+    def truncate_metrics(self, num_updates: int) -> None:
+        """Keep rows of updates < num_updates: a resume from that checkpoint regenerates the rest."""
+        old = self.read_metrics()
+        if old is not None and (old["update"] >= num_updates).any():
+            self.write_table("metrics.parquet", old[old["update"] < num_updates])
+
+
+def _flatten(container: dict, keys: Iterable[str]) -> dict:
+    out = {}
+    for dotted in keys:
+        node: Any = container
+        for part in dotted.split("."):
+            node = node.get(part) if isinstance(node, dict) else None
+        out[dotted] = node
+    return out
+
+
+def index_row(record: RunRecord) -> dict | None:
+    """One row of the run index, or None where the folder holds no summary."""
+    summary = record.read_summary()
+    if not summary:
+        return None
+    config = record.read_config() if record.config_path.exists() else {}
+    row = {col: summary.get(col) for col in INDEX_COLUMNS if col not in INDEX_HPARAMS}
+    row["path"] = str(record.path)
+    row["run_id"] = summary.get("run_id", record.path.name)
+    row.update(_flatten(config, INDEX_HPARAMS))
+    return row
+
+
+def run_index(root: str | Path = "outputs") -> pd.DataFrame:
+    """Every run record under `root` as one DataFrame (columns: INDEX_COLUMNS), oldest first."""
+    root = Path(root)
+    rows = [index_row(RunRecord(p.parent)) for p in sorted(root.rglob("summary.json"))] if root.exists() else []
+    frame = pd.DataFrame([r for r in rows if r is not None], columns=list(INDEX_COLUMNS))
+    if len(frame):
+        frame = frame.sort_values("created", na_position="first", kind="stable").reset_index(drop=True)
+    return frame
+
+
+def load_metrics(path: str | Path) -> pd.DataFrame | None:
+    """The metrics table of one training run folder, or None."""
+    return RunRecord(path).read_metrics()

@@ -1,0 +1,46 @@
+"""Shared fixtures: compose the real Hydra config (shrunk to the smoke preset) and run the CLI."""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+from hydra import compose, initialize_config_dir
+
+from isli.config import register_configs
+
+ROOT = Path(__file__).resolve().parents[1]
+CONF = ROOT / "conf"
+register_configs()
+
+
+def compose_train(overrides=(), return_hydra_config=False):
+    """The composed `isli.train` config for these overrides."""
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose("config", overrides=list(overrides), return_hydra_config=return_hydra_config)
+
+
+def compose_eval(overrides=(), return_hydra_config=False):
+    """The composed `isli.evaluate` config for these overrides."""
+    with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+        return compose("evaluate", overrides=list(overrides), return_hydra_config=return_hydra_config)
+
+
+def run_cli(module: str, *args: str, cwd: Path, timeout: float = 600, env_extra: dict | None = None):
+    """Run `python -m module args` like a user would; returns the CompletedProcess."""
+    env = dict(os.environ, JAX_PLATFORMS="cpu", WANDB_MODE="offline", WANDB_SILENT="true", PYTHONUNBUFFERED="1")
+    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
+    env.update(env_extra or {})
+    return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, env=env, capture_output=True,
+                          text=True, timeout=timeout)
+
+
+SMOKE = ("preset=smoke", "logger=none", "progress=false")
+
+
+@pytest.fixture
+def smoke_cfg(tmp_path):
+    """A shrunk, real config for TGR writing into tmp_path."""
+    return compose_train(["+arch=tgr", *SMOKE, f"output_root={tmp_path}"])

@@ -1,0 +1,151 @@
+"""Every config file composes; bad configs fail at composition with a message naming the bad value."""
+from __future__ import annotations
+
+import itertools
+
+import pytest
+from hydra.core.override_parser.overrides_parser import OverridesParser
+from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
+from hydra.errors import ConfigCompositionException, MissingConfigException
+from omegaconf.errors import ConfigKeyError, ValidationError
+
+from conftest import CONF, ROOT, compose_eval, compose_train, run_cli
+
+GROUPS = ["env", "arch", "ppo", "preset", "logger"]
+
+
+def group_files():
+    for group in GROUPS:
+        for path in sorted((CONF / group).glob("*.yaml")):
+            yield group, path.stem
+
+
+def is_eval_experiment(path) -> bool:
+    return any(line.startswith("eval:") for line in path.read_text().splitlines())
+
+
+@pytest.mark.parametrize("group,name", list(group_files()))
+def test_every_group_file_composes(group, name):
+    overrides = [f"+arch={name}"] if group == "arch" else ["+arch=tgr", f"{group}={name}"]
+    cfg = compose_train(overrides)
+    if group == "arch":
+        assert cfg.arch.name == name
+    if group == "preset":
+        assert cfg.preset_name == name
+
+
+@pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "hydra" / "launcher").glob("*.yaml")))
+def test_every_launcher_composes(name):
+    cfg = compose_train(["+arch=tgr", f"hydra/launcher={name}"], return_hydra_config=True)
+    assert cfg.hydra.launcher._target_.startswith("hydra_plugins.")
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "experiments").glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_experiment_composes(path):
+    if is_eval_experiment(path):
+        cfg = compose_eval([f"+experiment={path.stem}", "run=some_run"])
+        assert cfg.eval.name == path.stem
+    else:
+        cfg = compose_train([f"+experiment={path.stem}"])
+        assert cfg.arch is not None
+
+
+@pytest.mark.parametrize("path", sorted((ROOT / "sweeps").glob("*.yaml")), ids=lambda p: p.stem)
+def test_every_sweep_composes(path):
+    cfg = compose_train([f"+sweep={path.stem}"], return_hydra_config=True)
+    assert cfg.sweep_name == path.stem
+    assert len(cfg.hydra.sweeper.params) >= 1
+
+
+def expand_sweep(name: str, extra=()) -> list[list[str]]:
+    """The job list Hydra's basic sweeper would launch for +sweep=name."""
+    cfg = compose_train([f"+sweep={name}"], return_hydra_config=True)
+    sweep_overrides = [f"{k}={v}" for k, v in cfg.hydra.sweeper.params.items()] + list(extra)
+    parsed = OverridesParser.create().parse_overrides(sweep_overrides)
+    batches = BasicSweeper.split_arguments(parsed, max_batch_size=None)
+    return [job for batch in batches for job in batch]
+
+
+def test_grid_search_expands_to_table_one():
+    jobs = expand_sweep("grid_search")
+    assert len(jobs) == 16
+    combos = {tuple(sorted(job)) for job in jobs}
+    expected = {
+        tuple(sorted([f"ppo.clip_eps={c}", f"ppo.ent_coef={e}", f"model.d_model={d}", f"model.n_layers={n}"]))
+        for c, e, d, n in itertools.product(["0.2", "0.3"], ["0.01", "0.02"], ["128", "256"], ["2", "4"])
+    }
+    assert combos == expected
+    for job in jobs:  # every job composes into the schema
+        cfg = compose_train(["+sweep=grid_search", *job])
+        assert cfg.arch.name == "tgr"
+
+
+def test_arch_comparison_expands_to_four_archs_with_five_seeds():
+    jobs = expand_sweep("arch_comparison")
+    assert sorted(job[0] for job in jobs) == ["arch=ds", "arch=gat_ds", "arch=gat_ds_rn", "arch=tgr"]
+    for job in jobs:
+        cfg = compose_train(["+sweep=arch_comparison", *job])
+        assert cfg.num_seeds == 5 and cfg.arch.name == job[0].split("=")[1]
+
+
+def test_wandb_is_offline_by_default():
+    cfg = compose_train(["+arch=tgr"])
+    assert cfg.logger.name == "wandb" and cfg.logger.mode == "offline"
+
+
+def test_preset_cpu_is_default_and_arch_is_not():
+    cfg = compose_train([])
+    assert cfg.preset_name == "cpu"
+    assert cfg.arch is None
+
+
+def test_wrong_type_fails_at_composition():
+    with pytest.raises(ConfigCompositionException) as err:
+        compose_train(["+arch=tgr", "ppo.clip_eps=abc"])
+    assert "clip_eps" in str(err.value.__cause__ or err.value)
+
+
+def test_unknown_key_fails_at_composition():
+    with pytest.raises(ConfigCompositionException) as err:
+        compose_train(["+arch=tgr", "ppo.clip_epz=0.1"])
+    assert "clip_epz" in str(err.value)
+
+
+def test_unknown_arch_lists_the_choices():
+    with pytest.raises(MissingConfigException) as err:
+        compose_train(["+arch=unknown"])
+    message = str(err.value)
+    assert "unknown" in message
+    for name in ("ds", "gat_ds", "gat_ds_rn", "tgr"):
+        assert name in message
+
+
+def test_cli_without_arch_exits_with_the_choices(tmp_path):
+    result = run_cli("isli.train", "logger=none", cwd=tmp_path, timeout=120)
+    assert result.returncode == 2
+    assert "+arch=NAME" in result.stderr
+    for name in ("ds", "gat_ds", "gat_ds_rn", "tgr"):
+        assert name in result.stderr
+    assert not (tmp_path / "outputs" / "runs").exists()
+
+
+@pytest.mark.parametrize(
+    "override,needle",
+    [("env.num_agents=1", "num_agents"), ("env.r_p=-0.3", "r_p"), ("ppo.num_minibatches=3", "num_minibatches")],
+)
+def test_cli_bad_values_exit_with_a_clear_message(tmp_path, override, needle):
+    result = run_cli("isli.train", "+arch=tgr", "preset=smoke", "logger=none", override, cwd=tmp_path, timeout=180)
+    assert result.returncode == 2, result.stderr[-2000:]
+    assert needle in result.stderr and "Traceback" not in result.stderr
+
+
+def test_cli_wrong_type_names_the_key(tmp_path):
+    result = run_cli("isli.train", "+arch=tgr", "ppo.clip_eps=abc", cwd=tmp_path, timeout=120)
+    assert result.returncode != 0
+    assert "clip_eps" in result.stderr and "abc" in result.stderr
+
+
+def test_sweep_over_missing_key_is_refused(tmp_path):
+    result = run_cli("isli.train", "-m", "+arch=tgr", "ppo.no_such_key=1,2", "logger=none", cwd=tmp_path, timeout=120)
+    assert result.returncode != 0
+    assert "no_such_key" in result.stderr

@@ -1,0 +1,385 @@
+"""The figures module: each figure from small synthetic tables, the loaders from synthetic run folders."""
+from __future__ import annotations
+
+import json
+import os
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from matplotlib.colors import to_rgba
+from PIL import Image
+
+from isli import figures
+from isli.plots.common import bootstrap_mean_ci, calibration_table, wilson_interval
+from isli.plots.training import final_returns
+
+DPI = 30
+RNG = np.random.default_rng(0)
+
+
+# ------------------------------------------------------------------ synthetic data (the contract)
+
+def make_metrics(archs=("ds", "tgr"), seeds=3, updates=6) -> pd.DataFrame:
+    rows = []
+    for a, arch in enumerate(archs):
+        for seed in range(seeds):
+            for u in range(updates):
+                rows.append({"arch": arch, "run_id": f"r-{arch}", "update": u, "seed": seed,
+                             "env_steps": (u + 1) * 1000, "episode_return": a * 10 + u + seed,
+                             "episode_length": 100, "r_mli": 0.0, "r_ld": 0.0, "r_as": 0.0,
+                             "leader_share": 0.1, "loss_total": 0.0, "loss_actor": 0.0,
+                             "loss_value": 0.0, "entropy": 1.0, "approx_kl": 0.0,
+                             "steps_per_sec": 1e4, "wall_time_s": float(u)})
+    return pd.DataFrame(rows)
+
+
+def make_surface(ns=(6, 10, 15, 19), vs=(0.23, 0.3, 0.5), seeds=2) -> pd.DataFrame:
+    rows = [{"num_agents": n, "v_max": v, "seed": s, "episodes": 10, "mean_return": 100 - n - 50 * v + s,
+             "accuracy": 0.5 + 0.01 * n, "mean_confidence": 0.6, "mean_time_to_id_s": 20.0,
+             "is_training_point": (n == 15 and v == 0.3)}
+            for n in ns for v in vs for s in range(seeds)]
+    return pd.DataFrame(rows)
+
+
+def make_episodes(experiment="confidence_n19", n=19, v=0.3, count=40, probers=("learned",),
+                  settings=("isli",)) -> pd.DataFrame:
+    rows = []
+    for prober in probers:
+        for setting in settings:
+            for i in range(count):
+                conf = float(RNG.uniform(0, 1))
+                correct = bool(RNG.uniform() < conf)
+                rows.append({"experiment": experiment, "prober": prober, "env_setting": setting,
+                             "num_agents": n, "v_max": v, "seed": 0, "episode": i, "leader": 0,
+                             "prediction": 0 if correct else 1, "confidence": conf, "correct": correct,
+                             "episode_return": 1.0, "identified": correct,
+                             "time_to_id_s": 10.0 if correct else float("inf")})
+    return pd.DataFrame(rows)
+
+
+def make_posterior(experiment="generalization", sizes=(12, 8, 6), steps=20, hide_step=None,
+                   hidden=(1, 6)) -> pd.DataFrame:
+    rows = []
+    for ep, n in enumerate(sizes):
+        for k in range(steps):
+            lead = min(0.9, 1.0 / n + 0.05 * k)
+            if hide_step is not None and k >= hide_step:
+                lead = max(0.3, lead - 0.4) if k == hide_step + 1 else lead
+            for a in range(n):
+                p = lead if a == 0 else (1 - lead) / (n - 1)
+                visible = not (hide_step is not None and k >= hide_step and a in hidden)
+                rows.append({"experiment": experiment, "episode": ep, "step": k, "time_s": k * 0.5,
+                             "agent": a, "posterior": p, "is_leader": a == 0, "visible": visible})
+    return pd.DataFrame(rows)
+
+
+def make_trajectory(steps=30, n=7) -> dict:
+    t = np.arange(steps)[:, None]
+    base = np.stack([0.1 * t + RNG.normal(0, 0.3, (steps, n)), RNG.normal(0, 0.3, (steps, n))], axis=-1)
+    return {"positions": base, "headings": RNG.uniform(-np.pi, np.pi, (steps, n)),
+            "prober": np.concatenate([0.1 * t - 2.0, np.ones((steps, 1))], axis=1),
+            "goal": np.array([12.0, 0.0]), "leader": np.array(2), "r_p": np.array(0.3),
+            "dt": np.array(0.5)}
+
+
+def titles(fig) -> list[str]:
+    return [ax.get_title() for ax in fig.axes]
+
+
+def assert_files(written, suffixes=(".png", ".pdf")):
+    assert sorted(p.suffix for p in written) == sorted(suffixes)
+    for p in written:
+        assert p.is_file() and p.stat().st_size > 0, p
+
+
+# ------------------------------------------------------------------ statistics
+
+def test_wilson_matches_known_values():
+    lo, hi = wilson_interval(5, 10)
+    assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
+    lo, hi = wilson_interval(0, 10)
+    assert lo == 0.0 and 0 < hi < 0.35
+
+
+def test_ece_is_zero_when_calibrated_and_one_when_sure_and_wrong():
+    conf = np.full(10, 0.75)
+    _, ece = calibration_table(conf, [True] * 7 + [False] * 2 + [True], bins=10)  # 80% at 0.75
+    assert ece == pytest.approx(0.05)
+    table, ece = calibration_table(np.ones(5), np.zeros(5, bool), bins=10)
+    assert ece == pytest.approx(1.0) and table["count"].sum() == 5 and table["count"].iloc[-1] == 5
+
+
+def test_bootstrap_band_brackets_the_mean_and_collapses_for_constant_seeds():
+    vals = np.array([[1.0, 2.0, 3.0, 4.0], [5.0, 5.0, 5.0, 5.0], [1.0, np.nan, 3.0, np.nan]])
+    lo, hi = bootstrap_mean_ci(vals, n_boot=500)
+    assert lo[0] < 2.5 < hi[0] and 1.0 <= lo[0] and hi[0] <= 4.0
+    assert lo[1] == hi[1] == 5.0
+    assert lo[2] <= 2.0 <= hi[2]
+
+
+# ------------------------------------------------------------------ figures from tables
+
+def test_return_curves(tmp_path):
+    written = figures.fig_return_curves(make_metrics(), tmp_path, footer="cpu preset · 2-core CPU", dpi=DPI)
+    assert_files(written)
+    fig = written.figure
+    assert len(fig.axes) == 1
+    ax = fig.axes[0]
+    assert len(ax.get_lines()) == 2 and len(ax.collections) == 2  # one line and one band per arch
+    title = ax.get_title()
+    assert "mean over seeds" in title and "95% bootstrap CI" in title and "3 seeds per architecture" in title
+    assert any("cpu preset · 2-core CPU" in t.get_text() for t in fig.texts)
+    tgr = next(line for line in ax.get_lines() if line.get_label().startswith("TGR"))
+    assert tgr.get_ydata()[-1] == pytest.approx(10 + 5 + 1)  # mean over seeds 0, 1, 2 at the last update
+
+
+def test_generalization_surface_marks_the_training_point(tmp_path):
+    written = figures.fig_generalization_surface(make_surface(), tmp_path, dpi=DPI)
+    assert_files(written)
+    fig = written.figure
+    assert fig.axes[0].name == "3d"
+    assert titles(fig)[:3] == ["mean return", "mean return (mean over seeds)", "accuracy (mean over seeds)"]
+    # heatmap rows run v = 0.5, 0.3, 0.23 from the top; N = 15 is column 2 -> centre (2.5, 1.5)
+    marks = [line for line in fig.axes[1].get_lines() if line.get_marker() == "o"]
+    assert len(marks) == 1 and (marks[0].get_xdata()[0], marks[0].get_ydata()[0]) == (2.5, 1.5)
+    assert "2 seed(s)" in fig.get_suptitle() and "20 episodes" in fig.get_suptitle()
+
+
+def test_confidence_histograms(tmp_path):
+    e = make_episodes()
+    written = figures.fig_confidence_histograms(e, "confidence_n19", tmp_path, paper_accuracy=0.758, dpi=DPI)
+    assert_files(written)
+    assert {p.stem for p in written} == {"confidence_n19"}
+    fig = written.figure
+    wrong, right = fig.axes
+    assert wrong.get_title().startswith("wrong") and right.get_title().startswith("correct")
+    assert to_rgba(wrong.patches[0].get_facecolor(), 1) == to_rgba("tab:red", 1)
+    assert to_rgba(right.patches[0].get_facecolor(), 1) == to_rgba("tab:blue", 1)
+    sup = fig.get_suptitle()
+    assert f"accuracy {e['correct'].mean():.1%}" in sup and "paper: 75.8%" in sup
+
+
+def test_posterior_timeline_prefers_n8_then_the_smallest(tmp_path):
+    written = figures.fig_posterior_timeline(make_posterior(sizes=(12, 8, 6)), tmp_path, dpi=DPI)
+    assert_files(written)
+    ax = written.figure.axes[0]
+    assert "N=8" in ax.get_title() and "episode 1" in ax.get_title()
+    assert len(ax.get_lines()) == 8
+    leader = next(line for line in ax.get_lines() if line.get_label().startswith("leader"))
+    assert leader.get_color() == "black" and leader.get_linewidth() > 2
+    other = figures.fig_posterior_timeline(make_posterior(sizes=(12, 10)), tmp_path, dpi=DPI)
+    assert "N=10" in other.figure.axes[0].get_title()
+
+
+def test_disconnection_timeline_marks_and_annotates(tmp_path):
+    post = make_posterior("disconnection", sizes=(7,), hide_step=10)
+    for meta in ({"hide_time_s": 5.0, "hidden_agents": [1, 6]}, {"hide_time_s": None, "hidden_agents": []}):
+        written = figures.fig_disconnection_timeline(post, meta, tmp_path, dpi=DPI)
+        assert_files(written)
+        ax = written.figure.axes[0]
+        vlines = [ln for ln in ax.get_lines() if list(ln.get_xdata()) == [5.0, 5.0]]
+        assert len(vlines) == 1
+        lead = post[(post["agent"] == 0)].set_index("step")["posterior"]
+        notes = [t.get_text() for t in ax.texts]
+        assert f"before: $p_L$={lead[9]:.1%}" in notes
+        assert f"min after: $p_L$={lead[10:].min():.1%}" in notes
+        assert any("agents 1, 6 hidden" in n for n in notes)
+        dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--" and "hidden" in ln.get_label()]
+        assert len(dashed) == 2
+
+
+def test_episode_snapshots_and_gif(tmp_path):
+    traj = make_trajectory()
+    written = figures.fig_episode_snapshots(traj, tmp_path, dpi=DPI)
+    assert_files(written)
+    fig = written.figure
+    assert len(fig.axes) == 6
+    assert titles(fig)[0] == "t = 0.0 s" and titles(fig)[-1] == "t = 14.5 s"
+    gif = figures.fig_episode_gif(traj, tmp_path, max_frames=8, dpi=DPI)
+    assert_files(gif, (".gif",))
+    with Image.open(gif[0]) as im:
+        assert im.n_frames > 1
+    assert gif[0].stat().st_size < figures.fig_episode_gif.__globals__["GIF_MAX_BYTES"]
+
+
+def test_gif_halves_frames_when_too_large(tmp_path):
+    traj = make_trajectory(steps=16)
+    gif = figures.fig_episode_gif(traj, tmp_path, max_frames=16, dpi=DPI, max_bytes=1)
+    with Image.open(gif[0]) as im:
+        assert im.n_frames <= 5  # 16 -> 8 -> 4 frames (+ the last step)
+
+
+def test_grid_search_table(tmp_path):
+    combos = [(0.2, 0.01, 256, 4), (0.3, 0.02, 128, 2)]
+    runs = pd.DataFrame([{"run_id": f"g{i}", "status": s, "ppo.clip_eps": c, "ppo.ent_coef": e,
+                          "model.d_model": d, "model.n_layers": n}
+                         for i, ((c, e, d, n), s) in enumerate(zip(combos, ["completed", "failed"]))])
+    m = make_metrics(archs=("tgr",), seeds=2, updates=3).assign(run_id="g0")
+    m.loc[(m["seed"] == 1) & (m["update"] == 2), "episode_return"] = np.nan  # seed 1: last finite at update 1
+    written = figures.fig_grid_search_table(runs, m, tmp_path, footer="cpu preset")
+    assert_files(written, (".md", ".csv"))
+    t = written.table
+    best = t.iloc[0]
+    finals = [2.0, 2.0]  # return = update + seed: seed 0 at update 2, seed 1 at update 1
+    assert (best["clip"], best["seeds"], best["status"]) == (0.2, 2, "completed")
+    assert best["final_return_mean"] == pytest.approx(np.mean(finals)) and best["final_return_sd"] == 0.0
+    assert t.iloc[1]["status"] == "failed" and np.isnan(t.iloc[1]["final_return_mean"])
+    md = (tmp_path / "grid_search.md").read_text()
+    assert "**2.00 ± 0.00**" in md and "| — |" in md and "cpu preset" in md
+    assert pd.read_csv(tmp_path / "grid_search.csv").shape[0] == 2
+
+
+def test_final_returns_takes_the_last_finite_update():
+    m = make_metrics(archs=("tgr",), seeds=1, updates=4)
+    m.loc[m["update"] == 3, "episode_return"] = np.nan
+    assert final_returns(m)["final_return"].tolist() == [2]
+
+
+def test_reliability_diagram(tmp_path):
+    e = pd.concat([make_episodes("confidence_n19"), make_episodes("confidence_n19_fast", v=0.5)])
+    written = figures.fig_reliability_diagram(e, tmp_path, dpi=DPI)
+    assert_files(written)
+    fig = written.figure
+    assert len(fig.axes) == 4
+    _, ece = calibration_table(e.loc[e["experiment"] == "confidence_n19", "confidence"],
+                               e.loc[e["experiment"] == "confidence_n19", "correct"])
+    assert fig.axes[0].get_title() == f"confidence_n19 · ECE {ece:.3f} · n=40"
+
+
+def test_baseline_comparison(tmp_path):
+    e = make_episodes("baselines", n=15, count=20, probers=("learned", "random", "passive"),
+                      settings=("isli", "obs_noise"))
+    written = figures.fig_baseline_comparison(e, tmp_path, dpi=DPI)
+    assert_files(written, (".png", ".pdf", ".csv"))
+    t = written.table
+    row = t[(t["prober"] == "random") & (t["env_setting"] == "obs_noise")].iloc[0]
+    lo, hi = wilson_interval(row["correct"], 20)
+    assert (row["ci_lo"], row["ci_hi"]) == (pytest.approx(lo), pytest.approx(hi))
+    assert row["chance"] == pytest.approx(1 / 15)
+    ax = written.figure.axes[0]
+    assert len(ax.patches) == 6 and "chance 1/N" in [h.get_label() for h in ax.collections]
+
+
+# ------------------------------------------------------------------ loaders from run folders
+
+def _run(root: Path, run_id: str, files: dict, **row) -> dict:
+    folder = root / run_id
+    folder.mkdir(parents=True)
+    for name, data in files.items():
+        if isinstance(data, pd.DataFrame):
+            data.to_parquet(folder / name)
+        elif name.endswith(".npz"):
+            np.savez(folder / name, **data)
+        else:
+            (folder / name).write_text(json.dumps(data))
+    (folder / "summary.json").write_text(json.dumps({"machine": "2-core CPU"}))
+    base = {"run_id": run_id, "job_type": "eval", "sweep": None, "arch": "tgr", "status": "completed",
+            "overrides": "", "env_steps": 1000, "wall_time_s": 1.0, "final_return": 1.0,
+            "path": str(folder), "num_seeds": 2, "preset": "cpu", "experiment": None, "source_run": "t1",
+            "ppo.clip_eps": 0.2, "ppo.ent_coef": 0.01, "model.d_model": 128, "model.n_layers": 2}
+    return {**base, **row}
+
+
+@pytest.fixture
+def runs_root(tmp_path) -> tuple[Path, pd.DataFrame]:
+    root = tmp_path / "outputs"
+    rows = [_run(root, f"a-{arch}", {"metrics.parquet": make_metrics(archs=(arch,))}, job_type="train",
+                 sweep="arch_comparison", arch=arch) for arch in ("ds", "tgr")]
+    rows.append(_run(root, "g0", {"metrics.parquet": make_metrics(archs=("tgr",))}, job_type="train",
+                     sweep="grid_search"))
+    rows.append(_run(root, "g1", {}, job_type="train", sweep="grid_search", status="failed", **{"ppo.clip_eps": 0.3}))
+    post = make_posterior()
+    disc = make_posterior("disconnection", sizes=(7,), hide_step=10)
+    rows += [
+        _run(root, "e-gen", {"surface.parquet": make_surface(), "posterior.parquet": post,
+                             "trajectory.npz": make_trajectory(),
+                             "meta.json": {"experiment": "generalization", "num_agents": 15, "v_max": 0.3,
+                                           "hide_time_s": None, "hidden_agents": []}},
+             experiment="generalization"),
+        _run(root, "e-c19", {"episodes.parquet": make_episodes("confidence_n19")}, experiment="confidence_n19"),
+        _run(root, "e-c19f", {"episodes.parquet": make_episodes("confidence_n19_fast", v=0.5)},
+             experiment="confidence_n19_fast"),
+        _run(root, "e-disc", {"posterior.parquet": disc,
+                              "meta.json": {"experiment": "disconnection", "num_agents": 7, "v_max": 0.3,
+                                            "hide_time_s": 5.0, "hidden_agents": [1, 6]}},
+             experiment="disconnection"),
+        _run(root, "e-base", {"episodes.parquet": make_episodes("baselines", n=15, count=10,
+                                                                 probers=("learned", "random"),
+                                                                 settings=("isli", "obs_noise"))},
+             experiment="baselines"),
+    ]
+    return root, pd.DataFrame(rows)
+
+
+def test_build_all_from_run_folders(runs_root, tmp_path, capsys):
+    root, index = runs_root
+    out = tmp_path / "figs"
+    report = figures.build_all(index, out, dpi=DPI)
+    assert report.skipped == [] and report.failed == []
+    names = {name for name, _, _ in report.written}
+    assert names == set(figures.REGISTRY)
+    stems = {p.name for _, p, _ in report.written}
+    assert {"return_curves.png", "grid_search.md", "generalization_surface.pdf", "confidence_n19.png",
+            "confidence_n19_fast.png", "posterior_timeline.png", "disconnection_timeline.png",
+            "episode_snapshots.png", "episode.gif", "reliability_diagram.png",
+            "baseline_comparison.png"} <= stems
+    assert all((out / s).stat().st_size > 0 for s in stems)
+    index_md = figures.write_index(report, out, root).read_text()
+    assert "return_curves.png" in index_md and "`make sweep-arch`" in index_md and "--only episode_gif" in index_md
+
+
+def test_footer_names_preset_machine_and_run(runs_root):
+    _, index = runs_root
+    kwargs, runs = figures.load_confidence(index, "confidence_n19")
+    assert figures.provenance(runs) == "cpu preset · 2-core CPU · run e-c19"
+    assert figures.provenance(pd.DataFrame()) == "preset ?"
+    assert set(kwargs["episodes"]["prober"]) == {"learned"} and kwargs["paper_accuracy"] == 0.758
+
+
+def test_return_curves_fall_back_to_all_train_runs(runs_root):
+    _, index = runs_root
+    kwargs, runs = figures.load_return_curves(index[index["sweep"] != "arch_comparison"])
+    assert kwargs["source"].startswith("all train runs") and list(runs["run_id"]) == ["g0"]
+
+
+def test_latest_eval_run_by_folder_mtime_and_file(runs_root):
+    root, index = runs_root
+    extra = _run(root, "e-c19-new", {"episodes.parquet": make_episodes("confidence_n19")},
+                 experiment="confidence_n19")
+    newer = pd.concat([index, pd.DataFrame([extra])], ignore_index=True)
+    os.utime(root / "e-c19", (1_000, 1_000))
+    assert figures.latest_eval_run(newer, "confidence_n19", "episodes.parquet")["run_id"] == "e-c19-new"
+    os.utime(root / "e-c19-new", (500, 500))  # now the older one
+    assert figures.latest_eval_run(newer, "confidence_n19", "episodes.parquet")["run_id"] == "e-c19"
+    with pytest.raises(figures.MissingInputs, match="has no surface.parquet"):
+        figures.latest_eval_run(newer, "confidence_n19", "surface.parquet")
+
+
+def test_missing_inputs_are_skipped_with_the_command(tmp_path, capsys):
+    report = figures.build_all(pd.DataFrame(), tmp_path / "figs", dpi=DPI)
+    assert report.written == [] and report.failed == []
+    assert [n for n, _ in report.skipped] == list(figures.REGISTRY)
+    lines = capsys.readouterr().out.strip().splitlines()
+    assert len(lines) == len(figures.REGISTRY)
+    assert "return_curves: no runs of sweep arch_comparison (nor any train run) — run `make sweep-arch`" in lines
+    assert all(" — run `" in line for line in lines)
+    assert not (tmp_path / "figs").exists() or not any((tmp_path / "figs").iterdir())
+
+
+def test_a_run_without_its_file_is_named(runs_root, capsys):
+    _, index = runs_root
+    (Path(index.loc[index["run_id"] == "e-disc", "path"].iloc[0]) / "meta.json").unlink()
+    report = figures.build_all(index, Path(index["path"].iloc[0]).parent / "figs",
+                               dpi=DPI, only=["disconnection_timeline"])
+    assert report.written == []
+    assert report.skipped[0][1].startswith("eval run e-disc (disconnection) has no meta.json")
+
+
+def test_main_without_a_root_exits_zero(tmp_path, capsys):
+    code = figures.main(["--root", str(tmp_path / "nowhere"), "--out", str(tmp_path / "figs")])
+    assert code == 0
+    out = capsys.readouterr().out
+    assert "no run folder" in out and "skipped" in out
+    assert (tmp_path / "figs" / "INDEX.md").is_file()

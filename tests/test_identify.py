@@ -1,0 +1,343 @@
+"""Tests for isli.identify: the KDE likelihood, the recursive Bayes posterior and the metrics."""
+import numpy as np
+import pandas as pd
+import pytest
+
+from isli import identify as idf
+
+# --------------------------------------------------------------------------------------------------
+# Synthetic episodes: at each step the prober interacts (prob p_int) with one agent drawn with weight
+# leader_weight for the leader and 1 for a follower. leader_weight = 1 is uninformative.
+# --------------------------------------------------------------------------------------------------
+
+
+def synth(rng, E, K, N, leader_weight, p_int=0.3):
+    leaders = rng.integers(N, size=E)
+    w = np.ones((E, N))
+    w[np.arange(E), leaders] = leader_weight
+    c = np.cumsum(w / w.sum(1, keepdims=True), axis=1)
+    idx = (rng.random((E, K))[..., None] > c[:, None, :]).sum(-1)
+    hit = rng.random((E, K)) < p_int
+    counts = np.zeros((E, K, N))
+    ee, kk = np.nonzero(hit)
+    counts[ee, kk, idx[ee, kk]] = 1.0
+    q = np.cumsum(counts, axis=1)
+    tot = q.sum(-1, keepdims=True)
+    return np.where(tot > 0, q / np.where(tot > 0, tot, 1.0), 0.0), leaders
+
+
+def fit_synthetic(leader_weight, seed):
+    """Train on mixed swarm sizes (N = 5 and 7, as a list); return the likelihood."""
+    rng = np.random.default_rng(seed)
+    eps, leaders = [], []
+    for N in (5, 7):
+        R, L = synth(rng, 40, 200, N, leader_weight)
+        eps += list(R)
+        leaders += list(L)
+    ds = idf.dataset_from_episodes(eps, np.array(leaders), step_stride=2)
+    return idf.fit_likelihood(ds, time_bins=16, grid_size=48, max_points=2000, seed=seed)
+
+
+@pytest.fixture(scope="module")
+def informative():
+    return fit_synthetic(3.0, seed=0)
+
+
+@pytest.fixture(scope="module")
+def uninformative():
+    return fit_synthetic(1.0, seed=1)
+
+
+def hand_table():
+    """log ratio 0.5, 1, 3 at features 0, 1, 2, constant in time."""
+    return idf.KDELikelihood.from_table([0.0, 1.0], [0.0, 1.0, 2.0],
+                                        np.log([[0.5, 1.0, 3.0], [0.5, 1.0, 3.0]]), horizon=10)
+
+
+# --------------------------------------------------------------------------------------------------
+# Features and dataset
+# --------------------------------------------------------------------------------------------------
+def test_feature_scaled_raw_and_edge_cases():
+    R = np.array([[0.0, 0.0, 0.0], [0.5, 0.25, 0.25], [0.5, 0.25, 0.25]])
+    mask = np.array([[1, 1, 1], [1, 1, 1], [0, 1, 1]], bool)
+    x = idf.interaction_feature(R, mask, "scaled")
+    # no interaction yet: everybody average; hidden agent: 0; renormalised over the visible
+    np.testing.assert_allclose(x, [[1, 1, 1], [1.5, 0.75, 0.75], [0, 1, 1]])
+    raw = idf.interaction_feature(R, mask, "raw")
+    np.testing.assert_allclose(raw, [[1 / 3] * 3, [0.5, 0.25, 0.25], [0, 0.5, 0.5]])
+    # counts give the same feature as shares
+    np.testing.assert_allclose(idf.interaction_feature(R * 40, mask), x)
+
+
+def test_dataset_mixed_sizes_masks_and_padding():
+    rng = np.random.default_rng(3)
+    R5, _ = synth(rng, 1, 20, 5, 2.0)
+    R7, _ = synth(rng, 1, 30, 7, 2.0)
+    m7 = np.ones((30, 7), bool)
+    m7[10:, 6] = False  # agent 6 disconnects at step 10
+    ds = idf.dataset_from_episodes([R5[0], R7[0]], [4, 2], masks=[np.ones((20, 5), bool), m7])
+    assert len(ds) == 20 * 5 + 30 * 7 - 20
+    assert ds.horizon == 30 and ds.feature_name == "scaled"
+    assert ds.is_leader.sum() == 20 + 30
+    assert np.all(ds.step[ds.is_leader & (ds.episode == 0)] == np.arange(20))
+    np.testing.assert_allclose(ds.time, ds.step / 29)
+    assert set(ds.num_visible[(ds.episode == 1) & (ds.step >= 10)]) == {6}
+    # scaled feature averages to 1 over the visible agents at every (episode, step)
+    df = ds.to_frame()
+    np.testing.assert_allclose(df.groupby(["episode", "step"])["feature"].mean(), 1.0)
+    # padding: the 5-agent episode padded to 7 with num_agents gives the same rows
+    pad = np.zeros((20, 7))
+    pad[:, :5] = R5[0]
+    dsp = idf.dataset_from_episodes(pad[None], [4], num_agents=[5], horizon=30)
+    ds0 = df[df.episode == 0]
+    np.testing.assert_allclose(dsp.feature, ds0.feature)
+    np.testing.assert_array_equal(dsp.is_leader, ds0.is_leader)
+    # stride keeps every other step
+    assert len(idf.dataset_from_episodes(R5, [0], step_stride=2)) == 10 * 5
+
+
+# --------------------------------------------------------------------------------------------------
+# Fitted likelihood
+# --------------------------------------------------------------------------------------------------
+def test_informative_posterior_converges_to_true_leader(informative):
+    rng = np.random.default_rng(10)
+    R, L = synth(rng, 100, 200, 6, 3.0)  # held out, and a swarm size not in training
+    post = idf.posterior_batch(informative, R)
+    ident = idf.identify(post)
+    acc = idf.accuracy(ident.prediction, L)
+    assert acc.accuracy >= 0.9, acc
+    assert ident.confidence[ident.prediction == L].mean() > 0.9
+    p_true = idf.true_leader_posterior(post, L)
+    assert p_true[:, -1].mean() > p_true[:, 20].mean() > 1 / 6
+    quiet = R[:, 0].sum(-1) == 0  # no interaction at step 0 -> the prior
+    np.testing.assert_allclose(p_true[quiet, 0], 1 / 6)
+    # one interaction at step 0 with agent a: exact Bayes gives (3/8) / (3/8 + 5/8) = 3/8 for a
+    # (a time-smeared likelihood, e.g. the linear time axis, gave 0.98 here)
+    hit = ~quiet
+    a = R[hit, 0].argmax(-1)
+    np.testing.assert_allclose(post[hit, 0][np.arange(hit.sum()), a], 3 / 8, atol=0.06)
+
+
+def test_uninformative_is_chance_and_temperature_calibrates(uninformative):
+    rng = np.random.default_rng(11)
+    N = 6
+    R_cal, L_cal = synth(rng, 150, 200, N, 1.0)
+    R, L = synth(rng, 200, 200, N, 1.0)
+    post1 = idf.posterior_batch(uninformative, R)
+    ident1 = idf.identify(post1)
+    acc = idf.accuracy(ident1.prediction, L)
+    assert abs(acc.accuracy - 1 / N) < 0.1, acc
+    # the literal recursion turns KDE noise into confidence; a temperature fitted on separate
+    # episodes brings the confidence back to about 1/N
+    tau = idf.fit_temperature(uninformative, R_cal, L_cal)
+    assert tau < 0.1
+    ident = idf.identify(idf.posterior_batch(uninformative, R, temperature=tau))
+    assert ident.confidence.mean() < 1 / N + 0.1
+    correct = ident.prediction == L
+    assert (idf.expected_calibration_error(ident.confidence, correct)
+            < idf.expected_calibration_error(ident1.confidence, ident1.prediction == L))
+
+
+def test_table_shape_sign_floor_and_lookup(informative, tmp_path):
+    lk = informative
+    assert lk.log_ratio_table.shape == (16, 48) and np.all(np.isfinite(lk.log_ratio_table))
+    # late in the episode: an over-interacted agent (x = 2) looks like the leader, an ignored one not
+    assert lk.log_ratio(1.0, 2.0) > 0 > lk.log_ratio(1.0, 0.2)
+    # lookup hits the nodes exactly and clamps outside the grid
+    t, x = lk.time_grid[5], lk.feature_grid[7]
+    assert lk.log_ratio(t, x) == pytest.approx(lk.log_ratio_table[5, 7], abs=1e-12)
+    assert lk.log_ratio(2.0, 1e6) == pytest.approx(lk.log_ratio_table[-1, -1], abs=1e-12)
+    assert lk.log_ratio(-1.0, -5.0) == pytest.approx(lk.log_ratio_table[0, 0], abs=1e-12)
+    # floor: each conditional density >= epsilon * uniform, so the log densities are bounded below
+    floor = np.log(lk.epsilon / (lk.feature_grid[-1] - lk.feature_grid[0]))
+    assert lk.log_leader.min() >= floor - 1e-9 and lk.log_follower.min() >= floor - 1e-9
+    # columns of the (unfloored part of the) conditional density integrate to 1 over the feature
+    dens = np.exp(lk.log_follower)
+    np.testing.assert_allclose(np.trapezoid(dens, lk.feature_grid, axis=1), 1.0, rtol=1e-6)
+    # npz round trip
+    lk.save(tmp_path / "lk.npz")
+    lk2 = idf.KDELikelihood.load(tmp_path / "lk.npz")
+    np.testing.assert_array_equal(lk2.log_ratio_table, lk.log_ratio_table)
+    assert (lk2.horizon, lk2.feature_name, lk2.epsilon) == (lk.horizon, lk.feature_name, lk.epsilon)
+    np.testing.assert_array_equal(lk2.log_ratio([0.3, 0.9], [1.2, 3.4]), lk.log_ratio([0.3, 0.9], [1.2, 3.4]))
+
+
+def test_time_bins_one_is_unconditioned():
+    rng = np.random.default_rng(4)
+    R, L = synth(rng, 20, 100, 5, 3.0)
+    lk = idf.fit_likelihood(idf.dataset_from_episodes(R, L), time_bins=1, grid_size=32, max_points=1000)
+    assert lk.log_ratio_table.shape == (1, 32)
+    np.testing.assert_array_equal(lk.log_ratio(0.0, [0.5, 2.0]), lk.log_ratio(1.0, [0.5, 2.0]))
+
+
+# --------------------------------------------------------------------------------------------------
+# Posterior: hand cases
+# --------------------------------------------------------------------------------------------------
+def test_two_step_bayes_update_by_hand():
+    lk = hand_table()
+    R = np.array([[2 / 3, 1 / 3, 0.0],   # x = [2, 1, 0] -> ratios [3, 1, 0.5]
+                  [1 / 3, 2 / 3, 0.0]])  # x = [1, 2, 0] -> ratios [1, 3, 0.5]
+    p = idf.posterior(lk, R)
+    # step 0: 1/3 * [3, 1, 0.5] normalised = [2/3, 2/9, 1/9]
+    # step 1: [2/3 * 1, 2/9 * 3, 1/9 * 0.5] = [12, 12, 1] / 18 -> [12, 12, 1] / 25
+    np.testing.assert_allclose(p, [[2 / 3, 2 / 9, 1 / 9], [12 / 25, 12 / 25, 1 / 25]], rtol=1e-12)
+    # temperature 0.5 takes the square root of every ratio
+    p_half = idf.posterior(lk, R, temperature=0.5)
+    u = np.sqrt([3.0, 1.0, 0.5]) * np.sqrt([1.0, 3.0, 0.5])
+    np.testing.assert_allclose(p_half[1], u / u.sum(), rtol=1e-12)
+    # a prior replaces the uniform start
+    p_pr = idf.posterior(lk, R[:1], prior=[0.2, 0.4, 0.4])
+    u = np.array([0.2 * 3, 0.4 * 1, 0.4 * 0.5])
+    np.testing.assert_allclose(p_pr[0], u / u.sum(), rtol=1e-12)
+
+
+def test_hidden_agent_drops_out_and_rest_renormalise_by_hand():
+    lk = hand_table()
+    R = np.array([[2 / 3, 1 / 3, 0.0],    # all visible: [2/3, 2/9, 1/9]
+                  [0.5, 0.25, 0.25],      # agent 0 hidden: visible renormalise to [.5,.5] -> x=[1,1]
+                  [0.4, 0.6, 0.0],        # still hidden: visible [1, 0] -> x = [2, 0] -> [3, 0.5]
+                  [1 / 3, 1 / 3, 1 / 3]])  # agent 0 back, x = [1, 1, 1]: no evidence
+    mask = np.array([[1, 1, 1], [0, 1, 1], [0, 1, 1], [1, 1, 1]], bool)
+    p = idf.posterior(lk, R, mask)
+    expected = np.array([[2 / 3, 2 / 9, 1 / 9],
+                         [0.0, 2 / 3, 1 / 3],          # [2/9, 1/9] renormalised
+                         [0.0, 12 / 13, 1 / 13],       # [2/3 * 3, 1/3 * 0.5] = [2, 1/6]
+                         [12 / 25, 12 / 25, 1 / 25]])  # frozen belief of agent 0 (1/3 * 3) returns
+    np.testing.assert_allclose(p, expected, rtol=1e-12, atol=1e-15)
+    # hidden from the start: the prior is 1/N_visible
+    p0 = idf.posterior(lk, np.zeros((1, 3)), np.array([[1, 1, 0]], bool))
+    np.testing.assert_allclose(p0, [[0.5, 0.5, 0.0]])
+    # nobody visible: a row of zeros, not NaN
+    pz = idf.posterior(lk, R[:2], np.array([[1, 1, 1], [0, 0, 0]], bool))
+    np.testing.assert_array_equal(pz[1], 0.0)
+
+
+def test_rows_sum_to_one_over_visible_and_batch_equals_loop(informative):
+    rng = np.random.default_rng(5)
+    R, L = synth(rng, 7, 120, 6, 3.0)
+    masks = np.ones(R.shape, bool)
+    for e in range(7):  # random disconnections, some permanent, some temporary
+        a, s, d = rng.integers(6), rng.integers(120), rng.integers(1, 120)
+        masks[e, s:s + d, a] = False
+    prior = rng.random((7, 6)) + 0.1
+    post = idf.posterior_batch(informative, R, masks, prior=prior, temperature=0.7, chunk_size=3)
+    assert np.all(np.isfinite(post))
+    np.testing.assert_allclose(post.sum(-1), 1.0, rtol=1e-12)
+    assert np.all(post[~masks] == 0.0)
+    for e in range(7):
+        np.testing.assert_allclose(post[e], idf.posterior(informative, R[e], masks[e], prior[e], 0.7),
+                                   rtol=1e-12, atol=1e-300)
+
+
+def test_extreme_inputs_stay_finite(informative):
+    # huge shares, a single agent with all interactions, and a long episode: no NaN, no overflow
+    R = np.zeros((3000, 4))
+    R[1:, 0] = 1.0
+    p = idf.posterior(informative, R * 1e6)
+    assert np.all(np.isfinite(p)) and np.allclose(p.sum(-1), 1.0)
+
+
+# --------------------------------------------------------------------------------------------------
+# Metrics
+# --------------------------------------------------------------------------------------------------
+def test_identify_hand():
+    post = np.array([[[0.2, 0.5, 0.3], [0.1, 0.3, 0.6]],
+                     [[0.5, 0.5, 0.0], [0.0, 0.0, 0.0]]])  # second: nobody visible at the end
+    ident = idf.identify(post)
+    np.testing.assert_array_equal(ident.prediction, [2, -1])
+    np.testing.assert_allclose(ident.confidence, [0.6, 0.0])
+    single = idf.identify(post[0])
+    assert int(single.prediction) == 2 and float(single.confidence) == pytest.approx(0.6)
+
+
+def test_time_to_identification_hand():
+    p = [0.5, 0.95, 0.8, 0.92, 0.95, 0.97]
+    r = idf.time_to_identification(p, threshold=0.9, dt=0.05)
+    assert r.step == 3 and r.found and r.seconds == pytest.approx(0.15)
+    never = idf.time_to_identification([0.95, 0.97, 0.5], threshold=0.9)
+    assert never.step == 3 and not never.found and never.seconds == pytest.approx(0.15)
+    assert idf.time_to_identification([0.91, 0.92], 0.9).step == 0
+    assert not idf.time_to_identification([0.95, 0.9], 0.9).found  # "above" is strict
+    b = idf.time_to_identification_batch(np.array([p, [0.1] * 6, [0.99] * 6]), 0.9, dt=0.5)
+    np.testing.assert_array_equal(b.step, [3, 6, 0])
+    np.testing.assert_array_equal(b.found, [True, False, True])
+    np.testing.assert_allclose(b.seconds, [1.5, 3.0, 0.0])
+
+
+def test_accuracy_wilson_brier_hand():
+    lo, hi = idf.wilson_interval(8, 10)
+    assert (lo, hi) == (pytest.approx(0.4902, abs=1e-4), pytest.approx(0.9433, abs=1e-4))
+    assert idf.wilson_interval(0, 5)[0] == 0.0 and idf.wilson_interval(5, 5)[1] == 1.0
+    acc = idf.accuracy([0, 1, 2, 2, 1, 0, 0, 0, 1, 1], [0, 1, 2, 2, 1, 0, 0, 0, 2, 2])
+    assert acc.accuracy == 0.8 and acc.correct == 8 and acc.n == 10 and acc.low == pytest.approx(lo)
+    # (0.3^2 + 0.2^2 + 0.1^2) = 0.14 and (0.5^2 + 0.5^2 + 1) = 1.5 -> mean 0.82
+    final = np.array([[0.7, 0.2, 0.1], [0.5, 0.5, 0.0]])
+    assert idf.brier_score(final, [0, 2]) == pytest.approx(0.82)
+    assert idf.brier_score(final[:, None, :], [0, 2]) == pytest.approx(0.82)  # (E, K, N): last step
+
+
+def test_ece_and_reliability_hand():
+    # perfectly calibrated: 0.75-confidence bin 3/4 right, 0.5-confidence bin 1/2 right
+    conf = [0.75, 0.75, 0.75, 0.75, 0.5, 0.5]
+    corr = [1, 1, 1, 0, 1, 0]
+    assert idf.expected_calibration_error(conf, corr) == pytest.approx(0.0, abs=1e-12)
+    # miscalibrated: bin 9 (conf .95, acc .5) weight 4/6, bin 6 (conf .65, acc .5) weight 2/6
+    conf = [0.95, 0.95, 0.95, 0.95, 0.65, 0.65]
+    corr = [1, 1, 0, 0, 1, 0]
+    assert idf.expected_calibration_error(conf, corr) == pytest.approx(4 / 6 * 0.45 + 2 / 6 * 0.15)
+    t = idf.reliability_table(conf, corr, n_bins=10)
+    assert isinstance(t, pd.DataFrame) and len(t) == 10
+    assert list(t.columns[:6]) == ["bin", "lower", "upper", "mean_confidence", "accuracy", "count"]
+    assert t["count"].tolist() == [0, 0, 0, 0, 0, 0, 2, 0, 0, 4]
+    assert t.loc[9, "mean_confidence"] == pytest.approx(0.95) and t.loc[9, "accuracy"] == 0.5
+    assert idf.reliability_table([1.0], [1]).loc[9, "count"] == 1  # 1.0 lands in the last bin
+
+
+def test_summarize_keys(informative):
+    rng = np.random.default_rng(6)
+    R, L = synth(rng, 10, 100, 5, 3.0)
+    s = idf.summarize(idf.posterior_batch(informative, R), L)
+    assert 0 <= s["accuracy_low"] <= s["accuracy"] <= s["accuracy_high"] <= 1
+    assert np.isfinite(s["brier"]) and 0 <= s["ece"] <= 1
+
+
+# --------------------------------------------------------------------------------------------------
+# Errors
+# --------------------------------------------------------------------------------------------------
+def _ds(is_leader):
+    n = len(is_leader)
+    return idf.InteractionDataset(step=np.arange(n), time=np.linspace(0, 1, n), proportion=np.full(n, .5),
+                                  feature=np.linspace(0, 2, n), is_leader=np.array(is_leader, bool),
+                                  episode=np.zeros(n, int), num_visible=np.full(n, 2), horizon=n)
+
+
+@pytest.mark.parametrize("call, match", [
+    (lambda: idf.fit_likelihood(_ds([])), "empty"),
+    (lambda: idf.fit_likelihood(_ds([False] * 5)), "no leader rows"),
+    (lambda: idf.fit_likelihood(_ds([True] * 5)), "no follower rows"),
+    (lambda: idf.dataset_from_episodes([], []), "no episodes"),
+    (lambda: idf.dataset_from_episodes(np.zeros((2, 5, 3)), [0]), "leaders has 1"),
+    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [3]), r"leaders\[0\] = 3"),
+    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.ones((1, 5, 2))), "masks"),
+    (lambda: idf.dataset_from_episodes(np.zeros((1, 0, 3)), [0]), "K = 0"),
+    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.zeros((1, 5, 3))), "empty"),
+    (lambda: idf.dataset_from_episodes(np.full((1, 5, 3), np.nan), [0]), "finite"),
+    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [0], feature="log"), "'log'"),
+    (lambda: idf.posterior(hand_table(), np.zeros((0, 3))), "K = 0"),
+    (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), np.ones((4, 2))), r"mask has shape \(4, 2\)"),
+    (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), prior=[0.5, 0.5]), "prior has 2"),
+    (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), temperature=-1.0), "-1.0"),
+    (lambda: idf.posterior_batch(hand_table(), np.zeros((4, 3))), "3 dims"),
+    (lambda: idf.time_to_identification([0.5, 0.9], threshold=1.0), "1.0"),
+    (lambda: idf.time_to_identification([0.5, 0.9], threshold=0.0), "0.0"),
+    (lambda: idf.time_to_identification([], threshold=0.9), "K = 0"),
+    (lambda: idf.accuracy([0, 1], [0]), "leaders has 1"),
+    (lambda: idf.accuracy([], []), "empty"),
+    (lambda: idf.wilson_interval(3, 0), "n must be > 0, got 0"),
+    (lambda: idf.brier_score(np.ones((2, 3)) / 3, [0, 3]), r"\[0, 3\)"),
+    (lambda: idf.expected_calibration_error([0.5, 1.2], [1, 0]), r"\[0, 1\]"),
+    (lambda: idf.expected_calibration_error([0.5], [1, 0]), "1 entries"),
+])
+def test_bad_inputs_raise(call, match):
+    with pytest.raises(ValueError, match=match):
+        call()
