@@ -32,7 +32,7 @@ class PPOConfig:
     clip_value: bool = True
     vf_coef: float = 0.5
     ent_coef: float = 0.01
-    max_grad_norm: float = 0.5
+    max_grad_norm: float = 10.0
     bootstrap_truncation: bool = True
 
 

@@ -109,9 +109,8 @@ def latest_eval_run(index: pd.DataFrame, experiment: str, *files: str) -> pd.Ser
 def best_train_run(index: pd.DataFrame) -> pd.Series | None:
     """The completed train run with the highest final_return, or None."""
     runs = _select(index, job_type="train", status="completed")
-    if runs.empty or "final_return" not in runs or runs["final_return"].isna().all():
-        return None
-    return runs.loc[runs["final_return"].idxmax()]
+    final = pd.to_numeric(runs.get("final_return", pd.Series(dtype=float)), errors="coerce")
+    return None if final.isna().all() else runs.loc[final.idxmax()]
 
 
 def machine_of(path) -> str | None:
@@ -157,7 +156,7 @@ def load_return_curves(index: pd.DataFrame) -> Loaded:
     if runs.empty:
         runs, source = train, "all train runs; no arch_comparison sweep yet"
     if runs.empty:
-        raise MissingInputs(f"no runs of sweep arch_comparison (nor any train run) — run `{SWEEP_COMMANDS['arch_comparison']}`")
+        raise MissingInputs(f"no runs of sweep arch_comparison (nor other train runs that did not fail) — run `{SWEEP_COMMANDS['arch_comparison']}`")
     runs = runs[[not _has(r, "metrics.parquet") for _, r in runs.iterrows()]]
     if runs.empty:
         raise MissingInputs(f"no metrics.parquet in the train runs ({source}) — run `{SWEEP_COMMANDS['arch_comparison']}`")
@@ -362,12 +361,15 @@ def write_index(report: Report, out_dir: Path | str, root: Path | str) -> Path:
     out.mkdir(parents=True, exist_ok=True)
     lines = ["# Figures", "",
              f"Regenerate all: `python -m isli.figures --root {root} --out {out}`", "",
-             "| file | figure | made by | from runs | inputs made by |", "|---|---|---|---|---|"]
+             "| files | figure | made by | from runs | inputs made by |", "|---|---|---|---|---|"]
+    by_figure: dict[str, tuple[list[Path], list[str]]] = {}
     for name, path, ids in report.written:
+        by_figure.setdefault(name, ([], ids))[0].append(path)
+    for name, (paths, ids) in by_figure.items():
+        files = " ".join(f"[{p.name}]({p.name})" for p in paths)
         runs = ", ".join(ids[:6]) + (" …" if len(ids) > 6 else "")
-        lines.append(f"| [{path.name}]({path.name}) | {name} | "
-                     f"`python -m isli.figures --root {root} --out {out} --only {name}` | {runs} | "
-                     f"`{REGISTRY[name].command}` |")
+        lines.append(f"| {files} | {name} | `python -m isli.figures --root {root} --out {out} --only {name}` | "
+                     f"{runs} | `{REGISTRY[name].command}` |")
     if report.skipped or report.failed:
         lines += ["", "## Not written", ""]
         lines += [f"- {name}: {why}" for name, why in report.skipped]
@@ -395,13 +397,17 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m isli.figures", description=__doc__.splitlines()[0])
     parser.add_argument("--root", default="outputs", help="folder holding the run records (default: outputs)")
     parser.add_argument("--out", default="figures", help="folder for the figures (default: figures)")
-    parser.add_argument("--only", nargs="+", choices=list(REGISTRY), help="draw only these figures")
+    parser.add_argument("--only", nargs="+", choices=list(REGISTRY), metavar="NAME",
+                        help=f"draw only these figures: {', '.join(REGISTRY)}")
     parser.add_argument("--dpi", type=int, default=150, help="PNG resolution (default: 150)")
     args = parser.parse_args(argv)
     root = Path(args.root)
     if root.is_dir():
-        from isli.tracking import run_index  # lazy: tracking is written alongside this module
-
+        try:
+            from isli.tracking import run_index  # lazy: tracking is written alongside this module
+        except ImportError as err:
+            print(f"figures: cannot read the run index ({err}) — install the package: `make install`")
+            return 1
         index = _resolve_paths(run_index(root), root)
     else:
         print(f"figures: no run folder {root}/ — run `make train` (or pass --root)")

@@ -12,15 +12,22 @@ Shapes: E episodes, K steps, N agents (the prober is not an agent here).
 
 Choices the paper leaves open, and what this module does
 --------------------------------------------------------
-* Feature (``feature="scaled"``, the default): x_i = N_vis * R_i / sum_{visible} R, i.e. the
-  interaction share of agent i relative to the average visible agent (x = 1 is "average", the mean
-  of x over the visible agents is exactly 1 for every N). The paper collects its KDE data over
-  several swarm sizes and applies it to N = 19; the raw share R_i has follower values near 1/N, so a
-  density fit at N = 15 reads every N = 19 follower as "under-interacted". The scaled share keeps
-  the bulk (the followers, N-1 of every N rows) on one scale for all N, so one likelihood serves all
-  sizes. ``feature="raw"`` (R renormalised over the visible agents) is kept for comparison.
-  Before any interaction (sum R = 0) every visible agent gets the uniform value (1, or 1/N_vis for
-  "raw"), so that step carries no evidence. Shares are renormalised over the visible agents, so
+* Feature (``feature="raw"``, the default): x_i = R_i / sum_{visible} R, agent i's share of the
+  interactions with the visible agents. ``feature="scaled"`` gives N_vis * x_i, the share relative
+  to the average visible agent (1 = average; its mean over the visible agents is 1 for every N).
+  Scaling looks like the way to let one likelihood serve every N, because it keeps the followers on
+  one scale. It also widens their spread ~ N (Var ~ N / #interactions), though, and moves the
+  leader's value with N. On synthetic episodes (tests/test_identify.py's generator and its fit
+  settings, 600 held-out episodes each, likelihood fit on two swarm sizes) the two features tied
+  when the test N was
+  inside the training range. Trained on N = 10 and 15 and tested on N = 19 (the paper's setting),
+  they tied too: 0.66 vs 0.64 with the recursion, 0.74 vs 0.74 with the snapshot. Tested far
+  outside it (trained on N = 5 and 7, tested on N = 19), raw won: 0.64 vs 0.52 for a prober that
+  favours the leader 3:1, and 0.97 vs 0.43 for a prober that puts a fixed 25% of its interactions
+  on the leader, whose raw share is then the same for every N. So raw is the default, and
+  ``scaled`` stays one argument away; compare them on the trained prober's own data. Before any
+  interaction (sum R = 0) every visible agent gets the uniform value (1/N_vis, or 1 for
+  "scaled"), so that step carries no evidence. Shares are renormalised over the visible agents, so
   raw counts q can be passed in place of R: only ratios matter.
 * Time: a fixed horizon in steps (default the longest training episode) maps step k to
   k / (horizon - 1) in [0, 1], then ``time_scale="sqrt"`` (default) takes its square root. The
@@ -31,7 +38,7 @@ Choices the paper leaves open, and what this module does
   interactions accrue ~ k and the densities change fastest early, so one KDE bandwidth on a linear
   axis smears later, more decisive evidence into the first steps. On synthetic data with a known
   answer (a single interaction at step 0, true posterior 3/8 for that agent) the linear axis gave
-  0.98 and the sqrt axis 0.38, with the same final accuracy.
+  0.93 and the sqrt axis 0.39 (raw feature), with the same final accuracy.
 * Conditioning on time: one 2-D Gaussian KDE per class over (time, feature), each time column then
   normalised over the feature to give f(x | t) = f(t, x) / int f(t, x') dx'. Compared with 1-D KDEs
   per time bin this shares data between neighbouring times (smooth in t, no bin edges, no empty
@@ -41,12 +48,22 @@ Choices the paper leaves open, and what this module does
   mass across the boundary.
 * Floor: f~ = (1 - epsilon) f(x | t) + epsilon / (x_max - x_min): an epsilon mass spread uniformly
   over the grid, so the log ratio is finite and bounded everywhere.
+  Where neither class has data (their mean density is below the floor's level), the table holds
+  the nearest supported log ratio of the same time row instead of the floors' ratio of ~1.
+* Posterior: ``mode="recursive"`` (default) is the paper's literal recursion, where the posterior
+  becomes the prior. ``mode="snapshot"`` is Bayes' rule with the fixed prior p(L_0) and the
+  likelihood of the current cumulative feature. With the raw feature, across the 12 synthetic
+  settings above (3 probers, including an uninformative one; 2 training ranges; 2 test sizes), the
+  snapshot was never less accurate than the recursion and matched the argmax of the final share.
+  At temperature 1 its ECE was lower in 11 of the 12 (median 0.03, against 0.36 for the
+  recursion). The exception was the far extrapolation with the focused prober: 0.25 against 0.03.
+  See ``posterior``.
 """
 from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import NamedTuple, Sequence
+from typing import NamedTuple
 
 import numpy as np
 import pandas as pd
@@ -60,7 +77,7 @@ TIME_SCALES = ("sqrt", "linear")
 # --------------------------------------------------------------------------------------------------
 # Features
 # --------------------------------------------------------------------------------------------------
-def interaction_feature(proportions, mask=None, feature: str = "scaled") -> np.ndarray:
+def interaction_feature(proportions, mask=None, feature: str = "raw") -> np.ndarray:
     """Per-agent feature from shares R (or counts q): (..., N) -> (..., N); 0 where hidden."""
     if feature not in FEATURES:
         raise ValueError(f"feature must be one of {FEATURES}, got {feature!r}")
@@ -97,7 +114,7 @@ class InteractionDataset:
     is_leader:   (M,) bool
     episode:     (M,) int   episode index
     num_visible: (M,) int   visible agents at that step
-    horizon:     steps that map to time 1 (the longest episode unless given)
+    horizon:     episode length the time axis spans: step horizon - 1 is time 1 (default: longest episode)
     feature_name: "scaled" (N_vis * share) or "raw" (share)
     time_scale:  "sqrt" or "linear"
     """
@@ -110,7 +127,7 @@ class InteractionDataset:
     episode: np.ndarray
     num_visible: np.ndarray
     horizon: int
-    feature_name: str = "scaled"
+    feature_name: str = "raw"
     time_scale: str = "sqrt"
 
     def __len__(self) -> int:
@@ -136,7 +153,7 @@ def _as_episode_list(x, name: str) -> list[np.ndarray]:
 
 
 def dataset_from_episodes(proportions, leaders, masks=None, num_agents=None, horizon: int | None = None,
-                          feature: str = "scaled", step_stride: int = 1,
+                          feature: str = "raw", step_stride: int = 1,
                           time_scale: str = "sqrt") -> InteractionDataset:
     """Rows over visible agents from episodes: proportions (E, K, N) or a list of (K_e, N_e).
 
@@ -164,7 +181,8 @@ def dataset_from_episodes(proportions, leaders, masks=None, num_agents=None, hor
     if num_agents is not None:
         num_agents = np.asarray(num_agents).reshape(-1)
         if num_agents.shape[0] != len(eps):
-            raise ValueError(f"num_agents has {num_agents.shape[0]} entries but there are {len(eps)} episodes")
+            raise ValueError(f"num_agents has {num_agents.shape[0]} entries "
+                             f"but there are {len(eps)} episodes")
     lengths = [a.shape[0] for a in eps]
     for e, k_e in enumerate(lengths):
         if k_e == 0:
@@ -233,7 +251,9 @@ class KDELikelihood:
     feature_grid: (X,) regular, from 0 to the largest training feature (or feature_max)
     log_leader:   (T, X) log f_L(x | t), floored
     log_follower: (T, X) log f_F(x | t), floored
-    log_ratio_table: (T, X) log_leader - log_follower
+    log_ratio_table: (T, X) log_leader - log_follower where supported; elsewhere the nearest
+                     supported value in the same time row (see ``fit_likelihood``)
+    supported:    (T, X) bool, where the training data outweigh the floor (all True if not given)
     Values outside the grid are clamped to its edge.
     """
 
@@ -243,7 +263,8 @@ class KDELikelihood:
     log_follower: np.ndarray
     log_ratio_table: np.ndarray
     horizon: int
-    feature_name: str = "scaled"
+    supported: np.ndarray | None = None
+    feature_name: str = "raw"
     time_scale: str = "sqrt"
     epsilon: float = 1e-3
     n_leader: int = 0
@@ -256,6 +277,10 @@ class KDELikelihood:
             raise ValueError(f"grids must be 1-D with T >= 1, X >= 2; got {t.shape}, {x.shape}")
         if tab.shape != (t.size, x.size):
             raise ValueError(f"log_ratio_table has shape {tab.shape}, expected {(t.size, x.size)}")
+        for name, g in (("time_grid", t), ("feature_grid", x)):
+            d = np.diff(g)
+            if d.size and not (np.all(d > 0) and np.allclose(d, d[0], rtol=1e-9, atol=0)):
+                raise ValueError(f"{name} must be increasing and evenly spaced; got {g!r}")
         if not np.all(np.isfinite(tab)):
             raise ValueError("log_ratio_table must be finite")
         if self.feature_name not in FEATURES:
@@ -266,11 +291,16 @@ class KDELikelihood:
             a = np.array(getattr(self, name), dtype=np.float64)
             a.setflags(write=False)
             object.__setattr__(self, name, a)
+        sup = np.ones(tab.shape, bool) if self.supported is None else np.array(self.supported, bool)
+        if sup.shape != tab.shape:
+            raise ValueError(f"supported has shape {sup.shape}, expected {tab.shape}")
+        sup.setflags(write=False)
+        object.__setattr__(self, "supported", sup)
 
     @classmethod
     def from_table(cls, time_grid, feature_grid, log_ratio_table, horizon: int,
-                   feature_name: str = "scaled", time_scale: str = "sqrt") -> "KDELikelihood":
-        """A likelihood from a hand-set log-ratio table (the class densities are left at 0)."""
+                   feature_name: str = "raw", time_scale: str = "sqrt") -> "KDELikelihood":
+        """A likelihood from a hand-set log-ratio table (log_leader = table, log_follower = 0)."""
         tab = np.asarray(log_ratio_table, np.float64)
         return cls(time_grid=time_grid, feature_grid=feature_grid, log_leader=tab,
                    log_follower=np.zeros_like(tab), log_ratio_table=tab, horizon=int(horizon),
@@ -286,10 +316,11 @@ class KDELikelihood:
         return _time_of_step(step, self.horizon, self.time_scale)
 
     def save(self, path) -> None:
-        """Write to an .npz file."""
+        """Write to an .npz file (numpy appends ".npz" to a path without it)."""
         np.savez(path, time_grid=self.time_grid, feature_grid=self.feature_grid,
                  log_leader=self.log_leader, log_follower=self.log_follower,
-                 log_ratio_table=self.log_ratio_table, horizon=np.int64(self.horizon),
+                 log_ratio_table=self.log_ratio_table, supported=self.supported,
+                 horizon=np.int64(self.horizon),
                  feature_name=np.str_(self.feature_name), time_scale=np.str_(self.time_scale),
                  epsilon=np.float64(self.epsilon),
                  n_leader=np.int64(self.n_leader), n_follower=np.int64(self.n_follower))
@@ -300,7 +331,8 @@ class KDELikelihood:
         with np.load(path, allow_pickle=False) as z:
             return cls(time_grid=z["time_grid"], feature_grid=z["feature_grid"],
                        log_leader=z["log_leader"], log_follower=z["log_follower"],
-                       log_ratio_table=z["log_ratio_table"], horizon=int(z["horizon"]),
+                       log_ratio_table=z["log_ratio_table"], supported=z["supported"],
+                       horizon=int(z["horizon"]),
                        feature_name=str(z["feature_name"]), time_scale=str(z["time_scale"]),
                        epsilon=float(z["epsilon"]),
                        n_leader=int(z["n_leader"]), n_follower=int(z["n_follower"]))
@@ -349,6 +381,21 @@ def _conditional_density(points: np.ndarray, tg: np.ndarray, xg: np.ndarray, ban
     return np.where(col > 0, dens / np.where(col > 0, col, 1.0), 0.0)
 
 
+def _fill_unsupported(table: np.ndarray, supported: np.ndarray) -> np.ndarray:
+    """Per time row, replace unsupported cells by the nearest supported cell's value (along x)."""
+    out = table.copy()
+    cols = np.arange(table.shape[1])
+    for i in range(table.shape[0]):
+        s = np.flatnonzero(supported[i])
+        if s.size == 0 or s.size == cols.size:
+            continue
+        pos = np.clip(np.searchsorted(s, cols), 1, max(s.size - 1, 1))
+        lo, hi = s[pos - 1], s[np.minimum(pos, s.size - 1)]
+        near = np.where(np.abs(cols - lo) <= np.abs(hi - cols), lo, hi)
+        out[i] = table[i, near]
+    return out
+
+
 def fit_likelihood(dataset: InteractionDataset, time_bins: int = 24, grid_size: int = 96,
                    max_points: int = 4000, bandwidth: float | str | None = None, seed: int = 0,
                    epsilon: float = 1e-3, feature_max: float | None = None) -> KDELikelihood:
@@ -359,6 +406,12 @@ def fit_likelihood(dataset: InteractionDataset, time_bins: int = 24, grid_size: 
     max_points: rows per class kept (uniformly at random) for the KDE, for speed.
     bandwidth: scipy's bw_method (None = Scott's rule; a float is a factor on the data covariance).
     epsilon: mass of the uniform floor mixed into each conditional density.
+
+    Support: where the two classes' mean (unfloored) density is below the floor's own level,
+    epsilon / (x_max - x_min), the data say nothing and the floored ratio falls back towards 0; there
+    the table takes the log ratio of the nearest supported feature value in the same time row
+    instead (constant extrapolation). Without it an agent far above every training share (a larger
+    swarm, a more focused prober) would get less evidence than one at the edge of the data.
     """
     if len(dataset) == 0:
         raise ValueError("the dataset is empty (0 rows)")
@@ -386,13 +439,15 @@ def fit_likelihood(dataset: InteractionDataset, time_bins: int = 24, grid_size: 
     rng = np.random.default_rng(seed)
     pts = np.stack([dataset.time, dataset.feature])
     uniform = 1.0 / (xg[-1] - xg[0])
-    logs = []
+    dens, logs = [], []
     for idx in (lead, foll):
         sub = _subsample(rng, idx, int(max_points))
-        f = _conditional_density(pts[:, sub], tg, xg, bandwidth)
-        logs.append(np.log((1.0 - epsilon) * f + epsilon * uniform))
+        dens.append(_conditional_density(pts[:, sub], tg, xg, bandwidth))
+        logs.append(np.log((1.0 - epsilon) * dens[-1] + epsilon * uniform))
+    supported = 0.5 * (dens[0] + dens[1]) >= epsilon * uniform
+    table = _fill_unsupported(logs[0] - logs[1], supported)
     return KDELikelihood(time_grid=tg, feature_grid=xg, log_leader=logs[0], log_follower=logs[1],
-                         log_ratio_table=logs[0] - logs[1], horizon=dataset.horizon,
+                         log_ratio_table=table, supported=supported, horizon=dataset.horizon,
                          feature_name=dataset.feature_name, time_scale=dataset.time_scale,
                          epsilon=float(epsilon),
                          n_leader=int(min(lead.size, max_points)), n_follower=int(min(foll.size, max_points)))
@@ -455,20 +510,44 @@ def _check_posterior_inputs(proportions, mask, ndim: int):
     return r, vis
 
 
+MODES = ("recursive", "snapshot")
+
+
 def _check_temperature(temperature: float) -> float:
     if not (np.isfinite(temperature) and temperature >= 0):
         raise ValueError(f"temperature must be finite and >= 0, got {temperature!r}")
     return float(temperature)
 
 
-def posterior(likelihood: KDELikelihood, proportions, mask=None, prior=None,
-              temperature: float = 1.0) -> np.ndarray:
-    """Recursive Bayes p(L_k = j | q_{0:k}) per step: proportions (K, N) -> (K, N).
+def _check_mode(mode: str) -> str:
+    if mode not in MODES:
+        raise ValueError(f"mode must be one of {MODES}, got {mode!r}")
+    return mode
 
-    log p_k(j) = log p_{k-1}(j) + temperature * e_k(j) - log Z_k, with p_{-1} the prior (uniform
-    over the visible agents by default, the paper's 1/N) and e_k the log ratio (``step_evidence``);
-    step k's evidence is already in row k. Since Z_k is a constant per step, this is
-    log p_0 + temperature * cumsum(e), normalised with logsumexp.
+
+def posterior(likelihood: KDELikelihood, proportions, mask=None, prior=None,
+              temperature: float = 1.0, mode: str = "recursive") -> np.ndarray:
+    """Bayes posterior p(L_k = j | q_{0:k}) per step: proportions (K, N) -> (K, N).
+
+    mode="recursive" (the paper's literal scheme, the default): the posterior becomes the prior,
+        log p_k(j) = log p_{k-1}(j) + temperature * e_k(j) - log Z_k,
+    with p_{-1} the prior (uniform over the visible agents by default: the paper's 1/N) and e_k the
+    step evidence (``step_evidence``: agent j's log ratio); row k already holds step k's evidence.
+    Z_k is one constant per step, so this is log p_{-1} + temperature * cumsum(e), normalised with
+    logsumexp over the visible agents.
+
+    mode="snapshot": log p_k(j) = log p_{-1}(j) + temperature * e_k(j) - log Z_k. This is Bayes'
+    rule as the paper writes it with the fixed prior p(L_0): the feature at k is computed from the
+    whole history q_{0:k}, so the step-k likelihood already is p(q_{0:k} | L). The recursion
+    re-counts q_{0:k-1} at every step.
+
+    The recursion over correlated steps is overconfident: the shares are cumulative, consecutive
+    steps carry nearly the same information, and multiplying their likelihoods as if independent
+    makes the log odds grow ~ K. That is why calibration is measured. ``temperature`` scales the
+    per-step evidence (1 = the paper's literal recursion); ``fit_temperature`` fits it on held-out
+    episodes. On the synthetic test data the recursion wanted a temperature of about 1/100 at
+    K = 200. The snapshot mode was about as accurate as the argmax of the final share and roughly
+    calibrated at temperature 1; the recursion was less accurate (module docstring).
 
     Visibility: only visible agents carry probability. The estimator keeps its belief over all N
     agents (a hidden agent gets evidence 0, so its belief is frozen) and reports it conditioned on
@@ -476,32 +555,27 @@ def posterior(likelihood: KDELikelihood, proportions, mask=None, prior=None,
     For a permanent disconnection (the paper's experiment) this is exactly "drop the hidden agents'
     log-mass at the step they vanish and renormalise"; an agent that reappears gets its frozen
     belief back. A step with no visible agent gives a row of zeros. Rows never hold NaN.
-
-    temperature: scales the per-step evidence; 1 is the paper's literal recursion. The features are
-    cumulative shares, so consecutive steps are strongly correlated and multiplying their
-    likelihoods as if independent is overconfident (the evidence grows linearly in K); that is why
-    calibration is measured, and ``fit_temperature`` picks a temperature < 1 on held-out episodes.
     """
     r, vis = _check_posterior_inputs(proportions, mask, 2)
     return _posterior_core(likelihood, r[None], vis[None], _log_prior(prior, r.shape[-1], (1,)),
-                           _check_temperature(temperature))[0]
+                           _check_temperature(temperature), _check_mode(mode))[0]
 
 
-def _posterior_core(likelihood, r, vis, log_prior, temperature) -> np.ndarray:
+def _posterior_core(likelihood, r, vis, log_prior, temperature, mode) -> np.ndarray:
     e = step_evidence(likelihood, r, vis)
-    acc = log_prior[:, None, :] + temperature * np.cumsum(e, axis=1)
-    return _normalise_visible(acc, vis)
+    ev = np.cumsum(e, axis=1) if mode == "recursive" else e
+    return _normalise_visible(log_prior[:, None, :] + temperature * ev, vis)
 
 
 def posterior_batch(likelihood: KDELikelihood, proportions, masks=None, prior=None,
-                    temperature: float = 1.0, chunk_size: int = 64) -> np.ndarray:
+                    temperature: float = 1.0, mode: str = "recursive", chunk_size: int = 64) -> np.ndarray:
     """``posterior`` over episodes: proportions (E, K, N) -> (E, K, N), vectorised in chunks.
 
     prior: None (uniform over the visible), (N,) for all episodes, or (E, N).
     chunk_size: episodes per vectorised chunk (bounds the temporaries' memory).
     """
     r, vis = _check_posterior_inputs(proportions, masks, 3)
-    temperature = _check_temperature(temperature)
+    temperature, mode = _check_temperature(temperature), _check_mode(mode)
     E, _, N = r.shape
     if prior is not None and np.ndim(prior) == 2 and np.shape(prior)[0] != E:
         raise ValueError(f"prior has {np.shape(prior)[0]} episodes, proportions have E = {E}")
@@ -510,37 +584,43 @@ def posterior_batch(likelihood: KDELikelihood, proportions, masks=None, prior=No
     step = max(int(chunk_size), 1)
     for s in range(0, E, step):
         out[s:s + step] = _posterior_core(likelihood, r[s:s + step], vis[s:s + step], lp[s:s + step],
-                                          temperature)
+                                          temperature, mode)
     return out
 
 
-def fit_temperature(likelihood: KDELikelihood, proportions, leaders, masks=None,
-                    bounds: tuple[float, float] = (1e-3, 10.0)) -> float:
-    """Temperature minimising the mean negative log final posterior of the true leader (E, K, N).
+def fit_temperature(likelihood: KDELikelihood, proportions, leaders, masks=None, prior=None,
+                    mode: str = "recursive", bounds: tuple[float, float] = (1e-4, 10.0)) -> float:
+    """Temperature minimising the mean -log final posterior of the true leader over (E, K, N).
 
-    Fit it on episodes not used to fit the likelihood. Only the final cumulative evidence is needed,
-    so each trial temperature costs O(E N).
+    Fit it on episodes not used to fit the likelihood. Only the final evidence (cumulative for
+    "recursive", last step for "snapshot") is needed, so each trial temperature costs O(E N).
     """
     r, vis = _check_posterior_inputs(proportions, masks, 3)
+    mode = _check_mode(mode)
+    E, _, N = r.shape
     leaders = np.asarray(leaders).reshape(-1).astype(np.intp)
-    if leaders.shape[0] != r.shape[0]:
-        raise ValueError(f"leaders has {leaders.shape[0]} entries, proportions have E = {r.shape[0]}")
-    if np.any((leaders < 0) | (leaders >= r.shape[-1])):
-        raise ValueError(f"leaders must be in [0, {r.shape[-1]}); got {leaders.min()}..{leaders.max()}")
-    ev = np.concatenate([step_evidence(likelihood, r[s:s + 64], vis[s:s + 64]).sum(axis=1)
-                         for s in range(0, r.shape[0], 64)])  # (E, N) final cumulative evidence
-    final_vis = vis[:, -1, :]
-    rows = np.arange(r.shape[0])
-    if not np.all(final_vis[rows, leaders]):
-        raise ValueError("every true leader must be visible at the final step to fit a temperature")
-
-    def nll(log_t: float) -> float:
-        a = np.where(final_vis, np.exp(log_t) * ev, -np.inf)
-        return float(np.mean(special.logsumexp(a, axis=-1) - a[rows, leaders]))
-
+    if leaders.shape[0] != E:
+        raise ValueError(f"leaders has {leaders.shape[0]} entries, proportions have E = {E}")
+    if np.any((leaders < 0) | (leaders >= N)):
+        raise ValueError(f"leaders must be in [0, {N}); got {leaders.min()}..{leaders.max()}")
     lo, hi = bounds
     if not 0 < lo < hi:
         raise ValueError(f"bounds must satisfy 0 < low < high, got {bounds!r}")
+    if mode == "recursive":  # (E, N) final cumulative evidence, in chunks
+        ev = np.concatenate([step_evidence(likelihood, r[s:s + 64], vis[s:s + 64]).sum(axis=1)
+                             for s in range(0, E, 64)])
+    else:
+        ev = step_evidence(likelihood, r[:, -1:], vis[:, -1:])[:, 0]
+    final_vis = vis[:, -1, :]
+    rows = np.arange(E)
+    if not np.all(final_vis[rows, leaders]):
+        raise ValueError("every true leader must be visible at the final step to fit a temperature")
+    lp = _log_prior(prior, N, (E,))
+
+    def nll(log_t: float) -> float:
+        a = np.where(final_vis, lp + np.exp(log_t) * ev, -np.inf)
+        return float(np.mean(special.logsumexp(a, axis=-1) - a[rows, leaders]))
+
     res = minimize_scalar(nll, bounds=(np.log(lo), np.log(hi)), method="bounded")
     return float(np.exp(res.x))
 
@@ -734,7 +814,8 @@ def summarize(posteriors, leaders, threshold: float = 0.9, dt: float = 0.05, n_b
         "brier": brier_score(posteriors, leaders),
         "ece": expected_calibration_error(ident.confidence, correct, n_bins),
         "mean_confidence_correct": float(ident.confidence[correct].mean()) if correct.any() else float("nan"),
-        "mean_confidence_wrong": float(ident.confidence[~correct].mean()) if (~correct).any() else float("nan"),
+        "mean_confidence_wrong": (float(ident.confidence[~correct].mean()) if (~correct).any()
+                                  else float("nan")),
         "identified_fraction": float(tti.found.mean()),
         "median_time_to_identification_s": float(np.median(tti.seconds[tti.found])) if tti.found.any()
         else float("nan"),

@@ -115,7 +115,10 @@ def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | N
     run_id = run_id_for(container)
     record = RunRecord(Path(cfg.output_root) / "runs" / run_id)
     previous = record.read_summary()
-    if cfg.resume and previous.get("status") == "completed":
+    if previous.get("status") == "completed":
+        if not cfg.resume:  # a finished run's data is never overwritten
+            raise ValueError(f"resume=false, but run {run_id} is already completed in {record.path}; "
+                             "delete that folder to train it again, or change the seed")
         print(f"[isli] run {run_id} is already completed: nothing to train ({record.path})", flush=True)
         return previous
 
@@ -123,26 +126,28 @@ def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | N
     import jax
 
     from isli.checkpoint import Checkpoints
+    from isli.jax_cache import enable_compilation_cache
     from isli.ppo import make_train, seed_keys
     from isli.wandb_log import WandbRun
 
-    setup, init, chunk = make_train(cfg)  # validates env, model and PPO settings before compiling
+    enable_compilation_cache()
     record.write_config(container)
-    summary = record.update_summary(
+    record.update_summary(
         run_id=run_id, job_type="train", status="running", arch=cfg.arch.name, sweep=cfg.sweep_name,
         preset=cfg.preset_name, num_seeds=cfg.num_seeds, overrides=overrides, error=None,
         created=previous.get("created", time.time()), machine=machine_description(), hydra_dir=hydra_dir,
-        num_updates=setup.num_updates,
     )
-    steps_per_update = setup.ppo.num_envs * setup.ppo.num_steps
-    wandb_run = WandbRun(
-        cfg.logger, record.path, run_id, "train", cfg.sweep_name,
-        [cfg.arch.name, cfg.preset_name] + [o for o in overrides.split() if "=" in o], container,
-    )
-    checkpoints = Checkpoints(record.checkpoint_dir, keep=cfg.train.keep_checkpoints)
-    progress = None
+    checkpoints = wandb_run = progress = None
     exit_code = 1
     try:
+        setup, init, chunk = make_train(cfg)  # validates env, model and PPO settings before compiling
+        record.update_summary(num_updates=setup.num_updates)
+        steps_per_update = setup.ppo.num_envs * setup.ppo.num_steps
+        wandb_run = WandbRun(
+            cfg.logger, record.path, run_id, "train", cfg.sweep_name,
+            [cfg.arch.name, cfg.preset_name] + [o for o in overrides.split() if "=" in o], container,
+        )
+        checkpoints = Checkpoints(record.checkpoint_dir, keep=cfg.train.keep_checkpoints)
         runners = init(seed_keys(cfg.seed, cfg.num_seeds))
         done = 0
         if cfg.resume and checkpoints.latest_step() is not None:
@@ -191,8 +196,10 @@ def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | N
     finally:
         if progress is not None:
             progress.close()
-        checkpoints.close()
-        wandb_run.finish(exit_code=exit_code)
+        if checkpoints is not None:
+            checkpoints.close()
+        if wandb_run is not None:
+            wandb_run.finish(exit_code=exit_code)
 
 
 def main(argv: list[str]) -> int:

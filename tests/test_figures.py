@@ -1,6 +1,7 @@
 """The figures module: each figure from small synthetic tables, the loaders from synthetic run folders."""
 from __future__ import annotations
 
+import inspect
 import json
 import os
 from pathlib import Path
@@ -13,6 +14,7 @@ from PIL import Image
 
 from isli import figures
 from isli.plots.common import bootstrap_mean_ci, calibration_table, wilson_interval
+from isli.plots.episode import _views, disconnection_event, pick_small_swarm_episode
 from isli.plots.training import final_returns
 
 DPI = 30
@@ -169,25 +171,25 @@ def test_posterior_timeline_prefers_n8_then_the_smallest(tmp_path):
     assert len(ax.get_lines()) == 8
     leader = next(line for line in ax.get_lines() if line.get_label().startswith("leader"))
     assert leader.get_color() == "black" and leader.get_linewidth() > 2
-    other = figures.fig_posterior_timeline(make_posterior(sizes=(12, 10)), tmp_path, dpi=DPI)
-    assert "N=10" in other.figure.axes[0].get_title()
+    assert pick_small_swarm_episode(make_posterior(sizes=(12, 10, 11))) == ("generalization", 1)
 
 
 def test_disconnection_timeline_marks_and_annotates(tmp_path):
     post = make_posterior("disconnection", sizes=(7,), hide_step=10)
-    for meta in ({"hide_time_s": 5.0, "hidden_agents": [1, 6]}, {"hide_time_s": None, "hidden_agents": []}):
-        written = figures.fig_disconnection_timeline(post, meta, tmp_path, dpi=DPI)
-        assert_files(written)
-        ax = written.figure.axes[0]
-        vlines = [ln for ln in ax.get_lines() if list(ln.get_xdata()) == [5.0, 5.0]]
-        assert len(vlines) == 1
-        lead = post[(post["agent"] == 0)].set_index("step")["posterior"]
-        notes = [t.get_text() for t in ax.texts]
-        assert f"before: $p_L$={lead[9]:.1%}" in notes
-        assert f"min after: $p_L$={lead[10:].min():.1%}" in notes
-        assert any("agents 1, 6 hidden" in n for n in notes)
-        dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--" and "hidden" in ln.get_label()]
-        assert len(dashed) == 2
+    assert disconnection_event(post, {"hide_time_s": None, "hidden_agents": []}) == (5.0, [1, 6])  # from `visible`
+    written = figures.fig_disconnection_timeline(post, {"hide_time_s": 5.0, "hidden_agents": [1, 6]}, tmp_path,
+                                                 dpi=DPI)
+    assert_files(written)
+    ax = written.figure.axes[0]
+    vlines = [ln for ln in ax.get_lines() if list(ln.get_xdata()) == [5.0, 5.0]]
+    assert len(vlines) == 1
+    lead = post[(post["agent"] == 0)].set_index("step")["posterior"]
+    notes = [t.get_text() for t in ax.texts]
+    assert f"before: $p_L$={lead[9]:.1%}" in notes
+    assert f"min after: $p_L$={lead[10:].min():.1%}" in notes
+    assert any("agents 1, 6 hidden" in n for n in notes)
+    dashed = [ln for ln in ax.get_lines() if ln.get_linestyle() == "--" and "hidden" in ln.get_label()]
+    assert len(dashed) == 2
 
 
 def test_episode_snapshots_and_gif(tmp_path):
@@ -197,7 +199,7 @@ def test_episode_snapshots_and_gif(tmp_path):
     fig = written.figure
     assert len(fig.axes) == 6
     assert titles(fig)[0] == "t = 0.0 s" and titles(fig)[-1] == "t = 14.5 s"
-    gif = figures.fig_episode_gif(traj, tmp_path, max_frames=8, dpi=DPI)
+    gif = figures.fig_episode_gif(traj, tmp_path, max_frames=6, dpi=DPI)
     assert_files(gif, (".gif",))
     with Image.open(gif[0]) as im:
         assert im.n_frames > 1
@@ -205,10 +207,10 @@ def test_episode_snapshots_and_gif(tmp_path):
 
 
 def test_gif_halves_frames_when_too_large(tmp_path):
-    traj = make_trajectory(steps=16)
-    gif = figures.fig_episode_gif(traj, tmp_path, max_frames=16, dpi=DPI, max_bytes=1)
+    traj = make_trajectory(steps=6)
+    gif = figures.fig_episode_gif(traj, tmp_path, max_frames=6, dpi=DPI, max_bytes=1)
     with Image.open(gif[0]) as im:
-        assert im.n_frames <= 5  # 16 -> 8 -> 4 frames (+ the last step)
+        assert 1 < im.n_frames <= 4  # 6 frames -> 3 (+ the last step), then it stops halving
 
 
 def test_grid_search_table(tmp_path):
@@ -313,21 +315,36 @@ def runs_root(tmp_path) -> tuple[Path, pd.DataFrame]:
     return root, pd.DataFrame(rows)
 
 
-def test_build_all_from_run_folders(runs_root, tmp_path, capsys):
+def test_every_loader_feeds_its_figure(runs_root):
+    _, index = runs_root
+    for name, spec in figures.REGISTRY.items():
+        kwargs, runs = spec.load(index)
+        inspect.signature(spec.draw).bind(**kwargs, out_dir=".", footer="", dpi=DPI)  # a mismatch raises
+        assert len(runs) >= 1 and runs["job_type"].nunique() == 1, name
+    kwargs, _ = figures.load_posterior_timeline(index)
+    assert set(kwargs["posterior"]["experiment"]) == {"generalization"}
+    kwargs, _ = figures.load_disconnection(index)
+    assert kwargs["meta"]["hidden_agents"] == [1, 6]
+    kwargs, _ = figures.load_trajectory(index)
+    assert kwargs["traj"]["positions"].shape == (30, 7, 2)
+    kwargs, runs = figures.load_grid_search(index)
+    assert list(runs["run_id"]) == ["g0", "g1"] and set(kwargs["metrics"]["run_id"]) == {"g0"}
+
+
+def test_build_all_writes_files_and_index(runs_root, tmp_path):
     root, index = runs_root
     out = tmp_path / "figs"
-    report = figures.build_all(index, out, dpi=DPI)
+    only = ["grid_search_table", "confidence_histograms_n19", "baseline_comparison"]
+    report = figures.build_all(index, out, dpi=DPI, only=only)
     assert report.skipped == [] and report.failed == []
-    names = {name for name, _, _ in report.written}
-    assert names == set(figures.REGISTRY)
-    stems = {p.name for _, p, _ in report.written}
-    assert {"return_curves.png", "grid_search.md", "generalization_surface.pdf", "confidence_n19.png",
-            "confidence_n19_fast.png", "posterior_timeline.png", "disconnection_timeline.png",
-            "episode_snapshots.png", "episode.gif", "reliability_diagram.png",
-            "baseline_comparison.png"} <= stems
-    assert all((out / s).stat().st_size > 0 for s in stems)
+    assert [n for n in dict.fromkeys(n for n, _, _ in report.written)] == only
+    files = {p.name for _, p, _ in report.written}
+    assert files == {"grid_search.md", "grid_search.csv", "confidence_n19.png", "confidence_n19.pdf",
+                     "baseline_comparison.png", "baseline_comparison.pdf", "baseline_comparison.csv"}
+    assert all((out / f).stat().st_size > 0 for f in files)
     index_md = figures.write_index(report, out, root).read_text()
-    assert "return_curves.png" in index_md and "`make sweep-arch`" in index_md and "--only episode_gif" in index_md
+    assert "[confidence_n19.png](confidence_n19.png)" in index_md and "`make sweep-grid`" in index_md
+    assert f"--only baseline_comparison" in index_md and "e-base" in index_md
 
 
 def test_footer_names_preset_machine_and_run(runs_root):
@@ -363,7 +380,7 @@ def test_missing_inputs_are_skipped_with_the_command(tmp_path, capsys):
     assert [n for n, _ in report.skipped] == list(figures.REGISTRY)
     lines = capsys.readouterr().out.strip().splitlines()
     assert len(lines) == len(figures.REGISTRY)
-    assert "return_curves: no runs of sweep arch_comparison (nor any train run) — run `make sweep-arch`" in lines
+    assert "return_curves: no runs of sweep arch_comparison (nor other train runs that did not fail) — run `make sweep-arch`" in lines
     assert all(" — run `" in line for line in lines)
     assert not (tmp_path / "figs").exists() or not any((tmp_path / "figs").iterdir())
 
@@ -383,3 +400,11 @@ def test_main_without_a_root_exits_zero(tmp_path, capsys):
     out = capsys.readouterr().out
     assert "no run folder" in out and "skipped" in out
     assert (tmp_path / "figs" / "INDEX.md").is_file()
+
+
+def test_episode_views_keep_every_agent_and_the_prober_in_frame():
+    traj = make_trajectory(steps=40)
+    pts = np.concatenate([traj["positions"], traj["prober"][:, None, :]], axis=1)
+    for smooth in (1, 5):
+        centre, half = _views(traj, smooth=smooth)
+        assert (np.abs(pts - centre[:, None, :]).max(axis=(1, 2)) < half).all()

@@ -51,7 +51,8 @@ def uninformative():
 def hand_table():
     """log ratio 0.5, 1, 3 at features 0, 1, 2, constant in time."""
     return idf.KDELikelihood.from_table([0.0, 1.0], [0.0, 1.0, 2.0],
-                                        np.log([[0.5, 1.0, 3.0], [0.5, 1.0, 3.0]]), horizon=10)
+                                        np.log([[0.5, 1.0, 3.0], [0.5, 1.0, 3.0]]), horizon=10,
+                                        feature_name="scaled")
 
 
 # --------------------------------------------------------------------------------------------------
@@ -66,7 +67,8 @@ def test_feature_scaled_raw_and_edge_cases():
     raw = idf.interaction_feature(R, mask, "raw")
     np.testing.assert_allclose(raw, [[1 / 3] * 3, [0.5, 0.25, 0.25], [0, 0.5, 0.5]])
     # counts give the same feature as shares
-    np.testing.assert_allclose(idf.interaction_feature(R * 40, mask), x)
+    np.testing.assert_allclose(idf.interaction_feature(R * 40, mask, "scaled"), x)
+    np.testing.assert_allclose(idf.interaction_feature(R, mask), raw)  # raw is the default
 
 
 def test_dataset_mixed_sizes_masks_and_padding():
@@ -75,7 +77,8 @@ def test_dataset_mixed_sizes_masks_and_padding():
     R7, _ = synth(rng, 1, 30, 7, 2.0)
     m7 = np.ones((30, 7), bool)
     m7[10:, 6] = False  # agent 6 disconnects at step 10
-    ds = idf.dataset_from_episodes([R5[0], R7[0]], [4, 2], masks=[np.ones((20, 5), bool), m7])
+    ds = idf.dataset_from_episodes([R5[0], R7[0]], [4, 2], masks=[np.ones((20, 5), bool), m7],
+                                   feature="scaled", time_scale="linear")
     assert len(ds) == 20 * 5 + 30 * 7 - 20
     assert ds.horizon == 30 and ds.feature_name == "scaled"
     assert ds.is_leader.sum() == 20 + 30
@@ -88,12 +91,18 @@ def test_dataset_mixed_sizes_masks_and_padding():
     # padding: the 5-agent episode padded to 7 with num_agents gives the same rows
     pad = np.zeros((20, 7))
     pad[:, :5] = R5[0]
-    dsp = idf.dataset_from_episodes(pad[None], [4], num_agents=[5], horizon=30)
+    dsp = idf.dataset_from_episodes(pad[None], [4], num_agents=[5], horizon=30, feature="scaled")
     ds0 = df[df.episode == 0]
     np.testing.assert_allclose(dsp.feature, ds0.feature)
     np.testing.assert_array_equal(dsp.is_leader, ds0.is_leader)
     # stride keeps every other step
     assert len(idf.dataset_from_episodes(R5, [0], step_stride=2)) == 10 * 5
+    # defaults: the raw share (sums to 1 over the visible once there is an interaction), sqrt time
+    dr = idf.dataset_from_episodes([R7[0]], [2], masks=[m7]).to_frame()
+    assert idf.dataset_from_episodes([R7[0]], [2]).feature_name == "raw"
+    sums = dr.groupby("step")["feature"].sum()
+    np.testing.assert_allclose(sums[R7[0].sum(-1) > 0], 1.0)
+    np.testing.assert_allclose(dr.time, np.sqrt(dr.step / 29))
 
 
 # --------------------------------------------------------------------------------------------------
@@ -138,6 +147,21 @@ def test_uninformative_is_chance_and_temperature_calibrates(uninformative):
             < idf.expected_calibration_error(ident1.confidence, ident1.prediction == L))
 
 
+def test_snapshot_mode_is_accurate_and_calibrated_without_temperature(informative, uninformative):
+    rng = np.random.default_rng(12)
+    R, L = synth(rng, 150, 200, 6, 3.0)
+    ident_s = idf.identify(idf.posterior_batch(informative, R, mode="snapshot"))
+    ident_r = idf.identify(idf.posterior_batch(informative, R))
+    assert (ident_s.prediction == L).mean() >= (ident_r.prediction == L).mean() - 0.02
+    assert (ident_s.prediction == L).mean() >= 0.9
+    assert idf.expected_calibration_error(ident_s.confidence, ident_s.prediction == L) < 0.1
+    R0, L0 = synth(rng, 150, 200, 6, 1.0)
+    ident0 = idf.identify(idf.posterior_batch(uninformative, R0, mode="snapshot"))
+    assert ident0.confidence.mean() < 1 / 6 + 0.1  # stays near 1/N with no temperature
+    tau = idf.fit_temperature(uninformative, R0, L0, mode="snapshot")
+    assert np.isfinite(tau) and tau > 0
+
+
 def test_table_shape_sign_floor_and_lookup(informative, tmp_path):
     lk = informative
     assert lk.log_ratio_table.shape == (16, 48) and np.all(np.isfinite(lk.log_ratio_table))
@@ -160,6 +184,38 @@ def test_table_shape_sign_floor_and_lookup(informative, tmp_path):
     np.testing.assert_array_equal(lk2.log_ratio_table, lk.log_ratio_table)
     assert (lk2.horizon, lk2.feature_name, lk2.epsilon) == (lk.horizon, lk.feature_name, lk.epsilon)
     np.testing.assert_array_equal(lk2.log_ratio([0.3, 0.9], [1.2, 3.4]), lk.log_ratio([0.3, 0.9], [1.2, 3.4]))
+
+
+def test_unsupported_cells_take_the_nearest_supported_ratio(informative):
+    table = np.array([[1.0, 2.0, 3.0, 4.0, 5.0]])
+    sup = np.array([[False, True, False, True, False]])
+    np.testing.assert_array_equal(idf._fill_unsupported(table, sup), [[2.0, 2.0, 2.0, 4.0, 4.0]])
+    lk = informative
+    diff = lk.log_leader - lk.log_follower
+    assert lk.supported.all(axis=1).sum() < lk.supported.shape[0]  # some late rows lack support
+    np.testing.assert_array_equal(lk.log_ratio_table[lk.supported], diff[lk.supported])
+    for i in range(lk.supported.shape[0]):  # unsupported cells copy a supported cell of their row
+        assert set(lk.log_ratio_table[i, ~lk.supported[i]]) <= set(diff[i, lk.supported[i]])
+    # late in the episode, an agent with every interaction is still leader-like (the floors alone
+    # would give a log ratio of ~0 there)
+    assert not lk.supported[-1, -1] and abs(diff[-1, -1]) < 0.1
+    assert lk.log_ratio(1.0, 1.0) > 0.5
+
+
+@pytest.mark.parametrize("time_bins", [1, 8])
+def test_feature_boundary_at_zero_is_reflected(time_bins):
+    # features uniform on [0, 1] in both classes: with reflection at 0 the density at x = 0 is about
+    # the density in the middle; a plain Gaussian KDE would lose about half of it across the boundary
+    rng = np.random.default_rng(8)
+    n = 3000
+    ds = idf.InteractionDataset(step=np.arange(n), time=rng.random(n), proportion=np.zeros(n),
+                                feature=rng.random(n), is_leader=np.arange(n) % 3 == 0,
+                                episode=np.zeros(n, int), num_visible=np.full(n, 3), horizon=n)
+    lk = idf.fit_likelihood(ds, time_bins=time_bins, grid_size=41, max_points=2000)
+    f = np.exp(lk.log_follower)
+    assert np.all(f[:, 0] / f[:, 20] > 0.65)  # about 0.5 without reflection
+    inner = np.abs(lk.log_ratio_table[:, 5:36])  # same distribution: log ratio ~ 0, up to KDE noise
+    assert np.median(inner) < 0.15 and inner.max() < 0.5
 
 
 def test_time_bins_one_is_unconditioned():
@@ -185,6 +241,9 @@ def test_two_step_bayes_update_by_hand():
     p_half = idf.posterior(lk, R, temperature=0.5)
     u = np.sqrt([3.0, 1.0, 0.5]) * np.sqrt([1.0, 3.0, 0.5])
     np.testing.assert_allclose(p_half[1], u / u.sum(), rtol=1e-12)
+    # snapshot: the fixed prior times the current step's ratio only
+    p_snap = idf.posterior(lk, R, mode="snapshot")
+    np.testing.assert_allclose(p_snap, [[2 / 3, 2 / 9, 1 / 9], [2 / 9, 2 / 3, 1 / 9]], rtol=1e-12)
     # a prior replaces the uniform start
     p_pr = idf.posterior(lk, R[:1], prior=[0.2, 0.4, 0.4])
     u = np.array([0.2 * 3, 0.4 * 1, 0.4 * 0.5])
@@ -328,6 +387,9 @@ def _ds(is_leader):
     (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), prior=[0.5, 0.5]), "prior has 2"),
     (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), temperature=-1.0), "-1.0"),
     (lambda: idf.posterior_batch(hand_table(), np.zeros((4, 3))), "3 dims"),
+    (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), mode="online"), "'online'"),
+    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [0], time_scale="log"), "'log'"),
+    (lambda: idf.fit_temperature(hand_table(), np.zeros((2, 4, 3)), [0]), "leaders has 1"),
     (lambda: idf.time_to_identification([0.5, 0.9], threshold=1.0), "1.0"),
     (lambda: idf.time_to_identification([0.5, 0.9], threshold=0.0), "0.0"),
     (lambda: idf.time_to_identification([], threshold=0.9), "K = 0"),

@@ -15,5 +15,6 @@ clip_eps: 0.2           # surrogate clip ratio (paper Table I: 0.2 or 0.3; 0.2 w
 clip_value: true        # clip the value loss like the surrogate
 vf_coef: 0.5            # value-loss weight
 ent_coef: 0.01          # entropy bonus (paper Table I: 0.01 or 0.02; 0.01 won)
-max_grad_norm: 0.5      # global gradient-norm clip
+max_grad_norm: 10.0     # global gradient-norm clip (chosen, measured: at PureJaxRL's 0.5 the critic's large
+                        # gradients used up the clip and the policy barely moved, approx KL ~1e-6 per update)
 bootstrap_truncation: true  # at a time-limit truncation, bootstrap with V(final obs) instead of 0

@@ -7,6 +7,7 @@ ppo:
   total_timesteps: 3000000
   update_epochs: 4
   num_minibatches: 4
+  lr: 1.0e-3            # chosen for short runs: at 1e-3 a DS prober at N=6 improved its return -94 -> -63 in 300k steps
 model:
   d_model: 32           # small S5: the per-node layers and S5 width dominate CPU cost
   n_layers: 2

@@ -1,14 +1,18 @@
 """Swarm physics: flocking energy, leader controller, prober interaction force, Euler integration.
 
-Shapes: N agents. Positions enter the hot path as separate x, y components (N,) and pairwise
-terms as (N, N) arrays: XLA on CPU vectorises these far better than (N, N, 2) arrays.
+Shapes: N agents. Positions enter the hot path as separate x, y components (N,): XLA on CPU
+vectorises these far better than (N, 2) rows. Pair terms live in "pair slots" (see
+`DENSE_PAIRS_ABOVE`): a flat (N(N-1)/2,) axis for small N, dense (N, N) arrays for large N.
 The swarm's forces are -grad E from one `jax.grad` of the summed energy per substep;
 stop-gradients make cohesion and alignment turn the agents without pushing them.
 """
 from __future__ import annotations
 
+import functools
+
 import jax
 import jax.numpy as jnp
+import numpy as np
 
 from isli.env.params import EnvParams
 
@@ -57,10 +61,76 @@ def rotate(v, angle):
     return jnp.stack([c * v[..., 0] - s * v[..., 1], s * v[..., 0] + c * v[..., 1]], axis=-1)
 
 
+DENSE_PAIRS_ABOVE = 48
+"""Pair layout: up to this N, the P = N(N-1)/2 unordered pairs as a flat axis built by constant
+incidence products (N^3 flops, but XLA on CPU vectorises the long pair axis well: 4x faster than
+dense at N = 15, even at N = 50); above it, dense (N, N) broadcasts with every pair listed twice
+at weight 1/2 (N^2 flops, for large swarms)."""
+
+
+def _dense(n: int) -> bool:
+    return n > DENSE_PAIRS_ABOVE
+
+
+@functools.lru_cache(maxsize=None)
+def pair_matrices(n: int):
+    """Constant incidence matrices (E_i, E_j), each (N, P), of the unordered pairs i < j.
+
+    v @ E_i gathers v_i for every pair, so x @ (E_i - E_j) is every x_i - x_j at once.
+    """
+    i, j = np.triu_indices(n, k=1)
+    e_i = np.zeros((n, len(i)), np.float32)
+    e_j = np.zeros((n, len(i)), np.float32)
+    e_i[i, np.arange(len(i))] = 1.0
+    e_j[j, np.arange(len(i))] = 1.0
+    return e_i, e_j
+
+
+def pair_weights(n: int) -> np.ndarray:
+    """Weight of every pair slot, so that sum(w * pair_energy) counts each unordered pair once.
+
+    Flat layout: ones (P,). Dense layout: (N, N), 1/2 off the diagonal (each pair is listed as
+    (i, j) and (j, i)) and 0 on it (no self pairs).
+    """
+    return _pair_weights(n, _dense(n))
+
+
+@functools.lru_cache(maxsize=None)
+def _pair_weights(n: int, dense: bool) -> np.ndarray:
+    if dense:
+        return 0.5 * (1.0 - np.eye(n, dtype=np.float32))
+    return np.ones(n * (n - 1) // 2, np.float32)
+
+
+def pair_gather(v):
+    """(v_i, v_j) for every pair slot of agent values v (N,)."""
+    n = v.shape[-1]
+    if _dense(n):
+        return jnp.broadcast_to(v[:, None], (n, n)), jnp.broadcast_to(v[None, :], (n, n))
+    e_i, e_j = pair_matrices(n)
+    return v @ e_i, v @ e_j
+
+
+def pair_difference(v):
+    """v_i - v_j for every pair slot (one product in the flat layout)."""
+    n = v.shape[-1]
+    if _dense(n):
+        return v[:, None] - v[None, :]
+    e_i, e_j = pair_matrices(n)
+    return v @ (e_i - e_j)
+
+
+def to_agents(v, first: float, second: float, n: int):
+    """Per-agent sums (N,) of pair values v: slot (i, j) adds first * v to agent i and second * v to j."""
+    if _dense(n):
+        return first * jnp.sum(v, axis=1) + second * jnp.sum(v, axis=0)
+    e_i, e_j = pair_matrices(n)
+    return v @ (first * e_i + second * e_j).T
+
+
 def pairwise(x, y):
-    """dx[i, j] = x_i - x_j, dy[i, j] = y_i - y_j and the zero-guarded distance d_ij, all (N, N)."""
-    dx = x[:, None] - x[None, :]
-    dy = y[:, None] - y[None, :]
+    """dx = x_i - x_j, dy and the zero-guarded distance for every pair slot (see `pair_weights`)."""
+    dx, dy = pair_difference(x), pair_difference(y)
     return dx, dy, safe_hypot(dx, dy)
 
 
@@ -88,24 +158,27 @@ def separate_pair_energy(dist, params: EnvParams):
     return params.w_sep * _well(dist, params.d_sep, params.alpha)
 
 
-def cohesion_displacement(dx, dy, dist, is_leader, params: EnvParams):
+def cohesion_displacement(x, y, dx, dy, dist, is_leader, params: EnvParams):
     """Each agent's cohesion target Delta p_i as (tx, ty), each (N,), pointing TOWARD the group.
 
     paper eq. (com_disp) with the sign of DESIGN.md ("Cohesion's sign"):
     Delta p_i = (w_F sum_{j in N_i} (p_j - p_i) + w_L (p_L - p_i)) / (w_F |N_i| + w_L),
     N_i = the followers j != i with d_ij < d_coh; the leader enters only through its w_L term.
-    dx[i, j] = x_i - x_j, dy, dist: (N, N); is_leader: (N,) bool.
+    x, y: (N,); dx, dy, dist: over the pair slots (see `pairwise`); is_leader: (N,) bool.
     """
-    n = dist.shape[-1]
-    nbr = (dist < params.d_coh) & ~jnp.eye(n, dtype=bool) & ~is_leader[None, :]
-    lead = is_leader[None, :]
-    sum_x = -jnp.sum(jnp.where(nbr, dx, 0.0), axis=-1)  # sum_j (x_j - x_i)
-    sum_y = -jnp.sum(jnp.where(nbr, dy, 0.0), axis=-1)
-    lead_x = -jnp.sum(jnp.where(lead, dx, 0.0), axis=-1)  # x_L - x_i
-    lead_y = -jnp.sum(jnp.where(lead, dy, 0.0), axis=-1)
-    count = params.w_F * jnp.sum(nbr, axis=-1) + params.w_L
-    inv = safe_div(1.0, count)
-    return (params.w_F * sum_x + params.w_L * lead_x) * inv, (params.w_F * sum_y + params.w_L * lead_y) * inv
+    n = x.shape[-1]
+    close = pair_weights(n) * (dist < params.d_coh)
+    # sum over every close j of (p_j - p_i): slot (i, j) adds -dx_ij to agent i and +dx_ij to j
+    sum_x = to_agents(close * dx, -1.0, 1.0, n)
+    sum_y = to_agents(close * dy, -1.0, 1.0, n)
+    count = to_agents(close, 1.0, 1.0, n)
+    # take the leader out of N_i (O(N)); it enters through the w_L term instead
+    p_leader = leader_position(x, y, is_leader)
+    lx, ly = p_leader[0] - x, p_leader[1] - y  # p_L - p_i
+    close_l = ((lx * lx + ly * ly < params.d_coh ** 2) & ~is_leader).astype(x.dtype)
+    sum_x, sum_y, count = sum_x - close_l * lx, sum_y - close_l * ly, count - close_l
+    inv = safe_div(1.0, params.w_F * count + params.w_L)
+    return (params.w_F * sum_x + params.w_L * lx) * inv, (params.w_F * sum_y + params.w_L * ly) * inv
 
 
 def cohere_agent_energy(u_dot_n, params: EnvParams):
@@ -131,15 +204,14 @@ def total_energy(x, y, theta, is_leader, u_goal, goal_scale, params: EnvParams):
     Delta p_ij in alignment and on Delta p_i in cohesion (paper, "Cohesion", "Alignment"), so
     only separation has a positional gradient. u_goal: (2,) unit direction of v_L; goal_scale: ().
     """
-    n = x.shape[-1]
-    off = ~jnp.eye(n, dtype=bool)
+    w = pair_weights(x.shape[-1])
     dx, dy, dist = pairwise(x, y)
-    dist_sg = jax.lax.stop_gradient(dist)
     c, s = jnp.cos(theta), jnp.sin(theta)
-    n_dot = c[:, None] * c[None, :] + s[:, None] * s[None, :]
-    e_align = 0.5 * jnp.sum(jnp.where(off, align_pair_energy(dist_sg, n_dot, params), 0.0))
-    e_sep = 0.5 * jnp.sum(jnp.where(off, separate_pair_energy(dist, params), 0.0))
-    tx, ty = jax.lax.stop_gradient(cohesion_displacement(dx, dy, dist, is_leader, params))
+    (c_i, c_j), (s_i, s_j) = pair_gather(c), pair_gather(s)
+    n_dot = c_i * c_j + s_i * s_j  # n_i . n_j
+    e_align = jnp.sum(w * align_pair_energy(jax.lax.stop_gradient(dist), n_dot, params))
+    e_sep = jnp.sum(w * separate_pair_energy(dist, params))
+    tx, ty = jax.lax.stop_gradient(cohesion_displacement(x, y, dx, dy, dist, is_leader, params))
     inv = safe_div(1.0, safe_hypot(tx, ty))
     e_coh_i = cohere_agent_energy((tx * c + ty * s) * inv, params)
     e_coh = jnp.sum(jnp.where(is_leader, 0.0, e_coh_i))  # the leader has no cohesion term

@@ -46,29 +46,24 @@ def spawn_radius(params: EnvParams):
     return params.spawn_radius * jnp.sqrt(params.num_agents / params.spawn_ref_agents)
 
 
-def reset(key, params: EnvParams):
-    """Start an episode: swarm in a disc at the origin, goal 8-15 m away, prober 3-5 m away.
-
-    Headings are the goal bearing +- spawn_heading_spread (uniform), so the flock starts moving
-    roughly goalward and no agent, the leader included, stands out by an initial U-turn.
-    The prober faces the swarm centre. The leader index is uniform over the N agents.
-    Returns (obs: Graph, state: EnvState).
-    """
+def _reset_state(key, params: EnvParams) -> EnvState:
+    """Draw a fresh episode's state (see `reset`)."""
     n = params.num_agents
-    k_lead, k_r, k_phi, k_head, k_gd, k_ga, k_pd, k_pa, k_noise = jax.random.split(key, 9)
-    radius = spawn_radius(params) * jnp.sqrt(jax.random.uniform(k_r, (n,)))
-    phi = jax.random.uniform(k_phi, (n,), minval=0.0, maxval=2.0 * jnp.pi)
+    k_uniform, k_noise = jax.random.split(key)
+    u = jax.random.uniform(k_uniform, (3 * n + 5,))  # one draw serves every spawn quantity
+    u_r, u_phi, u_head, u_g = u[:n], u[n : 2 * n], u[2 * n : 3 * n], u[3 * n :]
+    radius = spawn_radius(params) * jnp.sqrt(u_r)  # uniform over the disc
+    phi = 2.0 * jnp.pi * u_phi
     p = radius[:, None] * jnp.stack([jnp.cos(phi), jnp.sin(phi)], axis=-1)
-    goal_bearing = jax.random.uniform(k_ga, (), minval=-jnp.pi, maxval=jnp.pi)
-    goal_dist = jax.random.uniform(k_gd, (), minval=params.goal_dist_min, maxval=params.goal_dist_max)
+    goal_bearing = jnp.pi * (2.0 * u_g[0] - 1.0)
+    goal_dist = params.goal_dist_min + (params.goal_dist_max - params.goal_dist_min) * u_g[1]
     goal = goal_dist * jnp.stack([jnp.cos(goal_bearing), jnp.sin(goal_bearing)])
-    spread = jax.random.uniform(k_head, (n,), minval=-1.0, maxval=1.0) * params.spawn_heading_spread
-    theta = dynamics.wrap_angle(goal_bearing + spread)
-    prober_bearing = jax.random.uniform(k_pa, (), minval=-jnp.pi, maxval=jnp.pi)
-    prober_dist = jax.random.uniform(k_pd, (), minval=params.prober_dist_min, maxval=params.prober_dist_max)
+    theta = dynamics.wrap_angle(goal_bearing + (2.0 * u_head - 1.0) * params.spawn_heading_spread)
+    prober_bearing = jnp.pi * (2.0 * u_g[2] - 1.0)
+    prober_dist = params.prober_dist_min + (params.prober_dist_max - params.prober_dist_min) * u_g[3]
     p_p = prober_dist * jnp.stack([jnp.cos(prober_bearing), jnp.sin(prober_bearing)])
     theta_p = dynamics.wrap_angle(prober_bearing + jnp.pi)
-    leader = jax.random.randint(k_lead, (), 0, n, dtype=jnp.int32)
+    leader = jnp.minimum(jnp.floor(u_g[4] * n), n - 1).astype(jnp.int32)
     p_obs = observation.observed_positions(k_noise, p, params)
     is_leader = jnp.arange(n) == leader
     state = EnvState(
@@ -88,14 +83,23 @@ def reset(key, params: EnvParams):
         ep_return=jnp.zeros((), jnp.float32),
         ep_length=jnp.zeros((), jnp.int32),
     )
+    return state
+
+
+def reset(key, params: EnvParams):
+    """Start an episode: swarm in a disc at the origin, goal 8-15 m away, prober 3-5 m away.
+
+    Headings are the goal bearing +- spawn_heading_spread (uniform), so the flock starts moving
+    roughly goalward and no agent, the leader included, stands out by an initial U-turn.
+    The prober faces the swarm centre. The leader index is uniform over the N agents.
+    Returns (obs: Graph, state: EnvState).
+    """
+    state = _reset_state(key, params)
     return observation.observe(state, params), state
 
 
-def step_env(key, state: EnvState, action, params: EnvParams):
-    """One policy step of raw physics (no auto-reset). action: (2,) int32 in 0..12.
-
-    Returns (obs, state, reward, done, info); see `step` for info's keys.
-    """
+def _step_state(key, state: EnvState, action, params: EnvParams):
+    """One policy step of raw physics without the observation: (None, state, reward, done, info)."""
     n = params.num_agents
     is_leader = jnp.arange(n) == state.leader
     v_cmd = action_to_velocity(action, params.prober_v_max)
@@ -156,8 +160,16 @@ def step_env(key, state: EnvState, action, params: EnvParams):
         "episode_length": ep_length,
         "leader_share": jnp.where(q_total > 0, q[state.leader] / jnp.maximum(q_total, 1), 0.0).astype(jnp.float32),
     }
-    obs = observation.observe(new_state, params)
-    return obs, new_state, r, done, info
+    return None, new_state, r, done, info
+
+
+def step_env(key, state: EnvState, action, params: EnvParams):
+    """One policy step of raw physics (no auto-reset). action: (2,) int32 in 0..12.
+
+    Returns (obs, state, reward, done, info); see `step` for info's keys.
+    """
+    _, new_state, r, done, info = _step_state(key, state, action, params)
+    return observation.observe(new_state, params), new_state, r, done, info
 
 
 def step(key, state: EnvState, action, params: EnvParams):
@@ -165,16 +177,17 @@ def step(key, state: EnvState, action, params: EnvParams):
 
     done = terminated | truncated. info: terminated, truncated, reached_goal, prober_lost (bool),
     leader (int32), q (N,) int32 cumulative interactions, r_mli, r_ld, r_as, and, valid where
-    done, episode_return, episode_length, leader_share = q_L / sum q (0 with no interactions).
-    Where done, obs/state are the next episode's first ones.
+    done, episode_return, episode_length, leader_share = q_L / sum q (0 with no interactions);
+    final_obs, the observation of the step's own end state (before any reset), for bootstrapping
+    the value where an episode is truncated. Where done, obs/state are the next episode's first.
     """
     key_step, key_reset = jax.random.split(key)
-    obs_st, state_st, r, done, info = step_env(key_step, state, action, params)
-    obs_re, state_re = reset(key_reset, params)
-    pick = lambda a, b: jnp.where(done, a, b)  # noqa: E731
-    state = jax.tree_util.tree_map(pick, state_re, state_st)
-    obs = jax.tree_util.tree_map(pick, obs_re, obs_st)
-    return obs, state, r, done, info
+    _, state_st, r, done, info = _step_state(key_step, state, action, params)
+    state_re = _reset_state(key_reset, params)
+    final_obs = observation.observe(state_st, params)
+    state = jax.tree_util.tree_map(lambda a, b: jnp.where(done, a, b), state_re, state_st)
+    obs = jax.tree_util.tree_map(lambda a, b: jnp.where(done, a, b), observation.observe(state_re, params), final_obs)
+    return obs, state, r, done, {**info, "final_obs": final_obs}
 
 
 __all__ = ["action_to_velocity", "reset", "step", "step_env", "Graph"]

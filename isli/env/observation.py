@@ -26,8 +26,12 @@ def visible_agents(p, p_p, k, params: EnvParams):
 
 
 def observed_positions(key, p, params: EnvParams):
-    """Positions as the prober measures them: p + obs_noise_std * standard normal. (N, 2)."""
-    return p + params.obs_noise_std * jax.random.normal(key, p.shape, p.dtype)
+    """Positions as the prober measures them: p + obs_noise_std * standard normal. (N, 2).
+
+    The normal draw is skipped (lax.cond) when obs_noise_std is 0, the paper's setting.
+    """
+    noisy = lambda: p + params.obs_noise_std * jax.random.normal(key, p.shape, p.dtype)  # noqa: E731
+    return jax.lax.cond(params.obs_noise_std > 0, noisy, lambda: p)
 
 
 # --------------------------------------------------------------------------- node and edge features

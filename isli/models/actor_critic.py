@@ -12,7 +12,6 @@ from __future__ import annotations
 from typing import Any
 
 import jax.numpy as jnp
-import numpy as np
 from flax import linen as nn
 
 from isli.env.types import NUM_ACTIONS, Graph
@@ -24,7 +23,8 @@ NUM_ACTION_AXES = 2  # two factorized categorical heads: the prober's two veloci
 
 
 class MLPHead(nn.Module):
-    """`layers` x (Dense(hidden), GELU), then Dense(out). Orthogonal init, output gain `out_scale`.
+    """`layers` x (Dense(hidden), GELU), then Dense(out). He init; the output layer's std is
+    `out_scale`/sqrt(fan_in) (0.01 for the actor: a near-uniform initial policy, as PPO practice).
 
     y: (..., d_model) -> (..., out).
     """
@@ -37,9 +37,9 @@ class MLPHead(nn.Module):
     @nn.compact
     def __call__(self, y: jnp.ndarray) -> jnp.ndarray:
         for i in range(self.layers):
-            y = nn.gelu(nn.Dense(self.hidden, kernel_init=nn.initializers.orthogonal(np.sqrt(2.0)),
-                                 name=f"dense_{i}")(y))
-        return nn.Dense(self.out, kernel_init=nn.initializers.orthogonal(self.out_scale), name="out")(y)
+            y = nn.gelu(nn.Dense(self.hidden, kernel_init=nn.initializers.he_normal(), name=f"dense_{i}")(y))
+        out_init = nn.initializers.variance_scaling(self.out_scale**2, "fan_in", "truncated_normal")
+        return nn.Dense(self.out, kernel_init=out_init, name="out")(y)
 
 
 class ActorCritic(nn.Module):

@@ -4,7 +4,9 @@ Per layer, for a diagonal state x_t in C^{P/2} (conjugate symmetry keeps P/2 of 
     x_t = Lambda_bar * x_{t-1} * (1 - reset_t) + B_bar u_t,     y_t = 2 Re(C_tilde x_t) + D * u_t
     Lambda_bar = exp(Lambda Delta),  B_bar = (Lambda_bar - 1) / Lambda * B_tilde     (ZOH)
 Lambda is initialised from HiPPO-N (the normal part of HiPPO-LegS), diagonalised by V, optionally as J
-identical blocks; B_tilde = V^-1 B and C_tilde = C V are complex parameters, Delta = exp(log_step).
+identical blocks; B_tilde = V^-1 B and C_tilde = C V are complex parameters (stored as stacked real and
+imaginary parts), Delta = exp(log_step) per mode. reset_t zeroes the state before step t; the carry enters
+as the state before step 0. Time is handled by one jax.lax.associative_scan, never a Python loop.
 Shapes: u (T, B, H), resets (T, B) bool, carry (B, P/2) complex64 per layer.
 """
 from __future__ import annotations
@@ -46,11 +48,11 @@ def init_Lambda_V(ssm_size: int, blocks: int) -> tuple[np.ndarray, np.ndarray, n
     return Lambda, V_full, V_inv
 
 
-def discretize_zoh(Lambda: jnp.ndarray, B_tilde: jnp.ndarray, Delta: jnp.ndarray):
-    """ZOH: Lambda_bar = exp(Lambda Delta) (P/2,), B_bar = (Lambda_bar - 1) / Lambda B_tilde (P/2, H)."""
+def discretize_zoh(Lambda: jnp.ndarray, Delta: jnp.ndarray):
+    """ZOH of the diagonal system: Lambda_bar = exp(Lambda Delta) and the input gain (Lambda_bar - 1) / Lambda,
+    both (P/2,) complex; B_bar = gain[:, None] * B_tilde, so B_bar u = gain * (B_tilde u)."""
     Lambda_bar = jnp.exp(Lambda * Delta)
-    B_bar = ((Lambda_bar - 1.0) / Lambda)[:, None] * B_tilde
-    return Lambda_bar, B_bar
+    return Lambda_bar, (Lambda_bar - 1.0) / Lambda
 
 
 def reset_binary_operator(e_i, e_j):
@@ -65,24 +67,30 @@ def reset_binary_operator(e_i, e_j):
     return A, b, r_i | r_j
 
 
-def apply_ssm(Lambda_bar, B_bar, C_tilde, D, x0, u, resets):
-    """Run the diagonal SSM over time with one associative scan.
+def apply_ssm(Lambda_bar, gain, B_tilde, C_tilde, D, x0, u, resets):
+    """Run the diagonal SSM over time with one associative scan (real matmuls, complex state).
 
-    Lambda_bar (P/2,), B_bar (P/2, H), C_tilde (H, P/2) complex; D (H,); x0 (B, P/2) complex;
-    u (T, B, H); resets (T, B) bool  ->  (x_T (B, P/2), y (T, B, H)).
+    Lambda_bar, gain (P/2,) complex; B_tilde (2, P/2, H) real = (Re, Im) of the complex B_tilde;
+    C_tilde (H, 2, P/2) real = (Re, Im) of the complex C_tilde; D (H,); x0 (B, P/2) complex;
+    u (T, B, H); resets (T, B) bool  ->  (x_T (B, P/2) complex, y (T, B, H) real).
+    The layouts make each projection one dot over a free reshape.
     """
-    Bu = (u @ B_bar.real.T) + 1j * (u @ B_bar.imag.T)  # (T, B, P/2) complex64
+    P2, H = B_tilde.shape[1], B_tilde.shape[2]
+    z = u @ B_tilde.reshape(2 * P2, H).T  # (T, B, 2 P/2): (Re, Im) of B_tilde u
+    Bu = gain * jax.lax.complex(z[..., :P2], z[..., P2:])  # B_bar u, (T, B, P/2) complex64
     r = resets[..., None]
     # Fold the carry into the first step: x_0 = Lambda_bar x0 (unless reset) + B_bar u_0.
     Bu = Bu.at[0].add(jnp.where(r[0], 0.0, Lambda_bar * x0))
     A = jnp.broadcast_to(Lambda_bar, Bu.shape)
     _, xs, _ = jax.lax.associative_scan(reset_binary_operator, (A, Bu, r), axis=0)
-    y = 2.0 * (xs.real @ C_tilde.real.T - xs.imag @ C_tilde.imag.T) + D * u
+    # 2 Re(C x) = 2 (C_re x_re - C_im x_im)
+    y = 2.0 * (jnp.concatenate([xs.real, -xs.imag], -1) @ C_tilde.reshape(H, 2 * P2).T) + D * u
     return xs[-1], y
 
 
 class S5SSM(nn.Module):
-    """One S5 SSM with parameters Lambda (re, im), B_tilde, C_tilde, D, log_step.
+    """One S5 SSM with parameters Lambda_re, Lambda_im (P/2,), B_tilde (2, P/2, H), C_tilde (H, 2, P/2),
+    D (H,), log_step (P/2,); B_tilde and C_tilde hold the real and imaginary parts of complex matrices.
 
     carry (B, P/2) complex, u (T, B, H), resets (T, B) bool -> (carry (B, P/2), y (T, B, H)).
     """
@@ -97,41 +105,37 @@ class S5SSM(nn.Module):
         H = u.shape[-1]
         P2 = self.ssm_size // 2
 
-        def init_B(key, shape):
-            _, _, V_inv = init_Lambda_V(self.ssm_size, self.blocks)
-            B = nn.initializers.lecun_normal()(key, (self.ssm_size, H))  # real B, (P, H)
-            B_tilde = jnp.asarray(V_inv, jnp.complex64) @ B.astype(jnp.complex64)
-            return jnp.stack([B_tilde.real, B_tilde.imag], -1).astype(jnp.float32)
+        def init_B(key, shape):  # B_tilde = V^-1 B with a real lecun-normal B (P, H)
+            V_inv = jnp.asarray(init_Lambda_V(self.ssm_size, self.blocks)[2], jnp.complex64)
+            B_tilde = V_inv @ nn.initializers.lecun_normal()(key, (self.ssm_size, H)).astype(jnp.complex64)
+            return jnp.stack([B_tilde.real, B_tilde.imag], 0)
 
-        def init_C(key, shape):
+        def init_C(key, shape):  # C_tilde = C V with a complex truncated-normal C (H, P), std 1/sqrt(P)
+            V = jnp.asarray(init_Lambda_V(self.ssm_size, self.blocks)[1], jnp.complex64)
             k_re, k_im = jax.random.split(key)
-            std = 1.0 / np.sqrt(self.ssm_size)
-            C = std * (jax.random.truncated_normal(k_re, -2.0, 2.0, (H, self.ssm_size))
-                       + 1j * jax.random.truncated_normal(k_im, -2.0, 2.0, (H, self.ssm_size)))
-            C_tilde = C.astype(jnp.complex64) @ jnp.asarray(init_Lambda_V(self.ssm_size, self.blocks)[1], jnp.complex64)
-            return jnp.stack([C_tilde.real, C_tilde.imag], -1).astype(jnp.float32)
+            C = jax.lax.complex(jax.random.truncated_normal(k_re, -2.0, 2.0, (H, self.ssm_size)),
+                                jax.random.truncated_normal(k_im, -2.0, 2.0, (H, self.ssm_size)))
+            C_tilde = (C / np.sqrt(self.ssm_size)) @ V
+            return jnp.stack([C_tilde.real, C_tilde.imag], 1)
 
-        def init_log_step(key, shape):
-            lo, hi = np.log(self.dt_min), np.log(self.dt_max)
-            return jax.random.uniform(key, shape, jnp.float32, lo, hi)
+        def init_log_step(key, shape):  # log Delta ~ U[log dt_min, log dt_max]
+            return jax.random.uniform(key, shape, jnp.float32, np.log(self.dt_min), np.log(self.dt_max))
 
-        def init_Lambda(part):
-            return lambda key, shape: jnp.asarray(getattr(init_Lambda_V(self.ssm_size, self.blocks)[0], part),
-                                                  jnp.float32)
+        def init_Lambda(part):  # HiPPO-N eigenvalues
+            return lambda key, shape: jnp.asarray(
+                getattr(init_Lambda_V(self.ssm_size, self.blocks)[0], part), jnp.float32)
 
         Lambda_re = self.param("Lambda_re", init_Lambda("real"), (P2,))
         Lambda_im = self.param("Lambda_im", init_Lambda("imag"), (P2,))
-        B_tilde = self.param("B_tilde", init_B, (P2, H, 2))
-        C_tilde = self.param("C_tilde", init_C, (H, P2, 2))
+        B_tilde = self.param("B_tilde", init_B, (2, P2, H))
+        C_tilde = self.param("C_tilde", init_C, (H, 2, P2))
         D = self.param("D", nn.initializers.normal(1.0), (H,))
         log_step = self.param("log_step", init_log_step, (P2,))
 
-        Lambda = jnp.minimum(Lambda_re, -1e-4) + 1j * Lambda_im  # keep Re(Lambda) < 0: stable
-        Lambda_bar, B_bar = discretize_zoh(
-            Lambda, B_tilde[..., 0] + 1j * B_tilde[..., 1], jnp.exp(log_step)
-        )
-        C = C_tilde[..., 0] + 1j * C_tilde[..., 1]
-        return apply_ssm(Lambda_bar, B_bar, C, D, carry, u.astype(jnp.float32), resets.astype(bool))
+        Lambda = jax.lax.complex(jnp.minimum(Lambda_re, -1e-4), Lambda_im)  # Re(Lambda) < 0: stable
+        Lambda_bar, gain = discretize_zoh(Lambda, jnp.exp(log_step))
+        return apply_ssm(Lambda_bar, gain, B_tilde, C_tilde, D, carry, u.astype(jnp.float32),
+                         resets.astype(bool))
 
 
 class S5Layer(nn.Module):

@@ -1,45 +1,46 @@
-"""Synthetic observation graphs that follow the isli.env.types.Graph contract, for tests and benchmarks."""
+"""Synthetic observation graphs that follow the isli.env.types.Graph contract, for tests and benchmarks.
+
+Built with numpy on the host (no compiles); leaves come back as numpy arrays, which jit accepts.
+"""
 from __future__ import annotations
 
-import jax
-import jax.numpy as jnp
+import numpy as np
 
 from isli.env.types import NUM_GLOBALS, Graph
 
 
 def graph_from_parts(nodes, node_mask, q, globals_, k) -> Graph:
-    """Build the edges of the contract from interaction counts q (N,) for one graph.
+    """Edges of the contract from interaction counts, for leading dims (...).
 
-    Swarm-swarm 1 (self edges included), swarm->prober 1 + q_s / sum q over visible agents (uniform when
-    there is no interaction: edge 1), prober->swarm 0, prober self 1, rows/cols of hidden nodes 0.
+    nodes (..., N+1, 2), node_mask (..., N+1) bool, q (..., N) counts, globals_ (..., 8), k (...).
+    Swarm-swarm 1 (self edges included), swarm->prober 1 + q_s / sum of q over visible agents (edge 1
+    when there is no interaction yet), prober->swarm 0, prober self 1, rows/cols of hidden nodes 0.
     """
-    N = nodes.shape[0] - 1
-    mask = node_mask.astype(bool)
-    vis = mask[:N].astype(jnp.float32)
-    qv = q * vis
-    total = qv.sum()
-    ratio = jnp.where(total > 0, qv / jnp.where(total > 0, total, 1.0), 0.0)
-    edges = jnp.ones((N + 1, N + 1), jnp.float32)
-    edges = edges.at[:N, N].set(1.0 + ratio)
-    edges = edges.at[N, :N].set(0.0)
-    both = mask[:, None] & mask[None, :]
-    edges = jnp.where(both, edges, 0.0)
-    return Graph(nodes=jnp.where(mask[:, None], nodes, 0.0), node_mask=mask, edges=edges,
-                 globals=globals_, k=jnp.asarray(k, jnp.float32))
+    nodes = np.asarray(nodes, np.float32)
+    mask = np.asarray(node_mask, bool)
+    N = nodes.shape[-2] - 1
+    qv = np.asarray(q, np.float32) * mask[..., :N]
+    total = qv.sum(-1, keepdims=True)
+    ratio = np.where(total > 0, qv / np.where(total > 0, total, 1.0), 0.0)
+    edges = np.ones(mask.shape + (N + 1,), np.float32)
+    edges[..., :N, N] = 1.0 + ratio
+    edges[..., N, :N] = 0.0
+    edges = np.where(mask[..., :, None] & mask[..., None, :], edges, 0.0).astype(np.float32)
+    return Graph(nodes=np.where(mask[..., None], nodes, 0.0).astype(np.float32), node_mask=mask, edges=edges,
+                 globals=np.asarray(globals_, np.float32), k=np.asarray(k, np.float32))
 
 
-def random_graph(key, N: int, p_hidden: float = 0.2, zero_interaction: bool = False) -> Graph:
-    """One random Graph with N swarm agents; each agent hidden with probability p_hidden."""
-    k_n, k_m, k_q, k_g, k_k = jax.random.split(key, 5)
-    nodes = jax.random.normal(k_n, (N + 1, 2)).at[N].set(0.0)
-    mask = jnp.concatenate([jax.random.uniform(k_m, (N,)) >= p_hidden, jnp.ones((1,), bool)])
-    q = jnp.zeros((N,)) if zero_interaction else jax.random.poisson(k_q, 3.0, (N,)).astype(jnp.float32)
-    globals_ = jax.random.normal(k_g, (NUM_GLOBALS,))
-    k = jax.random.randint(k_k, (), 1, 2000).astype(jnp.float32)
+def random_graph(seed, shape: tuple[int, ...], N: int, p_hidden: float = 0.2, zero_interaction: bool = False,
+                 ) -> Graph:
+    """Random graphs with leaves (*shape, ...), N swarm agents, each hidden with probability p_hidden.
+
+    zero_interaction: every IO edge is exactly 1 (no interaction yet).
+    """
+    rng = np.random.default_rng(seed)
+    nodes = rng.normal(size=shape + (N + 1, 2))
+    nodes[..., N, :] = 0.0
+    mask = np.concatenate([rng.uniform(size=shape + (N,)) >= p_hidden, np.ones(shape + (1,), bool)], -1)
+    q = np.zeros(shape + (N,)) if zero_interaction else rng.poisson(3.0, shape + (N,))
+    globals_ = rng.normal(size=shape + (NUM_GLOBALS,))
+    k = rng.integers(1, 2000, size=shape)
     return graph_from_parts(nodes, mask, q, globals_, k)
-
-
-def random_graph_seq(key, T: int, B: int, N: int, p_hidden: float = 0.2, zero_interaction: bool = False) -> Graph:
-    """A Graph with leaves (T, B, ...) of independent random graphs."""
-    keys = jax.random.split(key, T * B).reshape(T, B, -1)
-    return jax.vmap(jax.vmap(lambda k: random_graph(k, N, p_hidden, zero_interaction)))(keys)

@@ -144,21 +144,23 @@ def check_trajectory(traj) -> dict:
 def _views(traj: dict, smooth: int = 1) -> tuple[np.ndarray, np.ndarray]:
     """Per-step view centre (K, 2) and half-width (K,) framing the swarm and the prober.
 
-    smooth > 1 averages both over that many steps, so an animation pans and zooms gently.
+    smooth > 1 averages both over that many steps, so an animation pans and zooms gently; the
+    half-width is never below what keeps every agent and the prober in view.
     """
     pts = np.concatenate([traj["positions"], traj["prober"][:, None, :]], axis=1)  # (K, N+1, 2)
-    lo, hi = pts.min(axis=1), pts.max(axis=1)
-    centre = (lo + hi) / 2
-    half = np.maximum((hi - lo).max(axis=1) / 2 * 1.15 + 2 * traj["r_p"], 1.5)
-    if smooth > 1:
-        kernel = np.ones(smooth) / smooth
+    centre = (pts.min(axis=1) + pts.max(axis=1)) / 2
+    kernel = np.ones(smooth) / smooth
+
+    def run_mean(x):
         pad = smooth // 2
+        return np.convolve(np.pad(x, (pad, smooth - 1 - pad), mode="edge"), kernel, mode="valid")
 
-        def run_mean(x):
-            return np.convolve(np.pad(x, (pad, smooth - 1 - pad), mode="edge"), kernel, mode="valid")
-
+    if smooth > 1:
         centre = np.stack([run_mean(centre[:, 0]), run_mean(centre[:, 1])], axis=1)
-        half = np.maximum(run_mean(half), half)  # never crop what is on screen
+    reach = np.abs(pts - centre[:, None, :]).max(axis=(1, 2))
+    half = np.maximum(reach * 1.15 + 2 * traj["r_p"], 1.5)
+    if smooth > 1:
+        half = np.maximum(run_mean(half), half)
     return centre, half
 
 
@@ -172,10 +174,11 @@ class _EpisodeFrame:
         colors = [LEADER if i == traj["leader"] else SWARM for i in range(n)]
         self.trails = LineCollection([], colors=colors + [PROBER], lw=1.0, alpha=0.6)
         ax.add_collection(self.trails)
-        self.goal = ax.scatter(*traj["goal"], marker="*", s=160, color="tab:purple", edgecolor="black",
-                               lw=0.6, zorder=4)
+        ax.scatter(*traj["goal"], marker="*", s=160, color="tab:purple", edgecolor="black",
+                   lw=0.6, zorder=4)
         self.goal_arrow = ax.annotate("goal", xy=(0, 0), xytext=(0, 0), fontsize=7, color="tab:purple",
-                                      ha="center", va="center",
+                                      ha="center", va="center", zorder=7,
+                                      bbox={"boxstyle": "round,pad=0.15", "fc": "white", "ec": "none", "alpha": 0.8},
                                       arrowprops={"arrowstyle": "->", "color": "tab:purple"})
         self.agents = ax.scatter(np.zeros(n), np.zeros(n), s=55, c=colors, edgecolor="0.2", lw=0.6, zorder=5)
         self.prober = ax.scatter([0], [0], s=70, color=PROBER, edgecolor="0.2", lw=0.6, zorder=6)
@@ -210,8 +213,8 @@ class _EpisodeFrame:
         self.goal_arrow.set_visible(bool(off))
         if off:  # point at the goal from the edge of the view
             u = to_goal / np.linalg.norm(to_goal)
-            self.goal_arrow.xy = tuple(centre + 0.92 * half * u)
-            self.goal_arrow.set_position(tuple(centre + 0.72 * half * u))
+            self.goal_arrow.xy = tuple(centre + 0.97 * half * u)
+            self.goal_arrow.set_position(tuple(centre + 0.62 * half * u))
             self.goal_arrow.set_text(f"goal {np.linalg.norm(to_goal):.0f} m")
 
 
@@ -247,7 +250,7 @@ def fig_episode_snapshots(traj, out_dir: Path | str, *, panels: int = 6, trail_s
 
 
 def fig_episode_gif(traj, out_dir: Path | str, *, max_frames: int = 120, fps: int = 10,
-                    trail_s: float = 2.0, footer: str | None = None, dpi: int = 64,
+                    trail_s: float = 2.0, footer: str | None = None, dpi: int = 80,
                     max_bytes: int = GIF_MAX_BYTES) -> Written:
     """The whole episode as a GIF (pillow writer), subsampled to <= max_frames; halves them while > max_bytes.
 

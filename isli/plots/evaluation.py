@@ -42,7 +42,8 @@ def fig_generalization_surface(surface: pd.DataFrame, out_dir: Path | str, *,
     surface: one row per (num_agents, v_max, seed) with episodes, mean_return, accuracy,
     is_training_point. The training point is a blue dot, as in paper Fig. speed_num_agents.
     """
-    s = surface.assign(is_training_point=surface.get("is_training_point", False))
+    flag = surface["is_training_point"].fillna(False).astype(bool) if "is_training_point" in surface else False
+    s = surface.assign(is_training_point=flag)
     grid = (s.groupby(["num_agents", "v_max"], as_index=False)
             .agg(mean_return=("mean_return", "mean"), accuracy=("accuracy", "mean"),
                  seeds=("seed", "nunique"), episodes=("episodes", "sum"),
@@ -54,16 +55,19 @@ def fig_generalization_surface(surface: pd.DataFrame, out_dir: Path | str, *,
     tp = _training_point(grid)
     with style():
         fig = new_figure(15.0, 4.8, footer)
-        ax3 = fig.add_subplot(1, 3, 1, projection="3d")
-        ax_r = fig.add_subplot(1, 3, 2)
-        ax_a = fig.add_subplot(1, 3, 3)
+        cells = fig.add_gridspec(1, 3, width_ratios=[1.15, 1, 1])
+        ax3 = fig.add_subplot(cells[0], projection="3d")
+        ax_r = fig.add_subplot(cells[1])
+        ax_a = fig.add_subplot(cells[2])
         nn, vv = np.meshgrid(ns, vs)
         z = np.ma.masked_invalid(ret.to_numpy(dtype=float))
         if len(ns) > 1 and len(vs) > 1:
             ax3.plot_surface(nn, vv, z, cmap="viridis", edgecolor="0.3", linewidth=0.2, alpha=0.9)
         else:  # a surface needs two values on both axes; show the points instead
             ax3.scatter(nn.ravel(), vv.ravel(), z.ravel(), c=z.ravel(), cmap="viridis")
-        ax3.set(xlabel="N (agents)", ylabel="$v_{max}$ (m/s)", zlabel="mean return", title="mean return")
+        ax3.set(xlabel="N (agents)", ylabel="$v_{max}$ (m/s)", title="mean return")
+        ax3.set_zlabel("mean return", labelpad=2)
+        ax3.set_box_aspect(None, zoom=0.85)
         annot = ret.size <= 150
         for ax, table, label, fmt, kw in (
                 (ax_r, ret, "mean return", ".0f", {"cmap": "viridis"}),
@@ -78,14 +82,15 @@ def fig_generalization_surface(surface: pd.DataFrame, out_dir: Path | str, *,
             n, v = tp
             z_tp = ret.loc[v, n]
             ax3.scatter([n], [v], [z_tp], color="blue", s=50, depthshade=False, zorder=10)
+            ax3.plot([n, n], [v, v], [np.nanmin(z), z_tp], color="blue", lw=1.5, zorder=10)  # a stem to find it
             col, row = ns.index(n) + 0.5, (len(vs) - 1 - vs.index(v)) + 0.5
             for ax in (ax_r, ax_a):
-                ax.plot([col], [row], "o", color="blue", ms=9, mec="white", mew=1.5,
+                ax.plot([col], [row], "o", mfc="none", mec="blue", ms=16, mew=2.2,
                         label=f"training point N={n}, v={v:g}")
             ax_r.legend(loc="upper right", fontsize=7, framealpha=0.8)
         seeds = int(grid["seeds"].max())
         eps = int(grid["episodes"].median())
-        tp_txt = f"blue dot: training point N={tp[0]}, $v_{{max}}$={tp[1]:g}" if tp else "training point not on the grid"
+        tp_txt = f"blue: training point N={tp[0]}, $v_{{max}}$={tp[1]:g}" if tp else "training point not on the grid"
         fig.suptitle("Zero-shot generalization over swarm size and speed: "
                      f"mean over {seeds} seed(s), {eps} episodes per grid point; {tp_txt}", fontsize=10)
     return save_figure(fig, out_dir, "generalization_surface", dpi)
@@ -146,9 +151,8 @@ def fig_reliability_diagram(episodes: pd.DataFrame, out_dir: Path | str, *, foot
             centres = table["bin_lo"] + width / 2
             top.bar(centres, table["accuracy"].fillna(0), width=width * 0.95, color="tab:blue",
                     edgecolor="white", label="accuracy")
-            top.bar(centres, (table["mean_confidence"] - table["accuracy"]).fillna(0),
-                    bottom=table["accuracy"].fillna(0), width=width * 0.95, color="tab:red",
-                    alpha=0.3, label="gap to confidence")
+            top.hlines(table["mean_confidence"], table["bin_lo"] + 0.1 * width, table["bin_hi"] - 0.1 * width,
+                       colors="tab:red", lw=2.2, label="mean confidence in bin")
             top.plot([0, 1], [0, 1], "--", color="0.3", lw=1, label="perfect calibration")
             top.set(xlim=(0, 1), ylim=(0, 1), title=f"{exp} · ECE {ece:.3f} · n={len(d)}")
             bottom.bar(centres, table["count"], width=width * 0.95, color="0.5")

@@ -53,8 +53,8 @@ def fig_return_curves(metrics: pd.DataFrame, out_dir: Path | str, *, footer: str
         n_txt = f"{counts[0]} seeds per architecture" if len(counts) == 1 else (
             "seeds per architecture: " + ", ".join(f"{ARCH_LABELS.get(a, a)} {seeds[a]}" for a in archs))
         band = "band: 95% bootstrap CI of the mean across seeds" if max(counts) > 1 else "single seed: no band"
-        ax.set_title(f"Mean return per graph encoder ({source})\n"
-                     f"line: mean over seeds; {band}; {n_txt}", fontsize=9)
+        ax.set_title(f"Mean return per graph encoder ({source}), {n_txt}\n"
+                     f"line: mean over seeds; {band}", fontsize=9)
     return save_figure(fig, out_dir, "return_curves", dpi)
 
 

@@ -1,0 +1,18 @@
+# @package _global_
+# Beyond the paper: how much of the leader identification needs interaction? Every prober through the same
+# rollout and the same estimator (each fitted on its own calibration episodes), on the same episodes, in four
+# env settings; the passive motion classifier measures how visible the leader is from motion alone (DESIGN.md,
+# last section: about 99% at N = 15 under set A).
+# usage: python -m isli.evaluate +experiment=baselines run=RUN
+eval:
+  name: baselines        # the record folder and the figures find it by this name
+  probers: [learned, random, passive, motion_classifier, scripted_sweep]  # isli/baselines.py; learned first (headline)
+  env_settings: [isli, isli_strong_leader, obs_noise, sensing_radius]    # conf/evaluate.yaml eval.settings; isli first
+  num_agents: [8, 15, 19]  # chosen: the robot size, the training size and the paper's largest
+  v_max: [0.3, 0.5]      # chosen: the training speed and the paper's fastest
+  episodes: 50           # chosen: 50 per point (300 per prober and setting: Wilson half-width about 5 points)
+  estimator:
+    fit_num_agents: [8, 15, 19]  # chosen: the grid's sizes, so the fits reuse the test rollouts' compiled programs
+    fit_episodes: 16     # chosen: CPU-sized (x 3 sizes per prober and setting)
+  record:
+    posterior_num_agents: [8]  # paper: the robot figure used N = 8

@@ -1,0 +1,920 @@
+"""The evaluation app: `python -m isli.evaluate +experiment=NAME run=RUN [eval.key=value ...]`.
+
+RUN is a trained run's folder or its run id (looked up in the run index under `output_root`).
+The trained prober (every trained seed of the checkpoint) is rolled out zero-shot on a grid of
+swarm sizes N and agent speeds v_max (isli.rollout: one compile per N, speeds and episodes
+vmapped), its interactions are turned into a leader posterior by the Bayesian KDE estimator
+(isli.identify, fitted on calibration episodes disjoint from the test episodes), and the results
+land in one eval record:
+
+    <output_root>/evals/<experiment>-<10 hex of hash(source run id + resolved eval config)>/
+        config.yaml  summary.json  surface.parquet  episodes.parquet  accuracy.parquet
+        reliability.parquet  posterior.parquet  meta.json  trajectory.npz  likelihood-*.npz
+
+Rerunning the same evaluation finds the same folder and skips it when completed. A multirun
+(`-m ... eval.num_agents=6,7,8`) makes one record per job; with `eval.merge_parts=true` every
+finished part also refreshes a merged record of all completed parts with the same experiment,
+source run and config (but N): `<experiment>-<hash>` with `merged_from` in its summary.
+
+Definitions (paper, policy.tex "Final leader identification task"; sim_results.tex):
+* prediction = argmax of the final posterior; confidence = the final posterior of the prediction.
+* time to identification: the first time after which the true leader's posterior stays above
+  eval.estimator.threshold (0.9) until the episode ends; inf when never.
+* disconnection recovery: p_before = the leader's posterior just before the hiding; the
+  recovery threshold is min(p_before, 0.9); recovery time = time from the hiding until the leader's
+  posterior is back at or above the threshold after its lowest post-hiding value (0 if it never
+  fell below it; inf if it never came back before the episode ended).
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import math
+import os
+import sys
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from isli.eval_config import (EvalConfigError, action_repeats, grid_num_agents, grid_v_max, register_eval_configs,
+                              validate_eval)
+from isli.tracking import RunRecord, machine_description, run_index
+
+SPLIT_TEST, SPLIT_FIT = 0, 1  # disjoint key streams: test episodes never serve the fit
+EVALS_DIR = "evals"
+
+
+class EvalError(ValueError):
+    """A run or a setting the evaluation cannot use; the message names the bad value and what is allowed."""
+
+
+# ------------------------------------------------------------------------------------------- the source run
+@dataclass
+class Source:
+    """The trained run being evaluated: its record, config, network and parameters (leading seed axis)."""
+
+    record: RunRecord
+    run_id: str
+    cfg: Any
+    container: dict
+    net: Any
+    params: Any
+    seeds: list
+    arch: str
+    preset: str
+    train_num_agents: int
+    train_v_max: float
+
+
+def resolve_run(run: str, output_root: str | Path) -> RunRecord:
+    """The run record that `run` names: a folder holding summary.json, or a run id in the index."""
+    if run is None or str(run).strip() == "" or str(run) == "???":
+        raise EvalError("no run given: add run=RUN_ID or run=PATH/TO/outputs/runs/RUN_ID "
+                        "(`python -m isli.runs --job-type train` lists them)")
+    path = Path(str(run))
+    if (path / "summary.json").exists() or (path / "config.yaml").exists():
+        return RunRecord(path)
+    index = run_index(output_root)
+    hits = index[index["run_id"] == str(run)] if len(index) else index
+    if len(hits):
+        return RunRecord(hits.iloc[-1]["path"])
+    train = index[index["job_type"] == "train"]["run_id"].tolist() if len(index) else []
+    known = ", ".join(train[-8:]) if train else "none"
+    if path.is_absolute() or os.sep in str(run):
+        raise EvalError(f"run={run!r}: no run folder there (it needs config.yaml and checkpoints/); "
+                        f"train runs under {output_root!r}: {known}")
+    raise EvalError(f"run={run!r} is neither a run folder nor a run id in the index under "
+                    f"output_root={str(output_root)!r}; train runs there: {known}")
+
+
+def load_source(record: RunRecord, seeds=None) -> Source:
+    """Restore the checkpoint of a trained run: the network and its parameters for the chosen seeds."""
+    if not record.config_path.exists():
+        raise EvalError(f"run folder {record.path} has no config.yaml: it is not a run record")
+    ckpt_dir = record.checkpoint_dir
+    steps = [p for p in ckpt_dir.iterdir() if p.is_dir() and p.name.isdigit()] if ckpt_dir.is_dir() else []
+    if not steps:
+        raise EvalError(f"run {record.path.name} has no checkpoints under {ckpt_dir}: train it first "
+                        f"(python -m isli.train ...), or pick a run whose checkpoints/ holds a saved step")
+    import jax
+
+    from isli.checkpoint import Checkpoints
+    from isli.job import typed
+    from isli.ppo import make_train, seed_keys
+
+    container = record.read_config()
+    cfg = typed(container)
+    if cfg.arch is None:
+        raise EvalError(f"run {record.path.name} has no arch in its config.yaml")
+    setup, init, _ = make_train(cfg)
+    like = jax.eval_shape(init, seed_keys(cfg.seed, cfg.num_seeds))
+    ckpt = Checkpoints(ckpt_dir)
+    try:
+        runner = ckpt.restore(like)
+    except Exception as err:  # a checkpoint of another code version or config
+        raise EvalError(f"run {record.path.name}: its checkpoint does not restore into the network its "
+                        f"config.yaml describes ({type(err).__name__}: {str(err)[:300]})") from None
+    finally:
+        ckpt.close()
+    params = runner.train_state.params
+    num_seeds = int(jax.tree_util.tree_leaves(params)[0].shape[0])
+    chosen = list(range(num_seeds)) if seeds is None else [int(s) for s in seeds]
+    bad = [s for s in chosen if not 0 <= s < num_seeds]
+    if not chosen or bad:
+        raise EvalError(f"eval.seeds = {list(seeds) if seeds is not None else None}: the checkpoint holds "
+                        f"seeds 0..{num_seeds - 1}")
+    if chosen != list(range(num_seeds)):
+        idx = np.asarray(chosen)
+        params = jax.tree_util.tree_map(lambda x: x[idx], params)
+    summary = record.read_summary()
+    return Source(record=record, run_id=summary.get("run_id", record.path.name), cfg=cfg, container=container,
+                  net=setup.net, params=params, seeds=chosen, arch=cfg.arch.name,
+                  preset=summary.get("preset", container.get("preset_name")),
+                  train_num_agents=int(cfg.env.num_agents), train_v_max=float(cfg.env.v_max))
+
+
+# ------------------------------------------------------------------------------------------- identity
+def eval_identity(source_run: str, ev: dict, drop=()) -> str:
+    """10 hex of sha256(source run id + the resolved eval config, less `drop` keys)."""
+    body = {k: v for k, v in ev.items() if k not in drop}
+    text = json.dumps({"source_run": source_run, "eval": body}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:10]
+
+
+def episode_uid(num_agents: int, v_max: float, seed: int, episode: int) -> int:
+    """A readable id, unique per (N, v_max, seed, episode): NN VVV SS EEEEE (v in mm/s)."""
+    return ((int(num_agents) * 1000 + int(round(v_max * 1000))) * 100 + int(seed)) * 100_000 + int(episode)
+
+
+# ------------------------------------------------------------------------------------------- scoring helpers
+def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0, chunk=64):
+    """Recursive posterior (E, K, N) over each episode's own steps; after its end, its final row is held."""
+    from isli.identify import posterior_batch
+
+    E, K, _ = proportions.shape
+    out = np.empty(proportions.shape, np.float64)
+    for s in range(0, E, chunk):
+        out[s:s + chunk] = posterior_batch(likelihood, proportions[s:s + chunk], visible[s:s + chunk],
+                                           temperature=temperature)
+    lengths = np.clip(np.asarray(lengths).astype(int), 1, K)
+    rows = np.arange(K)[None, :, None]
+    final = out[np.arange(E), lengths - 1][:, None, :]
+    return np.where(rows >= lengths[:, None, None], final, out)
+
+
+def first_stay_above(p, threshold):
+    """(E, K) -> (E,) first row from which p stays above threshold; K when the last row is not above."""
+    below = p <= threshold
+    K = p.shape[1]
+    last_below = np.where(below.any(1), K - 1 - np.argmax(below[:, ::-1], axis=1), -1)
+    return last_below + 1
+
+
+def recovery_times(p_true, lengths, hide_row, dt, cap=0.9):
+    """Disconnection metrics per episode (see the module docstring); NaN where the episode ended first."""
+    E, K = p_true.shape
+    before = np.full(E, np.nan)
+    low = np.full(E, np.nan)
+    rec = np.full(E, np.nan)
+    if hide_row is None or hide_row < 1:
+        return before, low, rec
+    for e in range(E):
+        n = int(lengths[e])
+        if n <= hide_row:
+            continue
+        pb = p_true[e, hide_row - 1]
+        after = p_true[e, hide_row:n]
+        thr = min(pb, cap)
+        before[e], low[e] = pb, after.min()
+        if after.min() >= thr:
+            rec[e] = 0.0
+            continue
+        r_min = int(np.argmin(after))
+        back = np.flatnonzero(after[r_min:] >= thr)
+        # row hide_row + i is env step hide_row + i + 1, i.e. i * dt after the hiding (env step hide_row + 1)
+        rec[e] = (r_min + back[0]) * dt if back.size else np.inf
+    return before, low, rec
+
+
+def headline(episodes: pd.DataFrame, n_bins: int = 10) -> dict:
+    """Accuracy + Wilson 95% CI, ECE, Brier, confidences and times of a set of episode rows."""
+    from isli.identify import accuracy, expected_calibration_error
+
+    if episodes.empty:
+        return {}
+    acc = accuracy(episodes["prediction"].to_numpy(), episodes["leader"].to_numpy())
+    conf = episodes["confidence"].to_numpy(float)
+    corr = episodes["correct"].to_numpy(bool)
+    found = episodes["identified"].to_numpy(bool)
+    tti = episodes["time_to_id_s"].to_numpy(float)
+    out = {
+        "episodes": int(acc.n), "accuracy": acc.accuracy, "accuracy_ci": [acc.low, acc.high],
+        "ece": expected_calibration_error(conf, corr, n_bins), "brier": float(episodes["brier"].mean()),
+        "mean_confidence": float(conf.mean()),
+        "mean_confidence_correct": float(conf[corr].mean()) if corr.any() else None,
+        "mean_confidence_wrong": float(conf[~corr].mean()) if (~corr).any() else None,
+        "identified_fraction": float(found.mean()),
+        "median_time_to_id_s": float(np.median(tti[found])) if found.any() else None,
+        "chance": float((1.0 / episodes["num_agents"]).mean()),
+        "mean_return": float(episodes["episode_return"].mean()),
+    }
+    if "recovery_time_s" in episodes and episodes["recovery_time_s"].notna().any():
+        r = episodes["recovery_time_s"].dropna().to_numpy(float)
+        out.update(disconnected_episodes=int(r.size), recovered_fraction=float(np.isfinite(r).mean()),
+                   median_recovery_time_s=float(np.median(r[np.isfinite(r)])) if np.isfinite(r).any() else None,
+                   mean_leader_posterior_before_hide=float(episodes["leader_posterior_before_hide"].mean()),
+                   mean_leader_posterior_min_after_hide=float(episodes["leader_posterior_min_after_hide"].mean()))
+    return out
+
+
+GROUP = ["prober", "env_setting", "action_repeat", "num_agents", "v_max"]
+
+
+def surface_table(episodes: pd.DataFrame, train_n: int, train_v: float) -> pd.DataFrame:
+    """One row per (prober, setting, action repeat, N, v_max, seed): the generalization surface columns."""
+    def agg(g):
+        found = g["identified"].to_numpy(bool)
+        return pd.Series({
+            "episodes": len(g), "mean_return": g["episode_return"].mean(), "accuracy": g["correct"].mean(),
+            "mean_confidence": g["confidence"].mean(),
+            "mean_time_to_id_s": g.loc[found, "time_to_id_s"].mean() if found.any() else np.nan,
+            "identified_fraction": found.mean(), "mean_episode_length_s": g["episode_length_s"].mean(),
+        })
+
+    s = episodes.groupby(GROUP + ["seed"], sort=False).apply(agg, include_groups=False).reset_index()
+    s["episodes"] = s["episodes"].astype(int)
+    s["is_training_point"] = (s["num_agents"] == train_n) & np.isclose(s["v_max"], train_v, atol=1e-6)
+    first = ["num_agents", "v_max", "seed", "episodes", "mean_return", "accuracy", "mean_confidence",
+             "mean_time_to_id_s", "is_training_point"]
+    return s[first + [c for c in s.columns if c not in first]]
+
+
+def accuracy_table(episodes: pd.DataFrame) -> pd.DataFrame:
+    """Accuracy per (prober, setting, action repeat, N, v_max) pooled over seeds, with Wilson 95% CIs."""
+    from isli.identify import wilson_interval
+
+    rows = []
+    for key, g in episodes.groupby(GROUP, sort=False):
+        c, n = int(g["correct"].sum()), len(g)
+        lo, hi = wilson_interval(c, n)
+        rows.append(dict(zip(GROUP, key), episodes=n, correct=c, accuracy=c / n, ci_low=lo, ci_high=hi,
+                         chance=1.0 / float(key[3]), mean_confidence=g["confidence"].mean()))
+    return pd.DataFrame(rows)
+
+
+def reliability(episodes: pd.DataFrame, n_bins: int) -> pd.DataFrame:
+    """The reliability table of each (prober, setting, action repeat), with its ECE."""
+    from isli.identify import expected_calibration_error, reliability_table
+
+    frames = []
+    for key, g in episodes.groupby(GROUP[:3], sort=False):
+        t = reliability_table(g["confidence"], g["correct"], n_bins)
+        t["ece"] = expected_calibration_error(g["confidence"], g["correct"], n_bins)
+        for name, value in zip(GROUP[:3], key):
+            t[name] = value
+        frames.append(t)
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+# ------------------------------------------------------------------------------------------- the evaluation
+class Evaluation:
+    """Every rollout, fit and score of one eval config on one source run."""
+
+    def __init__(self, source: Source, ev, record: RunRecord, log=print):
+        self.source, self.ev, self.record, self.log = source, ev, record, log
+        self.ns = grid_num_agents(ev)
+        self.vs = grid_v_max(ev)
+        self.ars = action_repeats(ev)
+        est = ev.estimator
+        self.fit_ns = sorted(dict.fromkeys(int(n) for n in est.fit_num_agents))
+        self.fit_vs = [float(v) for v in est.fit_v_max] if est.fit_v_max is not None else [source.train_v_max]
+        self.base_env = dict(source.container["env"])
+        self.base_env.update(dict(ev.env))
+        self.batch = int(min(ev.batch_size, max(len(self.vs) * ev.episodes, len(self.fit_vs) * est.fit_episodes)))
+        self.dt = None
+        self.hide_step = -1
+        self._liks: dict = {}
+        self._mcs: dict = {}
+        self.posterior_rows: list = []
+        self.recorded: list = []  # (N, v, seed index, episode) of recorded episodes, primary condition
+        self.meta: dict | None = None
+        self.notes: list = []
+        self._check_envs()
+
+    # --- envs
+    def env_config(self, setting: str, n: int) -> dict:
+        cfg = dict(self.base_env)
+        cfg.update(dict(self.ev.settings.get(setting, {}) or {}))
+        cfg["num_agents"] = int(n)
+        return cfg
+
+    def env_params(self, setting: str, n: int):
+        from isli.env import make_params
+
+        try:
+            return make_params(self.env_config(setting, n))
+        except ValueError as err:
+            where = f"eval.settings.{setting}" if setting in self.ev.settings else "eval.env"
+            raise EvalError(f"{err} (env of setting {setting!r}, N = {n}; set by the trained run, {where})") from None
+
+    def _check_envs(self) -> None:
+        for setting in self.ev.env_settings:
+            for n in self.ns:
+                p = self.env_params(setting, n)
+        self.dt = float(p.dt)
+        self.max_steps = int(p.max_steps)
+        d = self.ev.disconnect
+        if d.hide_time_s is not None:
+            self.hide_step = int(round(d.hide_time_s / self.dt))
+            if self.hide_step >= self.max_steps:
+                raise EvalError(f"eval.disconnect.hide_time_s = {d.hide_time_s} s is at or after the episode's "
+                                f"end (env.max_steps x dt = {self.max_steps * self.dt:g} s): raise eval.env.max_steps")
+
+    # --- rollouts
+    def rollouts(self, kind: str, setting: str, n: int, vs, episodes: int, split: int, action_repeat: int,
+                 first_episode: int = 0, hide: bool = True, observed: bool = False):
+        import jax
+
+        from isli.baselines import make_policy
+        from isli.rollout import evaluate_policy
+
+        envp = self.env_params(setting, n)
+        b = self.ev.baselines
+        policy = make_policy(kind, envp, net=self.source.net, greedy=b.greedy, passive_follow=b.passive_follow,
+                             passive_standoff=b.passive_standoff, sweep_dwell_s=b.sweep_dwell_s,
+                             action_repeat=action_repeat)
+        key = jax.random.fold_in(jax.random.fold_in(jax.random.PRNGKey(self.ev.seed), split), n)
+        hiding = hide and self.hide_step >= 0
+        return evaluate_policy(policy, self.source.params if kind == "learned" else None, envp, vs, episodes, key,
+                               first_episode=first_episode, action_repeat=action_repeat,
+                               hide_step=self.hide_step if hiding else -1,
+                               hide_followers=self.ev.disconnect.num_hidden if hiding else 0,
+                               batch_size=self.batch, record_observed=observed), policy, envp, key
+
+    @staticmethod
+    def _episodes_of(ro, s):
+        """Trimmed per-episode (K_e, N) shares and masks of seed s, flattened over (V, E)."""
+        lengths = ro.length[s].reshape(-1)
+        prop = ro.proportions[s].reshape((-1,) + ro.counts.shape[-2:])
+        vis = ro.visible[s].reshape(prop.shape)
+        return ([prop[i, :max(int(lengths[i]), 1)] for i in range(prop.shape[0])],
+                [vis[i, :max(int(lengths[i]), 1)] for i in range(prop.shape[0])], ro.leader[s].reshape(-1))
+
+    # --- estimator
+    def likelihoods(self, kind: str, setting: str, action_repeat: int) -> list:
+        """One fitted KDE likelihood (and temperature) per trained seed (1 for a scripted prober)."""
+        from isli.identify import KDELikelihood, dataset_from_episodes, fit_likelihood, fit_temperature
+
+        est = self.ev.estimator
+        fit_ar = int(est.fit_action_repeat) if est.fit_action_repeat is not None else action_repeat
+        key = (kind, setting, fit_ar)
+        if key in self._liks:
+            return self._liks[key]
+        num_seeds = len(self.source.seeds) if kind == "learned" else 1
+        if kind == "passive":  # no interaction by construction: the KDE has nothing to fit
+            flat = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 1.0]), np.zeros((1, 2)), self.max_steps,
+                                            feature_name=est.feature, time_scale=est.time_scale)
+            self._liks[key] = [(flat, 1.0, "flat: the passive prober never interacts")] * num_seeds
+            return self._liks[key]
+        t0 = time.perf_counter()
+        per_seed = [([], [], []) for _ in range(num_seeds)]
+        for n in self.fit_ns:
+            ro, *_ = self.rollouts(kind, setting, n, self.fit_vs, est.fit_episodes, SPLIT_FIT, fit_ar, hide=False)
+            for s in range(num_seeds):
+                p, m, lead = self._episodes_of(ro, s)
+                per_seed[s][0].extend(p)
+                per_seed[s][1].extend(m)
+                per_seed[s][2].extend(lead.tolist())
+        out = []
+        for s, (props, masks, leaders) in enumerate(per_seed):
+            note = "kde"
+            try:
+                fit_idx = list(range(0, len(props), 2)) if est.fit_temperature else list(range(len(props)))
+                ds = dataset_from_episodes([props[i] for i in fit_idx], [leaders[i] for i in fit_idx],
+                                           masks=[masks[i] for i in fit_idx], horizon=self.max_steps,
+                                           feature=est.feature, step_stride=est.step_stride,
+                                           time_scale=est.time_scale)
+                lik = fit_likelihood(ds, time_bins=est.time_bins, grid_size=est.grid_size, max_points=est.max_points,
+                                     bandwidth=est.bandwidth, seed=s, epsilon=est.epsilon)
+            except ValueError as err:  # e.g. no interaction at all in the calibration episodes
+                lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 1.0]), np.zeros((1, 2)), self.max_steps,
+                                               feature_name=est.feature, time_scale=est.time_scale)
+                note = f"flat: {err}"
+                self.notes.append(f"{kind}/{setting}/seed {s}: likelihood is flat ({err})")
+            temp = float(est.temperature)
+            if est.fit_temperature and note == "kde":
+                held = list(range(1, len(props), 2))
+                K = self.max_steps
+                pad = lambda a: np.concatenate([a, np.repeat(a[-1:], K - a.shape[0], 0)]) if a.shape[0] < K else a  # noqa: E731
+                try:
+                    temp = fit_temperature(lik, np.stack([pad(props[i]) for i in held]), [leaders[i] for i in held],
+                                           masks=np.stack([pad(masks[i]) for i in held]))
+                except ValueError as err:
+                    self.notes.append(f"{kind}/{setting}/seed {s}: temperature not fitted ({err})")
+            seed_label = self.source.seeds[s] if kind == "learned" else 0
+            lik.save(self.record.path / f"likelihood-{kind}-{setting}-ar{fit_ar}-seed{seed_label}.npz")
+            out.append((lik, temp, note))
+        self.log(f"[eval] fitted the {kind} likelihood ({setting}, action repeat {fit_ar}) on "
+                 f"{len(per_seed[0][0])} episodes/seed at N = {self.fit_ns}, v_max = {self.fit_vs} "
+                 f"in {time.perf_counter() - t0:.0f} s")
+        self._liks[key] = out
+        return out
+
+    def motion_classifier(self, setting: str, action_repeat: int):
+        """The logistic regression of the motion-classifier baseline, trained on calibration episodes."""
+        from isli.baselines import MotionClassifier, motion_features
+
+        key = (setting, action_repeat)
+        if key in self._mcs:
+            return self._mcs[key]
+        t0 = time.perf_counter()
+        feats, valid, leaders, ids = [], [], [], []
+        est = self.ev.estimator
+        for n in self.ns:
+            ro, *_ = self.rollouts("passive", setting, n, self.vs, est.fit_episodes, SPLIT_FIT, action_repeat,
+                                   observed=True)
+            f, ok = self._motion(ro)
+            feats.append(f)
+            valid.append(ok)
+            leaders.append(ro.leader[0].reshape(-1))
+            ids += self._ids(SPLIT_FIT, n, ro)
+        width = max(f.shape[1] for f in feats)
+        pad = lambda a, fill: np.pad(a, [(0, 0), (0, width - a.shape[1])] + [(0, 0)] * (a.ndim - 2),  # noqa: E731
+                                     constant_values=fill)
+        mc = MotionClassifier(c=self.ev.baselines.motion_c).fit(
+            np.concatenate([pad(f, 0.0) for f in feats]), np.concatenate([pad(v, False) for v in valid]),
+            np.concatenate(leaders), ids)
+        self.log(f"[eval] trained the motion classifier ({setting}) on {len(ids)} calibration episodes "
+                 f"in {time.perf_counter() - t0:.0f} s")
+        self._mcs[key] = mc
+        return mc
+
+    def _motion(self, ro):
+        from isli.baselines import motion_features
+
+        shape = ro.observed.shape  # (1, V, E, K, N, 2)
+        obs = ro.observed[0].reshape((-1,) + shape[3:])
+        vis = ro.visible[0].reshape((-1,) + shape[3:5])
+        alive = ro.alive[0].reshape((-1, shape[3]))
+        fs, oks = [], []
+        for s in range(0, obs.shape[0], 16):
+            f, ok = motion_features(obs[s:s + 16], vis[s:s + 16], alive[s:s + 16],
+                                    stride=self.ev.baselines.motion_stride, dt=self.dt)
+            fs.append(f)
+            oks.append(ok)
+        return np.concatenate(fs), np.concatenate(oks)
+
+    @staticmethod
+    def _ids(split, n, ro):
+        return [(split, n, round(float(v), 6), int(e)) for v in ro.v_max for e in ro.episode]
+
+    # --- scoring
+    def _base_rows(self, name, setting, ar, n, ro, s, seed_label):
+        V, E = ro.v_max.size, ro.episode.size
+        lengths = ro.length[s].reshape(-1)
+        counts = ro.counts[s].reshape((V * E,) + ro.counts.shape[-2:])
+        final_q = counts[np.arange(V * E), np.maximum(lengths - 1, 0)]
+        leader = ro.leader[s].reshape(-1)
+        q_tot = final_q.sum(-1)
+        return pd.DataFrame({
+            "experiment": self.ev.name, "prober": name, "env_setting": setting, "num_agents": n,
+            "v_max": np.repeat(ro.v_max.astype(float).round(6), E), "seed": seed_label,
+            "episode": np.tile(ro.episode, V), "leader": leader,
+            "episode_return": ro.returns[s].reshape(-1).astype(float),
+            "episode_length_s": lengths * self.dt, "reached_goal": ro.reached_goal[s].reshape(-1),
+            "prober_lost": ro.prober_lost[s].reshape(-1),
+            "leader_share": np.where(q_tot > 0, final_q[np.arange(V * E), leader] / np.maximum(q_tot, 1), 0.0),
+            "action_repeat": ar, "control_hz": 1.0 / (self.dt * ar),
+        })
+
+    def score_estimator(self, name, setting, ar, n, ro, liks, primary):
+        """Episode rows of a prober scored by its KDE estimator; records posteriors of the primary condition."""
+        from isli.identify import identify
+
+        est = self.ev.estimator
+        V, E = ro.v_max.size, ro.episode.size
+        frames = []
+        for s in range(ro.counts.shape[0]):
+            lik, temp, _ = liks[s]
+            seed_label = self.source.seeds[s] if name == "learned" else 0
+            lengths = ro.length[s].reshape(-1)
+            prop = ro.proportions[s].reshape((V * E,) + ro.counts.shape[-2:])
+            vis = ro.visible[s].reshape(prop.shape)
+            post = posterior_to_end(lik, prop, vis, lengths, temp)
+            ident = identify(post)
+            leader = ro.leader[s].reshape(-1)
+            p_true = post[np.arange(V * E), :, leader]
+            step = first_stay_above(p_true, est.threshold)
+            found = step < post.shape[1]
+            onehot = np.eye(n)[leader]
+            rows = self._base_rows(name, setting, ar, n, ro, s, seed_label)
+            rows["prediction"] = ident.prediction
+            rows["confidence"] = ident.confidence
+            rows["correct"] = ident.prediction == leader
+            rows["identified"] = found
+            rows["time_to_id_s"] = np.where(found, (step + 1) * self.dt, np.inf)
+            rows["brier"] = ((post[:, -1] - onehot) ** 2).sum(-1)
+            if self.hide_step >= 0:
+                b, lo, rec = recovery_times(p_true, lengths, self.hide_step - 1, self.dt)
+                rows["leader_posterior_before_hide"], rows["leader_posterior_min_after_hide"] = b, lo
+                rows["recovery_time_s"] = rec
+                hidden = ro.hidden[s].reshape(V * E, n)
+                rows["hidden_agents"] = [",".join(str(i) for i in np.flatnonzero(h)) for h in hidden]
+            frames.append(rows)
+            if primary and s == 0:
+                self._record(name, setting, ar, n, ro, post, vis, lengths, leader)
+        return frames
+
+    def score_motion(self, setting, ar, n, ro):
+        """Episode rows of the motion classifier on held-out (test) episodes."""
+        mc = self.motion_classifier(setting, ar)
+        f, ok = self._motion(ro)
+        width = mc.model.n_features_in_
+        pred, conf, prob = mc.predict(f, ok, self._ids(SPLIT_TEST, n, ro))
+        leader = ro.leader[0].reshape(-1)
+        rows = self._base_rows("motion_classifier", setting, ar, n, ro, 0, 0)
+        p_true = prob[np.arange(len(leader)), leader]
+        found = p_true > self.ev.estimator.threshold
+        rows["prediction"], rows["confidence"], rows["correct"] = pred, conf, pred == leader
+        rows["identified"] = found
+        # it decides after watching the whole episode
+        rows["time_to_id_s"] = np.where(found, rows["episode_length_s"], np.inf)
+        rows["brier"] = ((prob - np.eye(n)[leader]) ** 2).sum(-1)
+        del width
+        return [rows]
+
+    def _record(self, name, setting, ar, n, ro, post, vis, lengths, leader):
+        rec = self.ev.record
+        wanted = [m for m in rec.posterior_num_agents if m in self.ns] or [min(self.ns)]
+        if n not in wanted or rec.posterior_episodes <= 0:
+            return
+        if any(r[0] == n for r in self.recorded):
+            return
+        E = ro.episode.size
+        vi = int(np.argmin(np.abs(ro.v_max - self.source.train_v_max)))
+        cand = np.arange(vi * E, (vi + 1) * E)
+        if self.hide_step >= 0:  # prefer episodes still running when the agents vanish
+            alive = cand[lengths[cand] > self.hide_step]
+            cand = np.concatenate([alive, np.setdiff1d(cand, alive)])
+        for i in cand[:rec.posterior_episodes]:
+            k = int(max(lengths[i], 1))
+            v = round(float(ro.v_max[vi]), 6)
+            e = int(ro.episode[i - vi * E])
+            uid = episode_uid(n, v, self.source.seeds[0] if name == "learned" else 0, e)
+            steps = np.arange(k)
+            self.posterior_rows.append(pd.DataFrame({
+                "experiment": self.ev.name, "episode": uid,
+                "step": np.repeat(steps + 1, n), "time_s": np.repeat((steps + 1) * self.dt, n),
+                "agent": np.tile(np.arange(n), k), "posterior": post[i, :k].reshape(-1),
+                "is_leader": np.tile(np.arange(n) == leader[i], k), "visible": vis[i, :k].reshape(-1),
+                "num_agents": n, "v_max": v, "seed": self.source.seeds[0] if name == "learned" else 0,
+                "prober": name, "env_setting": setting, "action_repeat": ar,
+            }))
+            self.recorded.append((n, v, e, uid, name, setting, ar))
+
+    def write_trajectory(self) -> None:
+        """trajectory.npz and meta.json of the first recorded episode (replayed: same key, same episode)."""
+        from isli.rollout import trajectory_of
+
+        if not self.recorded:
+            return
+        n, v, e, uid, name, setting, ar = self.recorded[0]
+        _, policy, envp, key = self._policy_for(name, setting, n, ar)
+        hiding = self.hide_step >= 0
+        traj = trajectory_of(policy, self.source.params if policy.seeded else None, envp, v, e, key,
+                             action_repeat=ar, hide_step=self.hide_step if hiding else -1,
+                             hide_followers=self.ev.disconnect.num_hidden if hiding else 0, batch_size=self.batch)
+        length = int(traj["length"][0])
+        hidden = [int(i) for i in np.flatnonzero(traj["hidden"][0])] if (hiding or envp.hide_mask is not None) else []
+        if self.ev.record.trajectory:
+            np.savez_compressed(
+                self.record.path / "trajectory.npz", positions=traj["positions"][0, :length].astype(np.float32),
+                headings=traj["headings"][0, :length].astype(np.float32),
+                prober=traj["prober"][0, :length].astype(np.float32), goal=traj["goal"][0].astype(np.float32),
+                leader=np.int64(traj["leader"][0]), r_p=np.float64(envp.r_p), dt=np.float64(self.dt),
+                hidden_agents=np.asarray(hidden, np.int64), episode=np.int64(uid))
+        hide_time = self.hide_step * self.dt if hiding and length > self.hide_step else None
+        self.meta = {"experiment": self.ev.name, "num_agents": n, "v_max": v, "episode": uid, "prober": name,
+                     "env_setting": setting, "action_repeat": ar, "control_hz": 1.0 / (self.dt * ar),
+                     "leader": int(traj["leader"][0]), "hide_time_s": hide_time,
+                     "hidden_agents": hidden if hide_time is not None else [],
+                     "episode_length_s": length * self.dt, "dt": self.dt, "r_p": float(envp.r_p),
+                     "seed": self.source.seeds[0] if name == "learned" else 0}
+
+    def _policy_for(self, name, setting, n, ar):
+        import jax
+
+        from isli.baselines import make_policy, rollout_prober
+
+        envp = self.env_params(setting, n)
+        b = self.ev.baselines
+        policy = make_policy(rollout_prober(name), envp, net=self.source.net, greedy=b.greedy,
+                             passive_follow=b.passive_follow, passive_standoff=b.passive_standoff,
+                             sweep_dwell_s=b.sweep_dwell_s, action_repeat=ar)
+        key = jax.random.fold_in(jax.random.fold_in(jax.random.PRNGKey(self.ev.seed), SPLIT_TEST), n)
+        return None, policy, envp, key
+
+    # --- the whole run
+    def run(self) -> pd.DataFrame:
+        from isli.baselines import rollout_prober
+
+        ev = self.ev
+        frames = []
+        primary = (ev.probers[0], ev.env_settings[0], self.ars[0])
+        for setting in ev.env_settings:
+            for ar in self.ars:
+                kinds = list(dict.fromkeys(rollout_prober(p) for p in ev.probers))
+                for kind in kinds:
+                    names = [p for p in ev.probers if rollout_prober(p) == kind]
+                    liks = {p: self.likelihoods(kind, setting, ar) for p in names if p != "motion_classifier"}
+                    if "motion_classifier" in names:
+                        self.motion_classifier(setting, ar)
+                    for n in self.ns:
+                        t0 = time.perf_counter()
+                        new = []
+                        per_call = max(1, (2 * self.batch) // len(self.vs))
+                        for e0 in range(0, ev.episodes, per_call):
+                            ro, *_ = self.rollouts(kind, setting, n, self.vs, min(per_call, ev.episodes - e0),
+                                                   SPLIT_TEST, ar, first_episode=e0,
+                                                   observed="motion_classifier" in names)
+                            for name in names:
+                                if name == "motion_classifier":
+                                    new += self.score_motion(setting, ar, n, ro)
+                                else:
+                                    new += self.score_estimator(name, setting, ar, n, ro, liks[name],
+                                                                (name, setting, ar) == primary)
+                            del ro
+                        acc = pd.concat(new).groupby("prober", sort=False)["correct"].mean()
+                        self.log(f"[eval] {ev.name}: N = {n}, {len(self.vs)} speeds x {ev.episodes} episodes, "
+                                 f"setting {setting}, {1 / (self.dt * ar):g} Hz: accuracy "
+                                 + ", ".join(f"{p} {a:.0%}" for p, a in acc.items())
+                                 + f" ({time.perf_counter() - t0:.0f} s)")
+                        frames += new
+        episodes = pd.concat(frames, ignore_index=True)
+        episodes.insert(episodes.columns.get_loc("episode") + 1, "episode_uid",
+                        [episode_uid(n, v, s, e) for n, v, s, e in
+                         zip(episodes["num_agents"], episodes["v_max"], episodes["seed"], episodes["episode"])])
+        self.write_trajectory()
+        return episodes
+
+
+# ------------------------------------------------------------------------------------------- records
+def write_outputs(record: RunRecord, ev, episodes: pd.DataFrame, posterior: pd.DataFrame | None, train_n, train_v):
+    """Every table of an eval record from its episode rows (also used to build merged records)."""
+    record.write_table("episodes.parquet", episodes)
+    record.write_table("surface.parquet", surface_table(episodes, train_n, train_v))
+    record.write_table("accuracy.parquet", accuracy_table(episodes))
+    record.write_table("reliability.parquet", reliability(episodes, ev["estimator"]["calibration_bins"]))
+    if posterior is not None and len(posterior):
+        record.write_table("posterior.parquet", posterior)
+
+
+def conditions_summary(episodes: pd.DataFrame, n_bins: int) -> list:
+    out = []
+    for key, g in episodes.groupby(GROUP[:3], sort=False):
+        out.append({**dict(zip(GROUP[:3], [key[0], key[1], int(key[2])])), **headline(g, n_bins)})
+    return out
+
+
+def primary_episodes(episodes: pd.DataFrame, ev: dict) -> pd.DataFrame:
+    reps = ev["action_repeat"] if isinstance(ev["action_repeat"], list) else [ev["action_repeat"]]
+    return episodes[(episodes["prober"] == ev["probers"][0]) & (episodes["env_setting"] == ev["env_settings"][0])
+                    & (episodes["action_repeat"] == int(reps[0]))]
+
+
+def _lock(path: Path):
+    import fcntl
+
+    path.parent.mkdir(parents=True, exist_ok=True)
+    handle = open(path, "w")
+    fcntl.flock(handle, fcntl.LOCK_EX)
+    return handle
+
+
+def merge_parts(output_root: Path, summary: dict, ev: dict, log=print) -> Path | None:
+    """Refresh the merged record of every completed part sharing this part's merge group; None if alone."""
+    group = summary["merge_group"]
+    evals = Path(output_root) / EVALS_DIR
+    merged = RunRecord(evals / f"{summary['experiment']}-{group}")
+    with contextlib.closing(_lock(evals / f".{merged.path.name}.lock")):
+        parts = []
+        for path in sorted(evals.glob("*/summary.json")):
+            s = json.loads(path.read_text())
+            if s.get("merge_group") == group and s.get("status") == "completed" and not s.get("merged_from"):
+                parts.append((s, RunRecord(path.parent)))
+        if len(parts) < 2:
+            return None
+        parts.sort(key=lambda p: p[0].get("created", 0))
+        episodes = pd.concat([r.read_table("episodes.parquet") for _, r in parts], ignore_index=True)
+        episodes = episodes.drop_duplicates(subset=["prober", "env_setting", "action_repeat", "num_agents", "v_max",
+                                                    "seed", "episode"], keep="last")
+        posts = [r.read_table("posterior.parquet") for _, r in parts]
+        posts = [p for p in posts if p is not None]
+        posterior = pd.concat(posts, ignore_index=True).drop_duplicates(["episode", "step", "agent"], keep="last") \
+            if posts else None
+        merged_ev = dict(ev, num_agents=sorted(int(n) for n in episodes["num_agents"].unique()))
+        write_outputs(merged, merged_ev, episodes, posterior, summary["train_num_agents"], summary["train_v_max"])
+        metas = [(json.loads((r.path / "meta.json").read_text()), r) for _, r in parts if (r.path / "meta.json").exists()]
+        prefer = ev["record"]["posterior_num_agents"]
+        metas.sort(key=lambda m: (m[0]["num_agents"] not in prefer, m[0]["num_agents"]))
+        if metas:
+            meta, src = metas[0]
+            (merged.path / "meta.json").write_text(json.dumps(meta, indent=2))
+            if (src.path / "trajectory.npz").exists():
+                tmp = merged.path / ".trajectory.npz.tmp"
+                tmp.write_bytes((src.path / "trajectory.npz").read_bytes())
+                os.replace(tmp, merged.path / "trajectory.npz")
+        merged.write_config({"source_run": summary["source_run"], "eval": merged_ev})
+        prim = primary_episodes(episodes, ev)
+        fields = {k: summary[k] for k in ("experiment", "source_run", "source_path", "arch", "preset", "train_num_agents",
+                                          "train_v_max", "paper_accuracy", "machine") if k in summary}
+        merged.update_summary(run_id=merged.path.name, job_type="eval", status="completed", error=None,
+                              created=time.time(), merged_from=[s["run_id"] for s, _ in parts],
+                              num_agents=merged_ev["num_agents"], merge_group=None, part_of=group,
+                              wall_time_s=float(sum(s.get("wall_time_s") or 0 for s, _ in parts)),
+                              **fields, **headline(prim, ev["estimator"]["calibration_bins"]),
+                              conditions=conditions_summary(episodes, ev["estimator"]["calibration_bins"]))
+        log(f"[eval] merged {len(parts)} parts ({', '.join(s['run_id'] for s, _ in parts)}) into {merged.path}")
+        return merged.path
+
+
+def run_evaluation(cfg, overrides: str = "", log=print) -> dict:
+    """Evaluate (or skip, if completed) the eval record this config identifies; return its summary."""
+    from omegaconf import OmegaConf
+
+    ev_node = cfg.eval
+    validate_eval(ev_node)
+    ev = OmegaConf.to_container(ev_node, resolve=True)
+    output_root = Path(cfg.output_root)
+    source_record = resolve_run(cfg.run, output_root)
+    source_summary = source_record.read_summary()
+    source_run = source_summary.get("run_id", source_record.path.name)
+    eval_id = f"{ev['name']}-{eval_identity(source_run, ev)}"
+    record = RunRecord(output_root / EVALS_DIR / eval_id)
+    previous = record.read_summary()
+    if previous.get("status") == "completed":
+        log(f"[eval] {eval_id} is already completed: nothing to do ({record.path})")
+        return previous
+    if cfg.compilation_cache:
+        enable_compilation_cache(output_root)
+    t0 = time.perf_counter()
+    source = load_source(source_record, ev["seeds"])
+    evaluation = Evaluation(source, ev_node, record, log=log)  # checks the envs before any rollout
+    record.write_config({"run": str(cfg.run), "source_run": source_run, "output_root": str(output_root), "eval": ev})
+    group = eval_identity(source_run, ev, drop=("num_agents",)) if ev["merge_parts"] else None
+    summary = record.update_summary(
+        run_id=eval_id, job_type="eval", experiment=ev["name"], source_run=source_run,
+        source_path=str(source_record.path), arch=source.arch, preset=source.preset, status="running", error=None,
+        created=previous.get("created", time.time()), machine=machine_description(), overrides=overrides,
+        num_seeds=len(source.seeds), seeds=source.seeds, num_agents=evaluation.ns, v_max=evaluation.vs,
+        episodes_per_point=ev["episodes"], episode_steps=evaluation.max_steps, dt=evaluation.dt,
+        train_num_agents=source.train_num_agents, train_v_max=source.train_v_max,
+        paper_accuracy=ev["paper_accuracy"], merge_group=group, source_status=source_summary.get("status"))
+    log(f"[eval] {eval_id}: {ev['name']} on {source_run} ({source.arch}, {len(source.seeds)} seeds) -> {record.path}")
+    try:
+        episodes = evaluation.run()
+        posterior = pd.concat(evaluation.posterior_rows, ignore_index=True) if evaluation.posterior_rows else None
+        write_outputs(record, ev, episodes, posterior, source.train_num_agents, source.train_v_max)
+        if evaluation.meta is not None:
+            (record.path / "meta.json").write_text(json.dumps(evaluation.meta, indent=2))
+        n_bins = ev["estimator"]["calibration_bins"]
+        summary = record.update_summary(status="completed", wall_time_s=time.perf_counter() - t0,
+                                        **headline(primary_episodes(episodes, ev), n_bins),
+                                        conditions=conditions_summary(episodes, n_bins), notes=evaluation.notes)
+    except KeyboardInterrupt:
+        record.update_summary(status="interrupted", error="KeyboardInterrupt: rerun the same command to start again")
+        raise
+    except BaseException as err:
+        record.update_summary(status="failed", error=f"{type(err).__name__}: {err}",
+                              traceback=traceback.format_exc()[-4000:])
+        raise
+    if group is not None:
+        merge_parts(output_root, summary, ev, log=log)
+    print_headline(summary, log)
+    return summary
+
+
+def print_headline(summary: dict, log=print) -> None:
+    acc, ci = summary.get("accuracy"), summary.get("accuracy_ci") or [math.nan, math.nan]
+    paper = summary.get("paper_accuracy")
+    line = (f"[eval] {summary['run_id']}: accuracy {acc:.1%} (95% CI {ci[0]:.1%}-{ci[1]:.1%}, "
+            f"{summary.get('episodes')} episodes), ECE {summary.get('ece'):.3f}, Brier {summary.get('brier'):.3f}")
+    if paper is not None:
+        line += f"; paper {paper:.1%}"
+    log(line)
+    for c in summary.get("conditions", [])[1:]:
+        log(f"[eval]   {c['prober']:>17s} / {c['env_setting']:<18s} x{c['action_repeat']}: accuracy {c['accuracy']:.1%}"
+            f" (CI {c['accuracy_ci'][0]:.1%}-{c['accuracy_ci'][1]:.1%}), chance {c['chance']:.1%}")
+
+
+def enable_compilation_cache(output_root: Path) -> None:
+    """Persist compiled XLA programs under <output_root>/jax_cache (each eval is its own process)."""
+    import jax
+
+    if os.environ.get("JAX_COMPILATION_CACHE_DIR") or jax.config.jax_compilation_cache_dir:
+        return
+    path = Path(output_root).absolute() / "jax_cache"
+    path.mkdir(parents=True, exist_ok=True)
+    jax.config.update("jax_compilation_cache_dir", str(path))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 2.0)
+
+
+# ------------------------------------------------------------------------------------------- the CLI
+def record_path_for(cfg) -> Path:
+    """The eval record folder a composed config will write (resolves the run; validates the grid)."""
+    from omegaconf import OmegaConf
+
+    validate_eval(cfg.eval)
+    ev = OmegaConf.to_container(cfg.eval, resolve=True)
+    source = resolve_run(cfg.run, cfg.output_root)
+    run_id = source.read_summary().get("run_id", source.path.name)
+    return Path(cfg.output_root) / EVALS_DIR / f"{ev['name']}-{eval_identity(run_id, ev)}"
+
+
+def run_job_file(path: str, overrides: str = "") -> int:
+    """`python -m isli.evaluate --job CONFIG.yaml`: one multirun job in a fresh process."""
+    from omegaconf import OmegaConf
+
+    from isli.eval_config import EvaluateConfig
+
+    register_eval_configs()
+    cfg = OmegaConf.merge(OmegaConf.structured(EvaluateConfig), OmegaConf.load(path))
+    try:
+        run_evaluation(cfg, overrides=overrides)
+    except (EvalError, EvalConfigError, ValueError) as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def _run_in_fresh_process(cfg, overrides: str) -> None:
+    """A multirun job: its config goes to the job folder and runs in a new interpreter (like isli.train),
+    so that no JAX state carries from one job to the next and the persistent compile cache serves every job."""
+    import subprocess
+
+    from hydra.core.hydra_config import HydraConfig
+    from omegaconf import OmegaConf
+
+    from isli.config import to_container
+    from isli.train import job_environment
+
+    job_dir = Path(HydraConfig.get().runtime.output_dir)
+    job_dir.mkdir(parents=True, exist_ok=True)
+    record_dir = record_path_for(cfg)
+    (job_dir / "run.json").write_text(json.dumps({"run_id": record_dir.name, "run_dir": str(record_dir),
+                                                  "overrides": overrides}))
+    config_path = job_dir / "eval_config.yaml"
+    config_path.write_text(OmegaConf.to_yaml(OmegaConf.create(to_container(cfg))))
+    launcher = HydraConfig.get().launcher
+    n_parallel = int(launcher.get("n_jobs", 1) or 1) if launcher is not None else 1
+    env = job_environment(n_parallel if n_parallel > 0 else (os.cpu_count() or 1))
+    result = subprocess.run([sys.executable, "-m", "isli.evaluate", "--job", str(config_path), overrides],
+                            env=env, cwd=os.getcwd())
+    if result.returncode != 0:
+        raise RuntimeError(f"eval job failed (exit {result.returncode}) with overrides: {overrides}")
+
+
+def _hydra_main():
+    import hydra
+    from hydra.core.hydra_config import HydraConfig
+    from hydra.types import RunMode
+
+    register_eval_configs()
+
+    @hydra.main(version_base="1.3", config_path="../conf", config_name="evaluate")
+    def main(cfg) -> None:
+        from omegaconf import OmegaConf
+
+        try:
+            overrides = " ".join(HydraConfig.get().overrides.task)
+        except ValueError:
+            overrides = ""
+        if OmegaConf.is_missing(cfg, "run"):
+            print("error: no run given: add run=RUN_ID or run=PATH/TO/outputs/runs/RUN_ID "
+                  "(`python -m isli.runs --job-type train` lists them)", file=sys.stderr)
+            sys.exit(2)
+        try:
+            if HydraConfig.get().mode == RunMode.MULTIRUN:
+                _run_in_fresh_process(cfg, overrides)
+            else:
+                run_evaluation(cfg, overrides=overrides)
+        except (EvalError, EvalConfigError, ValueError) as err:  # they name the bad value: no traceback
+            print(f"error: {err}", file=sys.stderr)
+            sys.exit(2)
+
+    return main
+
+
+if __name__ == "__main__":
+    import logging
+
+    logging.getLogger("absl").setLevel(logging.WARNING)
+    if len(sys.argv) >= 3 and sys.argv[1] == "--job":
+        sys.exit(run_job_file(sys.argv[2], " ".join(sys.argv[3:])))
+    _hydra_main()()

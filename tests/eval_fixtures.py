@@ -1,0 +1,59 @@
+"""Helpers for the evaluation tests: a run record with a checkpoint, made without training.
+
+`make_checkpoint_run` writes what `isli.train` leaves behind (config.yaml, summary.json with status
+completed, an orbax checkpoint of the whole vmapped RunnerState) with the network's initial
+parameters (and zeros for the env and optimizer state, which an evaluation never reads): the
+evaluation code cannot tell it from a trained run, and it takes seconds instead of the minutes a
+smoke training needs on two busy cores.
+"""
+from __future__ import annotations
+
+import functools
+import time
+from pathlib import Path
+
+from hydra import compose, initialize_config_dir
+
+from isli.config import register_configs, to_container
+
+ROOT = Path(__file__).resolve().parents[1]
+SMALL = ("preset=smoke", "logger=none", "progress=false", "ppo.bootstrap_truncation=false",
+         "ppo.num_envs=2", "ppo.num_minibatches=1")
+
+
+def make_checkpoint_run(output_root: Path, overrides=(), final_return: float = -10.0) -> Path:
+    """A completed TGR 'training' run (initial parameters) under output_root/runs; returns its folder."""
+    import jax
+    import jax.numpy as jnp
+
+    from isli.checkpoint import Checkpoints
+    from isli.job import typed
+    from isli.ppo import init_runner, make_setup, seed_keys
+    from isli.tracking import RunRecord, machine_description, run_id_for
+
+    register_configs()
+    with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
+        cfg = compose("config", overrides=["+arch=tgr", *SMALL, f"output_root={output_root}", *overrides])
+    container = to_container(cfg)
+    cfg = typed(container)
+    run_id = run_id_for(container)
+    record = RunRecord(Path(output_root) / "runs" / run_id)
+    setup = make_setup(cfg)
+    keys = seed_keys(cfg.seed, cfg.num_seeds)
+    # The runner's structure without compiling the init program (most of a minute on 2 busy cores);
+    # only the network parameters matter to an evaluation, the rest is zeros of the right shapes.
+    like = jax.eval_shape(jax.vmap(functools.partial(init_runner, setup)), keys)
+    runners = jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), like)
+    batch = runners.reset.shape[1]
+    obs = jax.tree_util.tree_map(lambda x: x[0][None], runners.obs)  # (1, B, ...) zeros
+    carry = setup.net.initialize_carry(batch)
+    params = jax.jit(jax.vmap(lambda k: setup.net.init(k, carry, obs, jnp.ones((1, batch), bool))))(keys)
+    runners = runners._replace(train_state=runners.train_state.replace(params=params))
+    ckpt = Checkpoints(record.checkpoint_dir)
+    ckpt.save(1, runners)
+    ckpt.close()
+    record.write_config(container)
+    record.update_summary(run_id=run_id, job_type="train", status="completed", arch="tgr", preset=cfg.preset_name,
+                          num_seeds=cfg.num_seeds, created=time.time(), machine=machine_description(),
+                          final_return=final_return, env_steps=0, error=None, sweep=None)
+    return record.path

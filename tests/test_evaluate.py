@@ -1,0 +1,285 @@
+"""The evaluation: rollouts agree with the env, action repeat and disconnection, the CLI end to end
+(record, index, rerun skip, multirun merge) and clear errors for bad input.
+
+Sizes are tiny (N in {6, 8}, 2 speeds, 2 episodes of 32 steps): compiling one rollout program per N
+is what costs time here, so every test reuses the same few programs (an in-memory cache in this
+process, and a persistent XLA cache shared with the CLI subprocesses).
+"""
+from __future__ import annotations
+
+import json
+import shutil
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from conftest import compose_eval, run_cli
+from eval_fixtures import make_checkpoint_run
+from isli import env as isli_env
+from isli.eval_config import register_eval_configs
+from isli.rollout import episode_keys, episode_streams, evaluate_policy, scripted_policy
+from isli.tracking import RunRecord, run_index
+
+register_eval_configs()
+
+K = 32  # steps per test episode
+N = 6
+TINY = ("eval.v_max=[0.3,0.5]", "eval.episodes=2", "eval.estimator.fit_num_agents=[6,8]",
+        "eval.estimator.fit_episodes=2", "progress=false")
+
+
+@pytest.fixture(scope="session")
+def jax_cache(tmp_path_factory):
+    """One persistent XLA cache for this process and every CLI subprocess of the session."""
+    path = tmp_path_factory.mktemp("jax_cache")
+    jax.config.update("jax_compilation_cache_dir", str(path))
+    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+    return path
+
+
+@pytest.fixture(scope="session")
+def trained(tmp_path_factory, jax_cache):
+    """(output_root, run folder) of a completed 2-seed TGR run with a checkpoint and 32-step episodes."""
+    root = tmp_path_factory.mktemp("evalroot")
+    return root, make_checkpoint_run(root, ["num_seeds=2", f"env.max_steps={K}"])
+
+
+def cli(*args, root, cache):
+    return run_cli("isli.evaluate", *args, f"output_root={root}", cwd=root, timeout=600,
+                   env_extra={"JAX_COMPILATION_CACHE_DIR": str(cache),
+                              "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "1"})
+
+
+def env_params(**kw):
+    return isli_env.make_params({"num_agents": N, "max_steps": K, **kw})
+
+
+# ------------------------------------------------------------------------------------------- rollout
+def test_rollout_agrees_with_stepping_the_env_by_hand():
+    params = env_params()
+    policy = scripted_policy("random", params)
+    key = jax.random.PRNGKey(3)
+    out = evaluate_policy(policy, None, params, [0.3, 0.45], 2, key, batch_size=4)
+    assert out.counts.shape == (1, 2, 2, K, N) and out.proportions.shape == (1, 2, 2, K, N)
+    step = jax.jit(isli_env.step_env)
+    for vi, v in enumerate([0.3, 0.45]):
+        for e in range(2):
+            k_reset, _, k_env, k_pol = episode_streams(episode_keys(key, [e])[0])
+            p = params.replace(v_max=jnp.float32(v))
+            obs, state = isli_env.reset(k_reset, p)
+            assert int(state.leader) == out.leader[0, vi, e]
+            ret = 0.0
+            for t in range(8):
+                action = jax.random.randint(jax.random.fold_in(k_pol, t), (2,), 0, isli_env.NUM_ACTIONS, jnp.int32)
+                obs, state, reward, done, _ = step(jax.random.fold_in(k_env, t), state, action, p)
+                ret += float(reward)
+                np.testing.assert_array_equal(np.asarray(state.q), out.counts[0, vi, e, t])
+                np.testing.assert_array_equal(np.asarray(obs.node_mask[:-1]), out.visible[0, vi, e, t])
+                np.testing.assert_array_equal(np.asarray(action), out.actions[0, vi, e, t])
+                assert not bool(done)
+    # the same swarm for every speed index of an episode, different swarms for different episodes
+    assert out.leader[0, 0, 0] == out.leader[0, 1, 0]
+
+
+def test_chunking_does_not_change_episodes():
+    params = env_params()
+    policy = scripted_policy("random", params)
+    key = jax.random.PRNGKey(5)
+    whole = evaluate_policy(policy, None, params, [0.3], 4, key, batch_size=4)
+    parts = [evaluate_policy(policy, None, params, [0.3], 2, key, first_episode=f, batch_size=4) for f in (0, 2)]
+    np.testing.assert_array_equal(whole.counts, np.concatenate([p.counts for p in parts], axis=2))
+    np.testing.assert_allclose(whole.returns, np.concatenate([p.returns for p in parts], axis=2), rtol=1e-6)
+
+
+def test_action_repeat_holds_each_action_and_disconnection_hides_the_chosen_agents():
+    params = env_params()
+    policy = scripted_policy("random", params)
+    hide = 9  # env step index from which the agents vanish
+    out = evaluate_policy(policy, None, params, [0.3], 4, jax.random.PRNGKey(1), batch_size=4, action_repeat=4,
+                          hide_step=hide, hide_followers=2)
+    acts = out.actions[0, 0]  # (E, K, 2)
+    blocks = acts.reshape(4, K // 4, 4, 2)
+    assert (blocks == blocks[:, :, :1]).all(), "an action changed inside its 4-step hold"
+    assert (blocks[:, 1:, 0] != blocks[:, :-1, 0]).any(axis=-1).all(), "actions never change between holds"
+    hidden = out.hidden[0, 0]  # (E, N)
+    assert (hidden.sum(-1) == 2).all()
+    assert not hidden[np.arange(4), out.leader[0, 0]].any(), "the leader was hidden"
+    vis = out.visible[0, 0]  # (E, K, N); row r is env step r + 1
+    before, after = vis[:, : hide - 1], vis[:, hide - 1:]
+    assert before.all(), "someone vanished before the hiding step"
+    np.testing.assert_array_equal(after, np.broadcast_to(~hidden[:, None, :], after.shape))
+    assert len({tuple(np.flatnonzero(h)) for h in hidden}) > 1, "the hidden followers are not drawn per episode"
+
+
+def test_disconnection_recovery_time_definition():
+    from isli.evaluate import recovery_times
+
+    # the agents vanish from row 3 on (env step 4); row 2 holds the posterior just before
+    p = np.array([[0.2, 0.93, 0.95, 0.40, 0.60, 0.95, 0.97],   # dips at the hiding, back above 0.9 two rows later
+                  [0.2, 0.50, 0.60, 0.70, 0.30, 0.20, 0.10],   # 0.6 before; falls under it and never comes back
+                  [0.2, 0.50, 0.95, 0.96, 0.97, 0.98, 0.99]])  # never below: recovery 0
+    before, low, rec = recovery_times(p, np.array([7, 7, 7]), hide_row=3, dt=0.5)
+    np.testing.assert_allclose(before, [0.95, 0.6, 0.95])
+    np.testing.assert_allclose(low, [0.40, 0.1, 0.96])
+    assert rec[0] == pytest.approx(1.0) and np.isinf(rec[1]) and rec[2] == 0.0
+    _, _, short = recovery_times(p, np.array([3, 3, 3]), hide_row=3, dt=0.5)
+    assert np.isnan(short).all()  # the episodes ended before the hiding
+
+
+# ------------------------------------------------------------------------------------------- the CLI
+def test_generalization_cli_end_to_end(trained, jax_cache):
+    root, run_path = trained
+    run_id = run_path.name
+    args = ("+experiment=generalization", f"run={run_id}", "eval.num_agents=[6,8]", *TINY)
+    result = cli(*args, root=root, cache=jax_cache)
+    assert result.returncode == 0, result.stderr[-3000:]
+    index = run_index(root)
+    evals = index[index["job_type"] == "eval"]
+    assert len(evals) == 1
+    row = evals.iloc[0]
+    assert row["experiment"] == "generalization" and row["source_run"] == run_id and row["status"] == "completed"
+    record = RunRecord(row["path"])
+    assert record.path.parent.name == "evals" and record.path.name.startswith("generalization-")
+    assert len(record.path.name.split("-")[-1]) == 10
+    surface = record.read_table("surface.parquet")
+    assert len(surface) == 4 * 2  # 2 N x 2 speeds x 2 trained seeds
+    assert set(surface["num_agents"]) == {6, 8} and set(surface["seed"]) == {0, 1}
+    for col in ("num_agents", "v_max", "seed", "episodes", "mean_return", "accuracy", "mean_confidence",
+                "mean_time_to_id_s", "is_training_point"):
+        assert col in surface.columns
+    assert (surface["episodes"] == 2).all() and not surface["is_training_point"].any()  # trained at N = 15
+    episodes = record.read_table("episodes.parquet")
+    assert len(episodes) == 2 * 2 * 2 * 2
+    for col in ("experiment", "prober", "env_setting", "num_agents", "v_max", "seed", "episode", "leader",
+                "prediction", "confidence", "correct", "episode_return", "identified", "time_to_id_s"):
+        assert col in episodes.columns
+    assert episodes["correct"].dtype == bool and episodes["identified"].dtype == bool
+    assert ((episodes["confidence"] > 0) & (episodes["confidence"] <= 1)).all()
+    assert (episodes["prober"] == "learned").all() and (episodes["env_setting"] == "isli").all()
+    post = record.read_table("posterior.parquet")
+    assert {"experiment", "episode", "step", "time_s", "agent", "posterior", "is_leader", "visible"} <= set(post.columns)
+    assert 8 in set(post["num_agents"])  # the robot figure's N
+    sums = post.groupby(["episode", "step"])["posterior"].sum()
+    np.testing.assert_allclose(sums, 1.0, atol=1e-6)
+    meta = json.loads((record.path / "meta.json").read_text())
+    assert meta["num_agents"] == 8 and meta["hide_time_s"] is None and meta["hidden_agents"] == []
+    with np.load(record.path / "trajectory.npz") as z:
+        assert z["positions"].shape[1:] == (8, 2) and z["headings"].shape[1] == 8 and z["prober"].shape[1] == 2
+        assert z["goal"].shape == (2,) and int(z["leader"]) == meta["leader"] and float(z["dt"]) == 0.05
+    assert list(record.path.glob("likelihood-learned-isli-ar1-seed*.npz"))
+    summary = record.read_summary()
+    for key in ("run_id", "job_type", "experiment", "source_run", "arch", "preset", "status", "created", "machine",
+                "wall_time_s", "accuracy", "accuracy_ci", "ece", "brier"):
+        assert key in summary, key
+    assert summary["job_type"] == "eval" and summary["arch"] == "tgr" and summary["preset"] == "smoke"
+
+    again = cli(*args, root=root, cache=jax_cache)  # the same evaluation: found and skipped
+    assert again.returncode == 0 and "already completed" in again.stdout
+    assert len(run_index(root).query("job_type == 'eval'")) == 1
+
+
+def test_multirun_parts_merge_into_one_surface(trained, jax_cache):
+    root, run_path = trained
+    result = cli("-m", "+experiment=generalization", f"run={run_path}", "eval.num_agents=6,8", *TINY,
+                 root=root, cache=jax_cache)
+    assert result.returncode == 0, result.stderr[-3000:]
+    index = run_index(root)
+    evals = index[(index["job_type"] == "eval") & (index["experiment"] == "generalization")]
+    records = [RunRecord(p) for p in evals["path"]]
+    parts = [r for r in records if r.read_summary().get("merge_group") and len(r.read_summary()["num_agents"]) == 1]
+    merged = [r for r in records if r.read_summary().get("merged_from")]
+    assert len(parts) == 2 and len(merged) == 1
+    assert sorted(len(p.read_table("surface.parquet")) for p in parts) == [4, 4]
+    surface = merged[0].read_table("surface.parquet")
+    assert len(surface) == 8 and set(surface["num_agents"]) == {6, 8}  # duplicates (the earlier full run) dropped
+    summary = merged[0].read_summary()
+    assert {p.path.name for p in parts} <= set(summary["merged_from"])
+    assert summary["source_run"] == run_path.name and summary["status"] == "completed"
+    assert summary["job_type"] == "eval" and summary["experiment"] == "generalization"
+    # the figures take the latest completed record of the experiment: the merged one
+    latest = run_index(root).query("experiment == 'generalization'").sort_values("created").iloc[-1]
+    assert latest["path"] == str(merged[0].path)
+    assert "jobs completed" in result.stdout
+
+
+# ------------------------------------------------------------------------------------------- errors
+@pytest.fixture
+def bare_run(trained, tmp_path):
+    """A run folder with config and summary but no checkpoint."""
+    _, run_path = trained
+    bare = tmp_path / "runs" / "tgr-nocheckpoint"
+    bare.mkdir(parents=True)
+    for name in ("config.yaml", "summary.json"):
+        shutil.copy(run_path / name, bare / name)
+    return bare
+
+
+@pytest.mark.parametrize("args,needles", [
+    (("run=no-such-run",), ["no-such-run", "run id"]),
+    (("run=/no/such/folder",), ["/no/such/folder"]),
+    (("run=R", "eval.num_agents=[1,6]"), ["eval.num_agents", "[1]", "N >= 2"]),
+    (("run=R", "eval.num_agents=[]"), ["eval.num_agents is empty"]),
+    (("run=R", "eval.v_max=[]"), ["eval.v_max is empty"]),
+    (("run=R", "eval.probers=[learned,oracle]"), ["oracle", "allowed", "scripted_sweep"]),
+    ((), ["no run given"]),
+])
+def test_bad_input_exits_2_with_a_clear_message(tmp_path, args, needles):
+    result = run_cli("isli.evaluate", "+experiment=generalization", *args, f"output_root={tmp_path}", cwd=tmp_path,
+                     timeout=120)
+    assert result.returncode == 2, result.stderr[-2000:]
+    assert "Traceback" not in result.stderr
+    for needle in needles:
+        assert needle in result.stderr, (needle, result.stderr[-1000:])
+    assert not (tmp_path / "evals").exists()
+
+
+def test_run_without_checkpoints_is_refused(bare_run, tmp_path):
+    result = run_cli("isli.evaluate", "+experiment=generalization", f"run={bare_run}", f"output_root={tmp_path}",
+                     cwd=tmp_path, timeout=120)
+    assert result.returncode == 2, result.stderr[-2000:]
+    assert "no checkpoints" in result.stderr and "tgr-nocheckpoint" in result.stderr
+    assert "Traceback" not in result.stderr
+
+
+def test_every_eval_experiment_composes_with_its_name():
+    from pathlib import Path
+
+    from isli.eval_config import validate_eval
+
+    names = ["generalization", "confidence_n19", "confidence_n19_fast", "disconnection", "control_rate_5hz",
+             "baselines"]
+    for name in names:
+        path = Path(__file__).resolve().parents[1] / "experiments" / f"{name}.yaml"
+        text = path.read_text()
+        assert text.startswith("# @package _global_") and any(ln.startswith("eval:") for ln in text.splitlines())
+        cfg = compose_eval([f"+experiment={name}", "run=some_run"])
+        assert cfg.eval.name == name
+        validate_eval(cfg.eval)
+    cfg = compose_eval(["+experiment=generalization", "run=x"])
+    assert len(cfg.eval.num_agents) == 14 and len(cfg.eval.v_max) == 12 and 0.3 in list(cfg.eval.v_max)
+    assert compose_eval(["+experiment=confidence_n19", "run=x"]).eval.paper_accuracy == 0.758
+    assert compose_eval(["+experiment=control_rate_5hz", "run=x"]).eval.action_repeat[0] == 4
+
+
+def test_misspelt_eval_key_fails_at_composition():
+    from hydra.errors import ConfigCompositionException
+
+    with pytest.raises(ConfigCompositionException) as err:
+        compose_eval(["+experiment=generalization", "run=x", "eval.episdoes=3"])
+    assert "episdoes" in str(err.value)
+
+
+def test_posterior_is_cut_at_each_episode_end():
+    from isli.evaluate import first_stay_above, posterior_to_end
+    from isli.identify import KDELikelihood
+
+    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
+    prop = np.zeros((1, 10, 3))
+    prop[0, :, 0] = 1.0  # agent 0 holds every interaction: evidence for it at every step
+    post = posterior_to_end(lik, prop, np.ones_like(prop, bool), np.array([4]))
+    np.testing.assert_allclose(post[0, 4:], np.broadcast_to(post[0, 3], (6, 3)))  # frozen after the end
+    assert post[0, 3, 0] > post[0, 0, 0]
+    assert first_stay_above(np.array([[0.5, 0.95, 0.8, 0.91, 0.99]]), 0.9)[0] == 3
+    assert first_stay_above(np.array([[0.95, 0.95, 0.8]]), 0.9)[0] == 3  # K: never identified

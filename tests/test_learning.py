@@ -1,0 +1,60 @@
+"""The learning test: a short PPO run must beat a random prober on the same evaluation seeds.
+
+It trains a DS prober at N=6 for 300k env steps (about a minute on 2 cores) and compares the mean
+per-step reward of its policy with uniform random actions over the same 32 episodes. Measured when
+written: random about -0.23 per step, trained about -0.16. The test asks for a margin of 0.03 — less
+than half the measured gain — and a trained prober that is closer to the leader. With learning broken
+(e.g. ppo.lr=0) the policy stays at its near-uniform initialisation and the test fails.
+"""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import pytest
+
+from conftest import compose_train
+from isli import env as isli_env
+from isli.ppo import make_train, policy_step, seed_keys
+
+MARGIN = 0.03  # per-step reward the trained prober must gain over random
+EVAL_EPISODES = 32
+OVERRIDES = [
+    "+arch=ds", "logger=none", "progress=false", "env.num_agents=6", "env.max_steps=400",
+    "ppo.num_envs=32", "ppo.num_steps=64", "ppo.total_timesteps=300000", "ppo.lr=1e-3",
+]
+
+
+def rollout(setup, params, key, random_actions: bool):
+    """Mean per-step reward and prober-leader distance over EVAL_EPISODES full episodes."""
+    steps = setup.env_params.max_steps
+    k_reset, k_run = jax.random.split(key)
+    obs, state = jax.vmap(isli_env.reset, in_axes=(0, None))(jax.random.split(k_reset, EVAL_EPISODES), setup.env_params)
+    carry = setup.net.initialize_carry(EVAL_EPISODES)
+    reset = jnp.ones((EVAL_EPISODES,), bool)
+
+    def body(loop, key_t):
+        obs, state, carry, reset = loop
+        k_act, k_env = jax.random.split(key_t)
+        carry, action, _, _ = policy_step(setup, params, carry, obs, reset, k_act)
+        if random_actions:
+            action = jax.random.randint(k_act, action.shape, 0, isli_env.NUM_ACTIONS)
+        step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
+        obs, state, reward, done, info = step(jax.random.split(k_env, EVAL_EPISODES), state, action, setup.env_params)
+        return (obs, state, carry, done), (reward, info["r_ld"])
+
+    _, (reward, r_ld) = jax.lax.scan(body, (obs, state, carry, reset), jax.random.split(k_run, steps))
+    return float(reward.mean()), float(r_ld.mean())
+
+
+@pytest.mark.slow
+def test_a_short_training_beats_a_random_prober():
+    cfg = compose_train(OVERRIDES)
+    setup, init, chunk = make_train(cfg)
+    runners, _ = chunk(init(seed_keys(0, 1)), setup.num_updates)
+    params = jax.tree_util.tree_map(lambda x: x[0], runners.train_state.params)
+    key = jax.random.PRNGKey(1234)  # the same evaluation episodes for both probers
+    trained_reward, trained_dist = rollout(setup, params, key, random_actions=False)
+    random_reward, random_dist = rollout(setup, params, key, random_actions=True)
+    print(f"trained {trained_reward:.4f}/step at {trained_dist:.2f} m; random {random_reward:.4f}/step at {random_dist:.2f} m")
+    assert trained_reward > random_reward + MARGIN
+    assert trained_dist < random_dist
