@@ -134,6 +134,8 @@ class MotionClassifier:
     c: float = 1.0
     model: object = None
     train_ids: frozenset = field(default_factory=frozenset)
+    constant: bool = False  # True when the training episodes held no visible leader or follower: chance
+    fitted: bool = False
 
     def fit(self, features, valid, leaders, episode_ids: Sequence) -> "MotionClassifier":
         """features (E, N, F), valid (E, N), leaders (E,); episode_ids (E,) hashable ids of the episodes."""
@@ -143,26 +145,33 @@ class MotionClassifier:
         y = np.zeros(ok.shape, bool)
         y[np.arange(len(lead)), lead] = True
         rows, labels = x[ok], y[ok]
-        if labels.all() or not labels.any():
-            raise ValueError("the motion classifier needs visible leaders and followers in its training episodes")
-        self.model = LogisticRegression(C=self.c, max_iter=2000).fit(rows, labels)
         self.train_ids = frozenset(episode_ids)
+        self.fitted = True
+        # with no visible leader (or no visible follower) to learn from, every visible agent scores alike
+        self.constant = bool(labels.all() or not labels.any())
+        if not self.constant:
+            self.model = LogisticRegression(C=self.c, max_iter=2000).fit(rows, labels)
         return self
 
     def scores(self, features, valid, episode_ids: Sequence):
         """Decision scores (E, N), -inf where invalid; refuses episodes it was trained on."""
-        if self.model is None:
+        if not self.fitted:
             raise ValueError("the motion classifier is not fitted")
         overlap = self.train_ids.intersection(episode_ids)
         if overlap:
             raise ValueError(f"{len(overlap)} test episodes were used to train the motion classifier "
                              f"(e.g. {sorted(overlap)[:3]}): it is evaluated on held-out episodes only")
         x, ok = np.asarray(features), np.asarray(valid, bool)
+        if self.constant:
+            return np.where(ok, 0.0, -np.inf)
         s = self.model.decision_function(x.reshape(-1, x.shape[-1])).reshape(ok.shape)
         return np.where(ok, s, -np.inf)
 
     def predict(self, features, valid, episode_ids: Sequence):
-        """(prediction (E,), confidence (E,), probabilities (E, N)): argmax and softmax of the scores."""
+        """(prediction (E,), confidence (E,), probabilities (E, N)): argmax and softmax of the scores.
+
+        An episode with no valid agent gets the uniform 1/N (nothing was seen: chance).
+        """
         s = self.scores(features, valid, episode_ids)
         m = np.max(s, axis=-1, keepdims=True)
         m = np.where(np.isfinite(m), m, 0.0)

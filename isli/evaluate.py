@@ -154,14 +154,23 @@ def episode_uid(num_agents: int, v_max: float, seed: int, episode: int) -> int:
 
 # ------------------------------------------------------------------------------------------- scoring helpers
 def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0, chunk=64):
-    """Recursive posterior (E, K, N) over each episode's own steps; after its end, its final row is held."""
+    """Recursive posterior (E, K, N) over each episode's own steps; after its end, its final row is held.
+
+    A step at which the prober sees no agent holds the last belief it had (isli.identify gives such a
+    row zeros); before it has seen anyone, the belief is uniform over all N (chance).
+    """
     from isli.identify import posterior_batch
 
-    E, K, _ = proportions.shape
+    E, K, N = proportions.shape
     out = np.empty(proportions.shape, np.float64)
     for s in range(0, E, chunk):
         out[s:s + chunk] = posterior_batch(likelihood, proportions[s:s + chunk], visible[s:s + chunk],
                                            temperature=temperature)
+    seen = out.sum(-1) > 0  # (E, K)
+    if not seen.all():
+        last = np.maximum.accumulate(np.where(seen, np.arange(K)[None, :], -1), axis=1)
+        out = np.take_along_axis(out, np.maximum(last, 0)[..., None], axis=1)
+        out = np.where((last < 0)[..., None], 1.0 / N, out)
     lengths = np.clip(np.asarray(lengths).astype(int), 1, K)
     rows = np.arange(K)[None, :, None]
     final = out[np.arange(E), lengths - 1][:, None, :]
@@ -428,7 +437,7 @@ class Evaluation:
 
     def motion_classifier(self, setting: str, action_repeat: int):
         """The logistic regression of the motion-classifier baseline, trained on calibration episodes."""
-        from isli.baselines import MotionClassifier, motion_features
+        from isli.baselines import MotionClassifier
 
         key = (setting, action_repeat)
         if key in self._mcs:
@@ -450,6 +459,9 @@ class Evaluation:
         mc = MotionClassifier(c=self.ev.baselines.motion_c).fit(
             np.concatenate([pad(f, 0.0) for f in feats]), np.concatenate([pad(v, False) for v in valid]),
             np.concatenate(leaders), ids)
+        if mc.constant:
+            self.notes.append(f"motion_classifier/{setting}: no visible leader and follower in the calibration "
+                              "episodes; it scores every visible agent alike (chance)")
         self.log(f"[eval] trained the motion classifier ({setting}) on {len(ids)} calibration episodes "
                  f"in {time.perf_counter() - t0:.0f} s")
         self._mcs[key] = mc
@@ -535,7 +547,6 @@ class Evaluation:
         """Episode rows of the motion classifier on held-out (test) episodes."""
         mc = self.motion_classifier(setting, ar)
         f, ok = self._motion(ro)
-        width = mc.model.n_features_in_
         pred, conf, prob = mc.predict(f, ok, self._ids(SPLIT_TEST, n, ro))
         leader = ro.leader[0].reshape(-1)
         rows = self._base_rows("motion_classifier", setting, ar, n, ro, 0, 0)
@@ -546,7 +557,6 @@ class Evaluation:
         # it decides after watching the whole episode
         rows["time_to_id_s"] = np.where(found, rows["episode_length_s"], np.inf)
         rows["brier"] = ((prob - np.eye(n)[leader]) ** 2).sum(-1)
-        del width
         return [rows]
 
     def _record(self, name, setting, ar, n, ro, post, vis, lengths, leader):
@@ -599,11 +609,12 @@ class Evaluation:
                 prober=traj["prober"][0, :length].astype(np.float32), goal=traj["goal"][0].astype(np.float32),
                 leader=np.int64(traj["leader"][0]), r_p=np.float64(envp.r_p), dt=np.float64(self.dt),
                 hidden_agents=np.asarray(hidden, np.int64), episode=np.int64(uid))
-        hide_time = self.hide_step * self.dt if hiding and length > self.hide_step else None
+        hide_time = self.hide_step * self.dt if hiding else None
         self.meta = {"experiment": self.ev.name, "num_agents": n, "v_max": v, "episode": uid, "prober": name,
                      "env_setting": setting, "action_repeat": ar, "control_hz": 1.0 / (self.dt * ar),
-                     "leader": int(traj["leader"][0]), "hide_time_s": hide_time,
-                     "hidden_agents": hidden if hide_time is not None else [],
+                     "leader": int(traj["leader"][0]), "hide_time_s": hide_time, "hidden_agents": hidden,
+                     # False when this episode ended (goal reached or prober lost) before the hiding time
+                     "hidden_in_episode": bool(hiding and length > self.hide_step),
                      "episode_length_s": length * self.dt, "dt": self.dt, "r_p": float(envp.r_p),
                      "seed": self.source.seeds[0] if name == "learned" else 0}
 

@@ -1,7 +1,9 @@
-"""A Hydra callback that ends every multirun with one table: which jobs completed and which failed."""
+"""A Hydra callback that ends every multirun with one table: which jobs completed and which failed.
+A sweep with a failed job exits with status 1, after every other job has run."""
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -39,3 +41,6 @@ class SweepSummary(Callback):
             if o["status"] != "completed":
                 line += f"  <- {o['status']}: {o.get('error')}"
             print(line)
+        sys.stdout.flush()
+        if failed:
+            sys.exit(1)

@@ -78,7 +78,8 @@ def run_in_fresh_process(cfg: DictConfig, overrides: str, job_dir: Path) -> None
     cmd = [sys.executable, "-m", "isli.job", str(config_path), overrides]
     result = subprocess.run(cmd, env=job_environment(n_parallel), cwd=os.getcwd())
     if result.returncode != 0:
-        raise RuntimeError(f"job failed (exit {result.returncode}) with overrides: {overrides}")
+        # not raised: the other jobs go on, and the sweep summary reports this one and sets the exit code
+        print(f"[isli] job failed (exit {result.returncode}) with overrides: {overrides}", file=sys.stderr)
 
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")

@@ -57,3 +57,30 @@ def make_checkpoint_run(output_root: Path, overrides=(), final_return: float = -
                           num_seeds=cfg.num_seeds, created=time.time(), machine=machine_description(),
                           final_return=final_return, env_steps=0, error=None, sweep=None)
     return record.path
+
+
+EPISODE_STEPS = 32  # the fixture run's env.max_steps: every test episode is this long
+
+
+_SESSION: dict = {}  # one cache folder and one run per test session, whichever test module asks first
+
+
+def session_jax_cache(tmp_path_factory):
+    """One persistent XLA cache for this process and every CLI subprocess of the session."""
+    import jax
+
+    if "cache" not in _SESSION:
+        path = tmp_path_factory.mktemp("jax_cache")
+        jax.config.update("jax_compilation_cache_dir", str(path))
+        jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+        _SESSION["cache"] = path
+    return _SESSION["cache"]
+
+
+def session_trained(tmp_path_factory):
+    """(output_root, run folder) of a completed 2-seed TGR run with a checkpoint and 32-step episodes."""
+    session_jax_cache(tmp_path_factory)
+    if "trained" not in _SESSION:
+        root = tmp_path_factory.mktemp("evalroot")
+        _SESSION["trained"] = (root, make_checkpoint_run(root, ["num_seeds=2", f"env.max_steps={EPISODE_STEPS}"]))
+    return _SESSION["trained"]

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from conftest import compose_eval, run_cli
-from eval_fixtures import make_checkpoint_run
+from eval_fixtures import EPISODE_STEPS, session_jax_cache, session_trained
 from isli import env as isli_env
 from isli.eval_config import register_eval_configs
 from isli.rollout import episode_keys, episode_streams, evaluate_policy, scripted_policy
@@ -24,26 +24,21 @@ from isli.tracking import RunRecord, run_index
 
 register_eval_configs()
 
-K = 32  # steps per test episode
-N = 6
-TINY = ("eval.v_max=[0.3,0.5]", "eval.episodes=2", "eval.estimator.fit_num_agents=[6,8]",
-        "eval.estimator.fit_episodes=2", "progress=false")
-
 
 @pytest.fixture(scope="session")
 def jax_cache(tmp_path_factory):
-    """One persistent XLA cache for this process and every CLI subprocess of the session."""
-    path = tmp_path_factory.mktemp("jax_cache")
-    jax.config.update("jax_compilation_cache_dir", str(path))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
-    return path
+    return session_jax_cache(tmp_path_factory)
 
 
 @pytest.fixture(scope="session")
-def trained(tmp_path_factory, jax_cache):
-    """(output_root, run folder) of a completed 2-seed TGR run with a checkpoint and 32-step episodes."""
-    root = tmp_path_factory.mktemp("evalroot")
-    return root, make_checkpoint_run(root, ["num_seeds=2", f"env.max_steps={K}"])
+def trained(tmp_path_factory):
+    """(output_root, run folder): a completed 2-seed TGR run, shared by the eval test modules."""
+    return session_trained(tmp_path_factory)
+
+K = EPISODE_STEPS  # steps per test episode
+N = 6
+TINY = ("eval.v_max=[0.3,0.5]", "eval.episodes=2", "eval.estimator.fit_num_agents=[6,8]",
+        "eval.estimator.fit_episodes=2", "progress=false")
 
 
 def cli(*args, root, cache):
@@ -281,5 +276,12 @@ def test_posterior_is_cut_at_each_episode_end():
     post = posterior_to_end(lik, prop, np.ones_like(prop, bool), np.array([4]))
     np.testing.assert_allclose(post[0, 4:], np.broadcast_to(post[0, 3], (6, 3)))  # frozen after the end
     assert post[0, 3, 0] > post[0, 0, 0]
+    vis = np.ones_like(prop, bool)
+    vis[0, :2] = False  # nobody in view for two steps, then agent 0 again
+    vis[0, 5:7] = False  # and once more in the middle
+    post = posterior_to_end(lik, prop, vis, np.array([10]))
+    np.testing.assert_allclose(post[0, :2], 1 / 3)  # before anyone was seen: chance
+    np.testing.assert_allclose(post[0, 5], post[0, 4])  # out of view: the last belief is held
+    np.testing.assert_allclose(post.sum(-1), 1.0)
     assert first_stay_above(np.array([[0.5, 0.95, 0.8, 0.91, 0.99]]), 0.9)[0] == 3
     assert first_stay_above(np.array([[0.95, 0.95, 0.8]]), 0.9)[0] == 3  # K: never identified

@@ -12,7 +12,7 @@ import numpy as np
 
 from isli.env import dynamics, observation, reward
 from isli.env.params import EnvParams, EnvState
-from isli.env.types import NUM_ACTIONS, Graph
+from isli.env.types import NUM_ACTIONS
 
 _HALF = (NUM_ACTIONS - 1) // 2  # action index of zero velocity (6)
 
@@ -190,4 +190,4 @@ def step(key, state: EnvState, action, params: EnvParams):
     return obs, state, r, done, {**info, "final_obs": final_obs}
 
 
-__all__ = ["action_to_velocity", "reset", "step", "step_env", "Graph"]
+__all__ = ["action_to_velocity", "reset", "step", "step_env"]

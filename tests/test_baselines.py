@@ -1,0 +1,178 @@
+"""The reference probers: they run through the same rollout and estimator, the passive ghost measures
+chance, the sweep visits agents in turn, and the motion classifier is scored on held-out episodes only."""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from conftest import compose_eval
+from eval_fixtures import EPISODE_STEPS, session_jax_cache, session_trained
+from isli import env as isli_env
+from isli.baselines import MotionClassifier, make_policy, motion_features, rollout_prober
+from isli.eval_config import register_eval_configs
+from isli.env.types import Graph
+from isli.rollout import evaluate_policy
+
+register_eval_configs()
+
+
+@pytest.fixture(scope="session")
+def jax_cache(tmp_path_factory):
+    return session_jax_cache(tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def trained(tmp_path_factory):
+    """(output_root, run folder): a completed 2-seed TGR run, shared by the eval test modules."""
+    return session_trained(tmp_path_factory)
+
+N = 6
+SMALL = ("eval.num_agents=[6]", "eval.v_max=[0.3]", "eval.episodes=4", "eval.estimator.fit_num_agents=[6]",
+         "eval.estimator.fit_episodes=4", "progress=false")
+
+
+def test_every_baseline_runs_through_the_same_estimator(trained):
+    from isli.evaluate import SPLIT_TEST, Evaluation, load_source, resolve_run, run_evaluation
+    from isli.tracking import RunRecord
+
+    root, run_path = trained
+    cfg = compose_eval(["+experiment=baselines", f"run={run_path.name}", f"output_root={root}", *SMALL,
+                        "eval.env_settings=[isli,sensing_radius]"])
+    summary = run_evaluation(cfg, log=lambda *_: None)
+    assert summary["status"] == "completed" and summary["experiment"] == "baselines"
+    record = RunRecord(root / "evals" / summary["run_id"])
+    episodes = record.read_table("episodes.parquet")
+    probers = ["learned", "random", "passive", "motion_classifier", "scripted_sweep"]
+    counts = episodes.groupby(["prober", "env_setting", "seed"]).size()
+    for prober in probers:
+        for setting in ("isli", "sensing_radius"):
+            seeds = [0, 1] if prober == "learned" else [0]
+            assert [counts[(prober, setting, s)] for s in seeds] == [4] * len(seeds), (prober, setting)
+    # the same episodes for every prober: the same leaders
+    leaders = episodes[episodes["seed"] == 0].pivot_table(index=["env_setting", "episode"], columns="prober",
+                                                           values="leader")
+    assert (leaders.nunique(axis=1) == 1).all()
+    passive = episodes[episodes["prober"] == "passive"]
+    np.testing.assert_allclose(passive["confidence"], 1.0 / N)  # no interaction: a uniform posterior
+    assert (passive["leader_share"] == 0).all()
+    assert (episodes["prediction"].between(0, N - 1)).all()
+    table = record.read_table("accuracy.parquet")
+    assert set(table["prober"]) == set(probers) and {"ci_low", "ci_high", "chance"} <= set(table.columns)
+    assert [c["prober"] for c in summary["conditions"]][:len(probers)] == probers
+    assert list(record.path.glob("likelihood-random-isli-ar1-seed0.npz"))
+    assert list(record.path.glob("likelihood-scripted_sweep-sensing_radius-ar1-seed0.npz"))
+
+    # the motion classifier was trained on calibration episodes, never on the test episodes
+    source = load_source(resolve_run(run_path.name, root))
+    evaluation = Evaluation(source, cfg.eval, RunRecord(root / "scratch"), log=lambda *_: None)
+    mc = evaluation.motion_classifier("isli", 1)
+    ro, *_ = evaluation.rollouts("passive", "isli", N, [0.3], 4, SPLIT_TEST, 1, observed=True)
+    test_ids = evaluation._ids(SPLIT_TEST, N, ro)
+    assert mc.train_ids and not mc.train_ids.intersection(test_ids)
+    calib = sorted(mc.train_ids)[:2]
+    f, ok = evaluation._motion(ro)
+    with pytest.raises(ValueError, match="held-out"):
+        mc.predict(f[:2], ok[:2], calib)
+
+
+def test_passive_prober_never_interacts_and_scores_chance(trained):
+    from isli.evaluate import posterior_to_end
+    from isli.identify import KDELikelihood, identify
+
+    params = isli_env.make_params({"num_agents": N, "max_steps": EPISODE_STEPS})
+    policy = make_policy("passive", params)
+    out = evaluate_policy(policy, None, params, [0.3], 160, jax.random.PRNGKey(11), batch_size=4)
+    assert (out.counts == 0).all(), "the ghost touched an agent"
+    flat = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 1.0]), np.zeros((1, 2)), EPISODE_STEPS)
+    prop = out.proportions[0, 0]
+    post = posterior_to_end(flat, prop, out.visible[0, 0], out.length[0, 0])
+    np.testing.assert_allclose(post, 1.0 / N)
+    pred = identify(post).prediction
+    acc = float(np.mean(pred == out.leader[0, 0]))
+    sigma = np.sqrt((1 / N) * (1 - 1 / N) / 160)
+    assert abs(acc - 1 / N) < 3 * sigma, acc  # chance, within 3 standard errors
+
+
+def _obs(rel, visible):
+    """A Graph with agents at prober-frame positions rel (N, 2) m (NRP scale 10 m)."""
+    n = rel.shape[0]
+    nodes = jnp.concatenate([jnp.asarray(rel) / 10.0, jnp.zeros((1, 2))])
+    mask = jnp.concatenate([jnp.asarray(visible), jnp.ones(1, bool)])
+    return Graph(nodes=nodes[None], node_mask=mask[None], edges=jnp.ones((1, n + 1, n + 1)),
+                 globals=jnp.zeros((1, 8)), k=jnp.zeros((1,)))
+
+
+def test_scripted_sweep_visits_the_visible_agents_in_turn():
+    params = isli_env.make_params({"num_agents": 3})
+    policy = make_policy("scripted_sweep", params, sweep_dwell_s=1.0)  # 20 policy steps per agent at most
+    rel = np.array([[2.0, 0.0], [0.0, 2.0], [-2.0, 0.0]])
+    key = jax.random.split(jax.random.PRNGKey(0), 1)
+    carry = policy.init_carry(1)
+    carry, action = policy.act(None, carry, _obs(rel, [True, True, True]), jnp.ones(1, bool), key)
+    assert int(carry[0][0]) == 0 and action.tolist() == [[12, 6]]  # full speed toward agent 0 (+x)
+    near = rel.copy()
+    near[0] = [0.1, 0.0]  # agent 0 touched: on to agent 1
+    carry, action = policy.act(None, carry, _obs(near, [True, True, True]), jnp.zeros(1, bool), key)
+    assert int(carry[0][0]) == 1 and action.tolist() == [[6, 12]]
+    carry, action = policy.act(None, carry, _obs(rel, [True, False, True]), jnp.zeros(1, bool), key)
+    assert int(carry[0][0]) == 2 and action.tolist() == [[0, 6]]  # agent 1 vanished: skipped
+    for _ in range(21):  # dwell time (20 policy steps) over: back to the first visible agent
+        carry, _ = policy.act(None, carry, _obs(rel, [True, True, True]), jnp.zeros(1, bool), key)
+    assert int(carry[0][0]) == 0
+
+
+def test_passive_follower_keeps_its_standoff():
+    params = isli_env.make_params({"num_agents": 2})
+    policy = make_policy("passive", params, passive_standoff=1.0)
+    key = jax.random.split(jax.random.PRNGKey(0), 1)
+    far = np.array([[3.0, 0.0], [3.0, 0.2]])
+    _, action = policy.act(None, policy.init_carry(1), _obs(far, [True, True]), jnp.ones(1, bool), key)
+    assert action.tolist() == [[12, 6]]  # toward the centroid at full speed
+    close = np.array([[1.0, 0.0], [1.0, 0.0]])
+    _, action = policy.act(None, policy.init_carry(1), _obs(close, [True, True]), jnp.ones(1, bool), key)
+    assert action.tolist() == [[6, 6]]  # at the standoff: still
+    still = make_policy("passive", params, passive_follow=False)
+    _, action = still.act(None, still.init_carry(1), _obs(far, [True, True]), jnp.ones(1, bool), key)
+    assert action.tolist() == [[6, 6]]
+
+
+def _synthetic_swarm(rng, episodes, n=6, k=200, dt=0.05, lead_offset=0.6):
+    """Agents moving together along a random heading; the leader is ahead by lead_offset m."""
+    heading = rng.uniform(-np.pi, np.pi, episodes)
+    u = np.stack([np.cos(heading), np.sin(heading)], -1)  # (E, 2)
+    t = np.arange(k) * dt
+    base = rng.normal(0, 0.2, (episodes, 1, n, 2)) + 0.3 * t[None, :, None, None] * u[:, None, None, :]
+    leaders = rng.integers(0, n, episodes)
+    base[np.arange(episodes), :, leaders] += lead_offset * u[:, None, :]
+    noise = rng.normal(0, 0.02, (episodes, k, n, 2))
+    return base + noise, np.ones((episodes, k, n), bool), np.ones((episodes, k), bool), leaders
+
+
+def test_motion_classifier_learns_an_obvious_leader_and_refuses_its_training_episodes():
+    rng = np.random.default_rng(0)
+    obs, vis, alive, lead = _synthetic_swarm(rng, 120)
+    feats, ok = motion_features(obs, vis, alive, stride=10)
+    assert feats.shape == (120, 6, 8) and ok.all()
+    train, test = np.arange(80), np.arange(80, 120)
+    mc = MotionClassifier().fit(feats[train], ok[train], lead[train], [("fit", int(e)) for e in train])
+    pred, conf, prob = mc.predict(feats[test], ok[test], [("test", int(e)) for e in test])
+    assert np.mean(pred == lead[test]) > 0.9
+    np.testing.assert_allclose(prob.sum(-1), 1.0)
+    assert ((conf >= 1 / 6) & (conf <= 1)).all()
+    with pytest.raises(ValueError, match="held-out"):
+        mc.predict(feats[:5], ok[:5], [("fit", e) for e in range(5)])
+    # an agent never seen has no features and can never be predicted
+    vis_some = vis.copy()
+    vis_some[:, :, 0] = False
+    f2, ok2 = motion_features(obs[test], vis_some[test], alive[test])
+    assert not ok2[:, 0].any()
+    assert (mc.predict(f2, ok2, [("test2", int(e)) for e in test])[0] != 0).all()
+
+
+def test_unknown_prober_is_refused_with_the_choices():
+    params = isli_env.make_params({"num_agents": 3})
+    with pytest.raises(ValueError, match="oracle.*allowed.*scripted_sweep"):
+        make_policy("oracle", params)
+    assert rollout_prober("motion_classifier") == "passive"
