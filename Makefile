@@ -11,7 +11,7 @@ export JAX_PLATFORMS ?= cpu
 export WANDB_MODE ?= offline
 export WANDB_SILENT ?= true
 
-.PHONY: install test train sweep-grid sweep-arch evaluate figures paper-cpu bench runs lock clean
+.PHONY: install test train sweep-grid sweep-arch evaluate generalize figures paper-cpu bench runs lock clean
 
 install: $(STAMP)
 
@@ -40,6 +40,9 @@ sweep-arch: install  ## ds, gat_ds, gat_ds_rn, tgr with 5 vmapped seeds each
 
 evaluate: install  ## every evaluation experiment on the best TGR run in the index
 	$(PY) -m isli.evaluate_all $(ARGS)
+
+generalize: install  ## the zero-shot N x v_max surface on the best TGR run
+	$(PY) -m isli.evaluate_all --only generalization $(ARGS)
 
 figures: install  ## every figure from the tracked runs into figures/
 	$(PY) -m isli.figures $(ARGS)

@@ -116,7 +116,8 @@ def main(argv=None) -> int:
     sizes = [15] if args.quick else [6, 15, 19]
     calls = 1 if args.quick else 2
     device = jax.devices()[0]
-    machine = f"{device.platform.upper()} · {os.cpu_count()}-core {platform.machine()} · load {os.getloadavg()[0]:.1f}"
+    load = os.getloadavg()[0]
+    machine = f"{device.platform.upper()} · {os.cpu_count()}-core {platform.machine()} · load average {load:.1f}"
     rows = {}
     for n in sizes:
         compile_s, per_call, eps, out, envp = time_rollout(args.preset, args.seeds, n, steps, args.batch, calls)
@@ -158,8 +159,12 @@ def main(argv=None) -> int:
         f"compiles {compile_total / 60:.0f} min = **{total / 3600:.1f} h** on this machine "
         f"({'N = 15 only, scaled linearly in N' if len(measured) == 1 else 'interpolated in N from N = 6, 15, 19'}"
         f"{'; 200-step episodes scaled to 2000' if steps != 2000 else ''})")
-    lines.append(f"- the default CPU surface (experiments/generalization.yaml: 14 N x 12 speeds x 16 episodes x 1 seed) "
-                 f"≈ {(rollout_s + score_total) * 16 / 1000 / PAPER['seeds'] / 60 + compile_total / 60:.0f} min")
+    if not args.quick:  # one seed batches fewer envs per call: measured, not scaled
+        _, per_call1, eps1, _, _ = time_rollout(args.preset, 1, 15, steps, args.batch, calls)
+        one = sum(cost(n, per_ep) / per_ep[15] * per_call1 / eps1 * (2000 / steps) * 12 * 16 for n in PAPER["ns"])
+        one += sum(cost(n, score) * 12 * 16 for n in PAPER["ns"]) + compile_total
+        lines.append(f"- one seed: {eps1 / per_call1:.2f} episodes/s at N = 15; the default CPU surface "
+                     f"(experiments/generalization.yaml: 14 N x 12 speeds x 16 episodes, 1 seed) ≈ {one / 60:.0f} min")
     print("\n".join(lines))
     if args.append:
         with open(args.append, "a") as fh:

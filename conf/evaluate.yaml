@@ -8,8 +8,8 @@ defaults:
 run: ???                # the trained run: its folder (outputs/runs/<id>) or its run id in the index under output_root
 output_root: outputs    # where the index is searched and where eval records land (<output_root>/evals/<id>)
 progress: true          # one log line per fit and per swarm size
-compilation_cache: true # keep compiled rollouts in <output_root>/jax_cache: each eval runs in its own process, and
-                        # one rollout program per N costs tens of seconds to compile on 2 CPU cores
+compilation_cache: true # JAX's persistent cache (isli/jax_cache.py; ISLI_JAX_CACHE moves or disables it): each eval
+                        # runs in its own process, and one rollout program per N costs 20-40 s to compile on 2 CPU cores
 
 eval:
   name: custom          # the experiment's name (experiments set it to their file's stem); the record folder starts with it

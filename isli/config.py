@@ -34,6 +34,7 @@ class PPOConfig:
     ent_coef: float = 0.01
     max_grad_norm: float = 10.0
     bootstrap_truncation: bool = True
+    bootstrap_lost: bool = True
 
 
 @dataclass

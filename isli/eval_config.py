@@ -196,7 +196,8 @@ def validate_eval(ev) -> None:
     if unknown:
         raise EvalConfigError(f"eval.probers has unknown prober(s) {unknown}; allowed: {', '.join(PROBERS)}")
     if not ev.env_settings:
-        raise EvalConfigError(f"eval.env_settings is empty; allowed: {', '.join(sorted(set(ENV_SETTINGS) | set(ev.settings)))}")
+        allowed = ", ".join(sorted(set(ENV_SETTINGS) | set(ev.settings)))
+        raise EvalConfigError(f"eval.env_settings is empty; allowed: {allowed}")
     known = set(ev.settings) | {"isli"}
     unknown = [s for s in ev.env_settings if s not in known]
     if unknown:

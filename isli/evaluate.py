@@ -19,7 +19,12 @@ source run and config (but N): `<experiment>-<hash>` with `merged_from` in its s
 Definitions (paper, policy.tex "Final leader identification task"; sim_results.tex):
 * prediction = argmax of the final posterior; confidence = the final posterior of the prediction.
 * time to identification: the first time after which the true leader's posterior stays above
-  eval.estimator.threshold (0.9) until the episode ends; inf when never.
+  eval.estimator.threshold (0.9) until the episode ends; inf when never (identified = False). The
+  surface's mean_time_to_id_s averages the identified episodes only (NaN when none was).
+* the motion classifier has no posterior over time: it decides once, after the whole episode, so
+  identified = its probability for the true leader > threshold, and time_to_id_s = the episode's length.
+* the passive ghost never interacts, so its likelihood is flat and its posterior uniform (chance).
+* a step at which the prober sees no agent holds the last belief; the final row is the episode's last step.
 * disconnection recovery: p_before = the leader's posterior just before the hiding; the
   recovery threshold is min(p_before, 0.9); recovery time = time from the hiding until the leader's
   posterior is back at or above the threshold after its lowest post-hiding value (0 if it never
@@ -175,6 +180,34 @@ def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0,
     rows = np.arange(K)[None, :, None]
     final = out[np.arange(E), lengths - 1][:, None, :]
     return np.where(rows >= lengths[:, None, None], final, out)
+
+
+def fit_temperature_ragged(likelihood, proportions, masks, leaders, bounds=(1e-3, 10.0)) -> float:
+    """The evidence temperature minimising the mean -log final posterior of the true leader.
+
+    Like isli.identify.fit_temperature, for episodes of different lengths (lists of (K_e, N)): each
+    episode's evidence is summed over its own steps only. Fit it on episodes not used for the KDE.
+    """
+    from scipy import special
+    from scipy.optimize import minimize_scalar
+
+    from isli.identify import step_evidence
+
+    ev = np.stack([step_evidence(likelihood, p, m).sum(0) for p, m in zip(proportions, masks)])  # (E, N)
+    final_vis = np.stack([np.asarray(m, bool)[-1] for m in masks])
+    rows, lead = np.arange(len(leaders)), np.asarray(leaders, int)
+    keep = final_vis[rows, lead]
+    if not keep.any():
+        return 1.0
+    ev, final_vis, lead = ev[keep], final_vis[keep], lead[keep]
+    rows = np.arange(len(lead))
+
+    def nll(log_t):
+        a = np.where(final_vis, np.exp(log_t) * ev, -np.inf)
+        return float(np.mean(special.logsumexp(a, axis=-1) - a[rows, lead]))
+
+    res = minimize_scalar(nll, bounds=(np.log(bounds[0]), np.log(bounds[1])), method="bounded")
+    return float(np.exp(res.x))
 
 
 def first_stay_above(p, threshold):
@@ -333,11 +366,15 @@ class Evaluation:
             raise EvalError(f"{err} (env of setting {setting!r}, N = {n}; set by the trained run, {where})") from None
 
     def _check_envs(self) -> None:
+        timing = {}
         for setting in self.ev.env_settings:
-            for n in self.ns:
+            for n in sorted(set(self.ns) | set(self.fit_ns)):
                 p = self.env_params(setting, n)
-        self.dt = float(p.dt)
-        self.max_steps = int(p.max_steps)
+                timing[setting] = (float(p.dt), int(p.max_steps))
+        if len(set(timing.values())) > 1:
+            raise EvalError(f"the env settings {sorted(timing)} differ in (dt, max_steps) = {timing}: one "
+                            "evaluation needs one episode length; set it for all of them with eval.env")
+        self.dt, self.max_steps = next(iter(timing.values()))
         d = self.ev.disconnect
         if d.hide_time_s is not None:
             self.hide_step = int(round(d.hide_time_s / self.dt))
@@ -378,7 +415,7 @@ class Evaluation:
     # --- estimator
     def likelihoods(self, kind: str, setting: str, action_repeat: int) -> list:
         """One fitted KDE likelihood (and temperature) per trained seed (1 for a scripted prober)."""
-        from isli.identify import KDELikelihood, dataset_from_episodes, fit_likelihood, fit_temperature
+        from isli.identify import KDELikelihood, dataset_from_episodes, fit_likelihood
 
         est = self.ev.estimator
         fit_ar = int(est.fit_action_repeat) if est.fit_action_repeat is not None else action_repeat
@@ -419,13 +456,8 @@ class Evaluation:
             temp = float(est.temperature)
             if est.fit_temperature and note == "kde":
                 held = list(range(1, len(props), 2))
-                K = self.max_steps
-                pad = lambda a: np.concatenate([a, np.repeat(a[-1:], K - a.shape[0], 0)]) if a.shape[0] < K else a  # noqa: E731
-                try:
-                    temp = fit_temperature(lik, np.stack([pad(props[i]) for i in held]), [leaders[i] for i in held],
-                                           masks=np.stack([pad(masks[i]) for i in held]))
-                except ValueError as err:
-                    self.notes.append(f"{kind}/{setting}/seed {s}: temperature not fitted ({err})")
+                temp = fit_temperature_ragged(lik, [props[i] for i in held], [masks[i] for i in held],
+                                              [leaders[i] for i in held])
             seed_label = self.source.seeds[s] if kind == "learned" else 0
             lik.save(self.record.path / f"likelihood-{kind}-{setting}-ar{fit_ar}-seed{seed_label}.npz")
             out.append((lik, temp, note))
@@ -731,7 +763,8 @@ def merge_parts(output_root: Path, summary: dict, ev: dict, log=print) -> Path |
             if posts else None
         merged_ev = dict(ev, num_agents=sorted(int(n) for n in episodes["num_agents"].unique()))
         write_outputs(merged, merged_ev, episodes, posterior, summary["train_num_agents"], summary["train_v_max"])
-        metas = [(json.loads((r.path / "meta.json").read_text()), r) for _, r in parts if (r.path / "meta.json").exists()]
+        metas = [(json.loads((r.path / "meta.json").read_text()), r) for _, r in parts
+                 if (r.path / "meta.json").exists()]
         prefer = ev["record"]["posterior_num_agents"]
         metas.sort(key=lambda m: (m[0]["num_agents"] not in prefer, m[0]["num_agents"]))
         if metas:
@@ -743,8 +776,9 @@ def merge_parts(output_root: Path, summary: dict, ev: dict, log=print) -> Path |
                 os.replace(tmp, merged.path / "trajectory.npz")
         merged.write_config({"source_run": summary["source_run"], "eval": merged_ev})
         prim = primary_episodes(episodes, ev)
-        fields = {k: summary[k] for k in ("experiment", "source_run", "source_path", "arch", "preset", "train_num_agents",
-                                          "train_v_max", "paper_accuracy", "machine") if k in summary}
+        keys = ("experiment", "source_run", "source_path", "arch", "preset", "train_num_agents", "train_v_max",
+                "paper_accuracy", "machine")
+        fields = {k: summary[k] for k in keys if k in summary}
         merged.update_summary(run_id=merged.path.name, job_type="eval", status="completed", error=None,
                               created=time.time(), merged_from=[s["run_id"] for s, _ in parts],
                               num_agents=merged_ev["num_agents"], merge_group=None, part_of=group,
@@ -772,11 +806,14 @@ def run_evaluation(cfg, overrides: str = "", log=print) -> dict:
     if previous.get("status") == "completed":
         log(f"[eval] {eval_id} is already completed: nothing to do ({record.path})")
         return previous
-    if cfg.compilation_cache:
-        enable_compilation_cache(output_root)
+    if cfg.compilation_cache:  # the project's persistent XLA cache (isli.jax_cache; ISLI_JAX_CACHE moves it)
+        from isli.jax_cache import enable_compilation_cache
+
+        enable_compilation_cache()
     t0 = time.perf_counter()
     source = load_source(source_record, ev["seeds"])
-    evaluation = Evaluation(source, ev_node, record, log=log)  # checks the envs before any rollout
+    quiet = log if cfg.progress else (lambda *_: None)  # progress=false: only the first and last lines
+    evaluation = Evaluation(source, ev_node, record, log=quiet)  # checks the envs before any rollout
     record.write_config({"run": str(cfg.run), "source_run": source_run, "output_root": str(output_root), "eval": ev})
     group = eval_identity(source_run, ev, drop=("num_agents",)) if ev["merge_parts"] else None
     summary = record.update_summary(
@@ -822,18 +859,6 @@ def print_headline(summary: dict, log=print) -> None:
     for c in summary.get("conditions", [])[1:]:
         log(f"[eval]   {c['prober']:>17s} / {c['env_setting']:<18s} x{c['action_repeat']}: accuracy {c['accuracy']:.1%}"
             f" (CI {c['accuracy_ci'][0]:.1%}-{c['accuracy_ci'][1]:.1%}), chance {c['chance']:.1%}")
-
-
-def enable_compilation_cache(output_root: Path) -> None:
-    """Persist compiled XLA programs under <output_root>/jax_cache (each eval is its own process)."""
-    import jax
-
-    if os.environ.get("JAX_COMPILATION_CACHE_DIR") or jax.config.jax_compilation_cache_dir:
-        return
-    path = Path(output_root).absolute() / "jax_cache"
-    path.mkdir(parents=True, exist_ok=True)
-    jax.config.update("jax_compilation_cache_dir", str(path))
-    jax.config.update("jax_persistent_cache_min_compile_time_secs", 2.0)
 
 
 # ------------------------------------------------------------------------------------------- the CLI

@@ -113,7 +113,8 @@ def main(argv: list[str] | None = None) -> int:
             if not args.keep_going:
                 break
             continue
-        print(f"\n[evaluate_all] python -m isli.evaluate {' '.join(overrides)}\n[evaluate_all]   -> {record}", flush=True)
+        print(f"\n[evaluate_all] python -m isli.evaluate {' '.join(overrides)}\n[evaluate_all]   -> {record}",
+              flush=True)
         start = time.perf_counter()
         code = subprocess.run([sys.executable, "-m", "isli.evaluate", *overrides], env=dict(os.environ)).returncode
         results.append((name, code, time.perf_counter() - start, record))

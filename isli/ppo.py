@@ -7,6 +7,7 @@ Shapes: T = ppo.num_steps (rollout length = S5 training sequence), B = ppo.num_e
 from __future__ import annotations
 
 from dataclasses import dataclass
+import functools
 from functools import partial
 from typing import Any, Callable, NamedTuple
 
@@ -132,6 +133,24 @@ def value_of(setup: Setup, params, carry, obs: Graph, reset):
 # ----------------------------------------------------------------------------- rollout
 
 
+def bootstrap_mask(setup: Setup, info):
+    """Where an ended episode is bootstrapped with V(final obs) instead of 0, or None for nowhere.
+
+    Truncation at the time limit is not a real end. Neither, for the learner, is the prober getting
+    lost: every step's reward is a penalty until it reaches the leader, so with a zero value after
+    termination the cheapest policy is to leave the swarm at once (measured: episodes got shorter
+    and returns "better" while the prober learned to stray). The env still ends the episode there.
+    """
+    masks = []
+    if setup.ppo.bootstrap_truncation:
+        masks.append(info["truncated"])
+    if setup.ppo.bootstrap_lost:
+        masks.append(info["prober_lost"])
+    if not masks:
+        return None
+    return functools.reduce(jnp.logical_or, masks)
+
+
 def env_step(setup: Setup, runner: RunnerState, _):
     """Act in all B envs once and record the transition."""
     key, k_act, k_env = jax.random.split(runner.key, 3)
@@ -140,10 +159,11 @@ def env_step(setup: Setup, runner: RunnerState, _):
     env_keys = jax.random.split(k_env, setup.ppo.num_envs)
     step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
     obs, env_state, reward, done, info = step(env_keys, runner.env_state, action, setup.env_params)
-    if setup.ppo.bootstrap_truncation:
-        # the time limit is not a real end: credit the value of the state the episode was cut in
+    cut = bootstrap_mask(setup, info)
+    if cut is not None:
+        # the episode was cut, not finished: credit the value of the state it was cut in
         v_final = value_of(setup, params, carry, info["final_obs"], jnp.zeros_like(done))
-        reward = reward + setup.ppo.gamma * jnp.where(info["truncated"], v_final, 0.0)
+        reward = reward + setup.ppo.gamma * jnp.where(cut, v_final, 0.0)
     logged = {name: info[name] for name in EPISODE_METRICS + STEP_METRICS}
     transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged)
     runner = runner._replace(env_state=env_state, obs=obs, reset=done, carry=carry, key=key)

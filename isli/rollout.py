@@ -417,7 +417,8 @@ def evaluate_policy(policy: Policy, policy_params, env_params: EnvParams, v_max:
         counts=unflat(cat["counts"]), visible=unflat(cat["visible"]), alive=unflat(cat["alive"]),
         returns=unflat(cat["returns"]), length=unflat(cat["length"]), leader=unflat(cat["leader"]),
         reached_goal=unflat(cat["reached_goal"]), prober_lost=unflat(cat["prober_lost"]),
-        hidden=unflat(cat["hidden"]), actions=unflat(cat["actions"]), v_max=v_max, episode=episodes, num_agents=int(env_params.num_agents),
+        hidden=unflat(cat["hidden"]), actions=unflat(cat["actions"]), v_max=v_max, episode=episodes,
+        num_agents=int(env_params.num_agents),
         dt=float(env_params.dt), action_repeat=int(action_repeat), hide_step=int(hide_step), trajectory=traj,
         observed=unflat(cat["observed"]),
     )

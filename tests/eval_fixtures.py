@@ -9,6 +9,7 @@ smoke training needs on two busy cores.
 from __future__ import annotations
 
 import functools
+import os
 import time
 from pathlib import Path
 
@@ -71,6 +72,7 @@ def session_jax_cache(tmp_path_factory):
 
     if "cache" not in _SESSION:
         path = tmp_path_factory.mktemp("jax_cache")
+        os.environ["ISLI_JAX_CACHE"] = str(path)  # isli.jax_cache: in this process and every subprocess
         jax.config.update("jax_compilation_cache_dir", str(path))
         jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
         _SESSION["cache"] = path

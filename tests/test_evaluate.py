@@ -43,8 +43,7 @@ TINY = ("eval.v_max=[0.3,0.5]", "eval.episodes=2", "eval.estimator.fit_num_agent
 
 def cli(*args, root, cache):
     return run_cli("isli.evaluate", *args, f"output_root={root}", cwd=root, timeout=600,
-                   env_extra={"JAX_COMPILATION_CACHE_DIR": str(cache),
-                              "JAX_PERSISTENT_CACHE_MIN_COMPILE_TIME_SECS": "1"})
+                   env_extra={"ISLI_JAX_CACHE": str(cache)})
 
 
 def env_params(**kw):
@@ -154,7 +153,8 @@ def test_generalization_cli_end_to_end(trained, jax_cache):
     assert ((episodes["confidence"] > 0) & (episodes["confidence"] <= 1)).all()
     assert (episodes["prober"] == "learned").all() and (episodes["env_setting"] == "isli").all()
     post = record.read_table("posterior.parquet")
-    assert {"experiment", "episode", "step", "time_s", "agent", "posterior", "is_leader", "visible"} <= set(post.columns)
+    columns = {"experiment", "episode", "step", "time_s", "agent", "posterior", "is_leader", "visible"}
+    assert columns <= set(post.columns)
     assert 8 in set(post["num_agents"])  # the robot figure's N
     sums = post.groupby(["episode", "step"])["posterior"].sum()
     np.testing.assert_allclose(sums, 1.0, atol=1e-6)
@@ -285,3 +285,27 @@ def test_posterior_is_cut_at_each_episode_end():
     np.testing.assert_allclose(post.sum(-1), 1.0)
     assert first_stay_above(np.array([[0.5, 0.95, 0.8, 0.91, 0.99]]), 0.9)[0] == 3
     assert first_stay_above(np.array([[0.95, 0.95, 0.8]]), 0.9)[0] == 3  # K: never identified
+
+
+def test_temperature_fit_on_ragged_episodes_tempers_misleading_evidence():
+    from isli.evaluate import fit_temperature_ragged
+    from isli.identify import KDELikelihood
+
+    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
+    props = [np.tile([1.0, 0.0, 0.0], (k, 1)) for k in (4, 7, 10, 5)]  # agent 0 always holds the interactions
+    masks = [np.ones_like(p, bool) for p in props]
+    honest = fit_temperature_ragged(lik, props, masks, [0, 0, 0, 0])
+    misled = fit_temperature_ragged(lik, props, masks, [0, 1, 0, 2])  # half the time it is someone else
+    assert misled < 1.0 < honest <= 10.0
+
+
+def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
+    from isli.evaluate_all import EXPERIMENTS, QUICK, SelectionError, best_tgr_run, main
+
+    root, run_path = trained
+    assert best_tgr_run(root)["run_id"] == run_path.name
+    with pytest.raises(SelectionError, match="train one first"):
+        best_tgr_run(tmp_path / "empty")
+    assert main(["--root", str(tmp_path / "empty")]) == 2
+    assert main(["--root", str(root), "--only", "nope"]) == 2
+    assert set(QUICK) == set(EXPERIMENTS)

@@ -18,3 +18,5 @@ ent_coef: 0.01          # entropy bonus (paper Table I: 0.01 or 0.02; 0.01 won)
 max_grad_norm: 10.0     # global gradient-norm clip (chosen, measured: at PureJaxRL's 0.5 the critic's large
                         # gradients used up the clip and the policy barely moved, approx KL ~1e-6 per update)
 bootstrap_truncation: true  # at a time-limit truncation, bootstrap with V(final obs) instead of 0
+bootstrap_lost: true    # chosen (beyond the paper): also bootstrap when the prober strays past term_dist;
+                        # with a zero value there, leaving the swarm at once is the cheapest policy

@@ -1,6 +1,9 @@
 # @package _global_
 # The paper's scale (policy.tex): 100M env steps, S5 256 x 4, clip 0.2, entropy 0.01. Meant for a GPU.
 preset_name: paper
+env:
+  num_agents: 15        # paper: N = 15 in training
+  max_steps: 2000       # chosen (Set A): 100 s episodes
 ppo:
   num_envs: 512         # chosen: fills a GPU; the paper does not state its env count
   num_steps: 128        # chosen: PureJaxRL-style rollout length
