@@ -10,12 +10,14 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from isli.config import register_configs
+from isli.eval_config import register_eval_configs
 
 ROOT = Path(__file__).resolve().parents[1]
 # one compilation cache for the whole session (and for every CLI child): identical programs compile once
 os.environ.setdefault("ISLI_JAX_CACHE", str(Path.home() / ".cache" / "isli" / "jax-tests"))
 CONF = ROOT / "conf"
 register_configs()
+register_eval_configs()
 from isli.jax_cache import enable_compilation_cache  # noqa: E402
 
 enable_compilation_cache()

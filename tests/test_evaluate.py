@@ -130,8 +130,8 @@ def test_generalization_cli_end_to_end(trained, jax_cache):
     result = cli(*args, root=root, cache=jax_cache)
     assert result.returncode == 0, result.stderr[-3000:]
     index = run_index(root)
-    evals = index[index["job_type"] == "eval"]
-    assert len(evals) == 1
+    evals = index[(index["job_type"] == "eval") & (index["experiment"] == "generalization")]
+    assert len(evals) == 1  # the trained run is shared with other test modules' evaluations
     row = evals.iloc[0]
     assert row["experiment"] == "generalization" and row["source_run"] == run_id and row["status"] == "completed"
     record = RunRecord(row["path"])
@@ -172,7 +172,7 @@ def test_generalization_cli_end_to_end(trained, jax_cache):
 
     again = cli(*args, root=root, cache=jax_cache)  # the same evaluation: found and skipped
     assert again.returncode == 0 and "already completed" in again.stdout
-    assert len(run_index(root).query("job_type == 'eval'")) == 1
+    assert len(run_index(root).query("job_type == 'eval' and experiment == 'generalization'")) == 1
 
 
 def test_multirun_parts_merge_into_one_surface(trained, jax_cache):

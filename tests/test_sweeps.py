@@ -71,10 +71,10 @@ def test_rerunning_an_interrupted_sweep_resumes_it(tmp_path):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     runs = tmp_path / "outputs" / "runs"
 
-    def one_chunk_done():
-        return any(p.exists() for p in runs.glob("*/metrics.parquet"))
+    def one_checkpoint_done():  # a finished orbax step folder is named by its step alone
+        return any(p.is_dir() and p.name.isdigit() for p in runs.glob("*/checkpoints/*"))
 
-    assert wait_for(one_chunk_done, 300)
+    assert wait_for(one_checkpoint_done, 300)
     proc.send_signal(signal.SIGKILL)
     proc.wait(30)
     # the same config as a sweep job: job 0 resumes the killed run, job 1 starts fresh
