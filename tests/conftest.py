@@ -51,3 +51,19 @@ SMOKE = ("preset=smoke", "logger=none", "progress=false")
 def smoke_cfg(tmp_path):
     """A shrunk, real config for TGR writing into tmp_path."""
     return compose_train(["+arch=tgr", *SMOKE, f"output_root={tmp_path}"])
+
+
+@pytest.fixture(scope="session")
+def jax_cache(tmp_path_factory):
+    """A compilation cache shared by the evaluation test modules."""
+    from eval_fixtures import session_jax_cache
+
+    return session_jax_cache(tmp_path_factory)
+
+
+@pytest.fixture(scope="session")
+def trained(tmp_path_factory):
+    """(output_root, run folder): a completed 2-seed TGR run, shared by the eval test modules."""
+    from eval_fixtures import session_trained
+
+    return session_trained(tmp_path_factory)

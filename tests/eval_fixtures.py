@@ -67,14 +67,10 @@ _SESSION: dict = {}  # one cache folder and one run per test session, whichever 
 
 
 def session_jax_cache(tmp_path_factory):
-    """One persistent XLA cache for this process and every CLI subprocess of the session."""
-    import jax
-
+    """The session's persistent XLA cache (set up by conftest.py for this process and every subprocess)."""
     if "cache" not in _SESSION:
-        path = tmp_path_factory.mktemp("jax_cache")
-        os.environ["ISLI_JAX_CACHE"] = str(path)  # isli.jax_cache: in this process and every subprocess
-        jax.config.update("jax_compilation_cache_dir", str(path))
-        jax.config.update("jax_persistent_cache_min_compile_time_secs", 1.0)
+        path = Path(os.environ.get("ISLI_JAX_CACHE") or tmp_path_factory.mktemp("jax_cache"))
+        os.environ["ISLI_JAX_CACHE"] = str(path)
         _SESSION["cache"] = path
     return _SESSION["cache"]
 

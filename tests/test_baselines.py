@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from conftest import compose_eval
-from eval_fixtures import EPISODE_STEPS, session_jax_cache, session_trained
+from eval_fixtures import EPISODE_STEPS
 from isli import env as isli_env
 from isli.baselines import MotionClassifier, make_policy, motion_features, rollout_prober
 from isli.eval_config import register_eval_configs
@@ -18,15 +18,6 @@ from isli.rollout import evaluate_policy
 register_eval_configs()
 
 
-@pytest.fixture(scope="session")
-def jax_cache(tmp_path_factory):
-    return session_jax_cache(tmp_path_factory)
-
-
-@pytest.fixture(scope="session")
-def trained(tmp_path_factory):
-    """(output_root, run folder): a completed 2-seed TGR run, shared by the eval test modules."""
-    return session_trained(tmp_path_factory)
 
 N = 6
 SMALL = ("eval.num_agents=[6]", "eval.v_max=[0.3]", "eval.episodes=4", "eval.estimator.fit_num_agents=[6]",

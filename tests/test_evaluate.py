@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from conftest import compose_eval, run_cli
-from eval_fixtures import EPISODE_STEPS, session_jax_cache, session_trained
+from eval_fixtures import EPISODE_STEPS
 from isli import env as isli_env
 from isli.eval_config import register_eval_configs
 from isli.rollout import episode_keys, episode_streams, evaluate_policy, scripted_policy
@@ -25,15 +25,6 @@ from isli.tracking import RunRecord, run_index
 register_eval_configs()
 
 
-@pytest.fixture(scope="session")
-def jax_cache(tmp_path_factory):
-    return session_jax_cache(tmp_path_factory)
-
-
-@pytest.fixture(scope="session")
-def trained(tmp_path_factory):
-    """(output_root, run folder): a completed 2-seed TGR run, shared by the eval test modules."""
-    return session_trained(tmp_path_factory)
 
 K = EPISODE_STEPS  # steps per test episode
 N = 6
