@@ -75,10 +75,6 @@ def final_metrics(metrics: pd.DataFrame) -> dict:
     return out
 
 
-def describe_overrides(container: dict) -> str:
-    return str(container.get("_overrides", ""))
-
-
 class Progress:
     """A rich progress bar on a terminal; one log line per chunk elsewhere (CI, multirun children)."""
 

@@ -182,7 +182,3 @@ def run_index(root: str | Path = "outputs") -> pd.DataFrame:
         frame = frame.sort_values("created", na_position="first", kind="stable").reset_index(drop=True)
     return frame
 
-
-def load_metrics(path: str | Path) -> pd.DataFrame | None:
-    """The metrics table of one training run folder, or None."""
-    return RunRecord(path).read_metrics()
