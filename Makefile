@@ -11,7 +11,7 @@ export JAX_PLATFORMS ?= cpu
 export WANDB_MODE ?= offline
 export WANDB_SILENT ?= true
 
-.PHONY: install test train sweep-grid sweep-arch evaluate generalize figures paper-cpu bench runs lock clean
+.PHONY: install test train sweep-grid sweep-arch evaluate generalize figures report paper-cpu bench runs lock clean
 
 install: $(STAMP)
 
@@ -47,10 +47,11 @@ generalize: install  ## the zero-shot N x v_max surface on the best TGR run
 figures: install  ## every figure from the tracked runs into figures/
 	$(PY) -m isli.figures $(ARGS)
 
-paper-cpu: install  ## the whole pipeline at the cpu preset: arch comparison, evaluation, figures
-	$(MAKE) sweep-arch
-	$(MAKE) evaluate
-	$(MAKE) figures
+paper-cpu: install  ## the whole pipeline at the cpu preset (arch comparison, evaluation, grid search, figures), timed
+	bash results/paper_cpu.sh
+
+report: install  ## the result tables (CSV + results/RESULTS.md) from the tracked runs
+	$(PY) -m isli.report $(ARGS)
 
 runs: install  ## the run index as a table
 	$(PY) -m isli.runs $(ARGS)

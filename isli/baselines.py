@@ -7,6 +7,10 @@
   are all zero, so the estimator's posterior stays uniform: it measures chance.
 * ``scripted_sweep``: drives at full speed to the visible agents in turn (cyclically by index),
   moving on after touching one (within 0.9 r_p) or after ``dwell_s``; all from its own observation.
+* ``motion_chaser``: an interactive prober with a hand-written leader cue instead of a learned one.
+  It drives to, and stays on, the visible agent with the smallest nearest-neighbour distance (the
+  motion tell of DESIGN.md, 99.5% as a guess at N = 15): what the KDE estimator makes of the
+  interactions of a prober that has found the leader's tell. The learned prober's upper reference.
 * ``motion_classifier``: no interaction at all. A logistic regression on per-agent motion features
   of the passive observer's view (its noisy observed positions; only visible steps), trained on
   calibration episodes and tested on held-out episodes. Prediction: the argmax of the classifier
@@ -26,7 +30,7 @@ import numpy as np
 from isli.env.params import EnvParams
 from isli.rollout import SCRIPTED_KINDS, Policy, learned_policy, scripted_policy
 
-PROBERS = ("learned", "random", "passive", "motion_classifier", "scripted_sweep")
+PROBERS = ("learned", "random", "passive", "motion_classifier", "scripted_sweep", "motion_chaser")
 MOTION_FEATURES = ("speed_mean", "speed_std", "turn_rate", "alignment", "centroid_distance", "frontness",
                    "front_rank", "nn_distance")
 

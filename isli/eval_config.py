@@ -15,7 +15,7 @@ from typing import Any, Dict, List, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
-PROBERS = ("learned", "random", "passive", "motion_classifier", "scripted_sweep")
+PROBERS = ("learned", "random", "passive", "motion_classifier", "scripted_sweep", "motion_chaser")
 ENV_SETTINGS = ("isli", "isli_strong_leader", "obs_noise", "sensing_radius")
 
 

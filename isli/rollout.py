@@ -37,7 +37,7 @@ from isli import env as isli_env
 from isli.env.params import EnvParams
 from isli.env.types import NUM_ACTIONS, Graph
 
-SCRIPTED_KINDS = ("random", "passive", "scripted_sweep")
+SCRIPTED_KINDS = ("random", "passive", "scripted_sweep", "motion_chaser")
 POLICY_KINDS = ("learned",) + SCRIPTED_KINDS
 _HALF = (NUM_ACTIONS - 1) // 2  # the action index of zero velocity
 
@@ -50,7 +50,11 @@ class Policy:
     kind: "learned" (the trained actor-critic `net`), "random" (uniform random actions), "passive"
     (a ghost: interaction radius 0, so it never touches an agent; it holds `standoff` m from the
     visible centroid when `follow`, else stands still), "scripted_sweep" (drives to the visible agents
-    in turn, one at a time, moving on after touching it or after `dwell_steps` policy steps).
+    in turn, one at a time, moving on after touching it or after `dwell_steps` policy steps),
+    "motion_chaser" (drives to, and stays on, the agent a hand-written motion cue marks as the
+    leader: the visible agent with the smallest nearest-neighbour distance averaged over the steps it
+    was seen, DESIGN.md's 99.5% guesser; it switches only when another agent's average is below
+    `switch_ratio` times its target's).
     Frozen and hashable: one compiled rollout per (policy, N, batch size, options).
     """
 
@@ -63,6 +67,7 @@ class Policy:
     standoff: float = 1.0  # m, passive follower's distance to the visible centroid
     follow: bool = True  # passive: follow the swarm (True) or stand still (False)
     dwell_steps: int = 100  # scripted_sweep: policy steps spent on one agent at most
+    switch_ratio: float = 0.8  # motion_chaser: hysteresis, so its own pushes do not make it flip targets
 
     def __post_init__(self):
         if self.kind not in POLICY_KINDS:
@@ -80,11 +85,16 @@ class Policy:
         """True when the prober must not interact with the swarm (its interaction radius is 0)."""
         return self.kind == "passive"
 
-    def init_carry(self, batch: int):
+    def init_carry(self, batch: int, num_agents: int = 0):
         if self.kind == "learned":
             return self.net.initialize_carry(batch)
         if self.kind == "scripted_sweep":
             return (jnp.full((batch,), -1, jnp.int32), jnp.zeros((batch,), jnp.int32))
+        if self.kind == "motion_chaser":
+            if num_agents < 1:
+                raise ValueError(f"the motion_chaser's carry needs num_agents >= 1, got {num_agents}")
+            zeros = jnp.zeros((batch, num_agents), jnp.float32)
+            return jnp.full((batch,), -1, jnp.int32), zeros, zeros
         return jnp.zeros((batch,), jnp.int32)
 
     def act(self, params, carry, obs: Graph, first, key):
@@ -102,6 +112,9 @@ class Policy:
             return carry, jax.vmap(lambda k: jax.random.randint(k, (2,), 0, NUM_ACTIONS, jnp.int32))(key)
         if self.kind == "passive":
             return carry, jax.vmap(self._passive)(obs)
+        if self.kind == "motion_chaser":
+            *carry, action = jax.vmap(self._chase)(obs, *carry, first)
+            return tuple(carry), action
         target, timer = carry
         target, timer, action = jax.vmap(self._sweep)(obs, target, timer, first)
         return (target, timer), action
@@ -144,6 +157,26 @@ class Policy:
         v = jnp.where((target >= 0) & (d > 1e-6), goal / jnp.maximum(d, 1e-6), 0.0) * self.prober_v_max
         return target, timer, velocity_to_action(v, self.prober_v_max)
 
+    def _chase(self, obs: Graph, target, nn_sum, seen, first):
+        rel, vis = self._relative(obs)
+        n = rel.shape[0]
+        nn_sum, seen = jnp.where(first, 0.0, nn_sum), jnp.where(first, 0.0, seen)
+        pair = jnp.linalg.norm(rel[:, None] - rel[None], axis=-1)
+        pair = jnp.where(vis[:, None] & vis[None] & ~jnp.eye(n, dtype=bool), pair, jnp.inf)
+        nn = pair.min(axis=1)
+        counted = vis & jnp.isfinite(nn)  # an agent alone in view has no neighbour to measure
+        nn_sum = nn_sum + jnp.where(counted, nn, 0.0)
+        seen = seen + counted.astype(jnp.float32)
+        score = jnp.where(vis & (seen > 0), nn_sum / jnp.maximum(seen, 1.0), jnp.inf)
+        best = jnp.argmin(score).astype(jnp.int32)
+        safe_t = jnp.clip(target, 0, n - 1)
+        keep = ~first & (target >= 0) & vis[safe_t] & ~(score[best] < self.switch_ratio * score[safe_t])
+        target = jnp.where(keep, target, jnp.where(vis.any(), best, -1))
+        goal = rel[jnp.clip(target, 0, n - 1)]
+        d = jnp.linalg.norm(goal)
+        v = jnp.where((target >= 0) & (d > 1e-6), goal / jnp.maximum(d, 1e-6), 0.0) * self.prober_v_max
+        return target, nn_sum, seen, velocity_to_action(v, self.prober_v_max)
+
 
 def velocity_to_action(v_local, prober_v_max: float = 0.3):
     """The inverse of env.action_to_velocity: the nearest action indices (2,) for a local velocity (m/s)."""
@@ -157,7 +190,7 @@ def learned_policy(net, greedy: bool = False, env_params: EnvParams | None = Non
 
 
 def scripted_policy(kind: str, env_params: EnvParams | None = None, **options) -> Policy:
-    """A scripted prober of kind random | passive | scripted_sweep (see Policy)."""
+    """A scripted prober of kind random | passive | scripted_sweep | motion_chaser (see Policy)."""
     if kind not in SCRIPTED_KINDS:
         raise ValueError(f"unknown scripted prober {kind!r}; allowed: {', '.join(SCRIPTED_KINDS)}")
     return Policy(kind, **_policy_env_fields(env_params), **options)
@@ -276,7 +309,7 @@ def _rollout_one(policy: Policy, num_steps: int, action_repeat: int, hide_follow
         return (state, obs, done, ret, length, pcarry, jnp.zeros_like(first)), rec
 
     init = (state, obs, jnp.zeros((b,), bool), jnp.zeros((b,), jnp.float32), jnp.zeros((b,), jnp.int32),
-            policy.init_carry(b), jnp.ones((b,), bool))
+            policy.init_carry(b, n), jnp.ones((b,), bool))
     final, rec = jax.lax.scan(policy_step, init, jnp.arange(num_policy_steps))
     # rec leaves: (P, action_repeat, ...) -> (K, ...)
     rec = jax.tree_util.tree_map(lambda x: x.reshape((-1,) + x.shape[2:])[:num_steps], rec)

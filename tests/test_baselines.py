@@ -13,7 +13,7 @@ from isli import env as isli_env
 from isli.baselines import MotionClassifier, make_policy, motion_features, rollout_prober
 from isli.eval_config import register_eval_configs
 from isli.env.types import Graph
-from isli.rollout import evaluate_policy
+from isli.rollout import evaluate_policy, scripted_policy
 
 register_eval_configs()
 
@@ -35,7 +35,7 @@ def test_every_baseline_runs_through_the_same_estimator(trained):
     assert summary["status"] == "completed" and summary["experiment"] == "baselines"
     record = RunRecord(root / "evals" / summary["run_id"])
     episodes = record.read_table("episodes.parquet")
-    probers = ["learned", "random", "passive", "motion_classifier", "scripted_sweep"]
+    probers = ["learned", "random", "passive", "motion_classifier", "scripted_sweep", "motion_chaser"]
     counts = episodes.groupby(["prober", "env_setting", "seed"]).size()
     for prober in probers:
         for setting in ("isli", "sensing_radius"):
@@ -112,6 +112,29 @@ def test_scripted_sweep_visits_the_visible_agents_in_turn():
     for _ in range(21):  # dwell time (20 policy steps) over: back to the first visible agent
         carry, _ = policy.act(None, carry, _obs(rel, [True, True, True]), jnp.zeros(1, bool), key)
     assert int(carry[0][0]) == 0
+
+
+def test_motion_chaser_drives_to_the_smallest_mean_nearest_neighbour_distance():
+    params = isli_env.make_params({"num_agents": 3})
+    key = jax.random.split(jax.random.PRNGKey(0), 1)
+    # frame 1: agents 0 and 1 are 0.5 m apart, agent 2 is 1.5 m from agent 1 (NN: 0.5, 0.5, 1.5)
+    frame1 = np.array([[0.0, 2.0], [0.5, 2.0], [2.0, 2.0]])
+    # frame 2: agents 1 and 2 are 0.2 m apart, agent 0 is 2.8 m away (NN: 2.8, 0.2, 0.2)
+    frame2 = np.array([[3.0, 2.0], [0.0, 2.0], [0.2, 2.0]])
+    everyone = [True, True, True]
+    # means after both frames: agent 0 1.65, agent 1 0.35, agent 2 0.85
+    for ratio, target_after in ((0.8, 1), (0.1, 0)):
+        policy = scripted_policy("motion_chaser", params, switch_ratio=ratio)
+        carry = policy.init_carry(1, 3)
+        carry, action = policy.act(None, carry, _obs(frame1, everyone), jnp.ones(1, bool), key)
+        assert int(carry[0][0]) == 0 and action.tolist() == [[6, 12]]  # tie 0/1: the lower index, +y at full speed
+        carry, action = policy.act(None, carry, _obs(frame2, everyone), jnp.zeros(1, bool), key)
+        np.testing.assert_allclose(np.asarray(carry[1][0] / carry[2][0]), [1.65, 0.35, 0.85], rtol=1e-5)
+        assert int(carry[0][0]) == target_after  # 0.35 < 0.8 x 1.65 switches; below 0.1 x 1.65 it would not
+    carry, action = policy.act(None, carry, _obs(frame2, [False, True, True]), jnp.zeros(1, bool), key)
+    assert int(carry[0][0]) == 1 and action.tolist() == [[6, 12]]  # its target vanished: the best visible one
+    with pytest.raises(ValueError, match="num_agents"):
+        policy.init_carry(1)
 
 
 def test_passive_follower_keeps_its_standoff():

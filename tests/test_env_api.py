@@ -142,6 +142,13 @@ def test_spawn_geometry():
     assert g.min() >= 8.0 and g.max() <= 15.0
     d = np.linalg.norm(np.asarray(st.p_p), axis=-1)
     assert d.min() >= 3.0 and d.max() <= 5.0
+    # the prober spawns ahead of the flock: its bearing is the goal's +- pi/4 (prober_bearing_spread)
+    off = np.angle(np.exp(1j * (np.arctan2(st.p_p[:, 1], st.p_p[:, 0]) - np.arctan2(st.goal[:, 1], st.goal[:, 0]))))
+    assert np.abs(off).max() <= np.pi / 4 + 1e-5 and np.abs(off).max() > np.pi / 5  # fills the whole wedge
+    everywhere = make_params({"num_agents": 19, "prober_bearing_spread": np.pi})
+    st = jax.jit(jax.vmap(lambda k: reset(k, everywhere)[1]))(jax.random.split(jax.random.PRNGKey(0), 200))
+    off = np.angle(np.exp(1j * (np.arctan2(st.p_p[:, 1], st.p_p[:, 0]) - np.arctan2(st.goal[:, 1], st.goal[:, 0]))))
+    assert np.abs(off).max() > 0.9 * np.pi  # spread pi: any bearing, behind the flock included
 
 
 # ------------------------------------------------------------------------------ actions
@@ -198,7 +205,8 @@ def test_make_params_accepts_dataclass_dict_and_dictconfig():
      ("r_p", -0.3), ("v_max", -0.1), ("prober_v_max", -0.3), ("dt", 0.0), ("dt", -0.05), ("num_substeps", 0),
      ("max_steps", 0), ("term_dist", 0.0), ("alpha", 0.5), ("obs_noise_std", -1.0), ("sensing_radius", 0.0),
      ("leader_rule", "tyrant"), ("hide_agents", "3,99"), ("hide_agents", "a,b"), ("hide_step", -2),
-     ("goal_dist_max", 1.0), ("num_agents", 2.5), ("w_L", -1.0), ("K_p", float("nan"))],
+     ("goal_dist_max", 1.0), ("num_agents", 2.5), ("w_L", -1.0), ("K_p", float("nan")),
+     ("prober_bearing_spread", -0.1), ("prober_bearing_spread", 4.0)],
 )
 def test_bad_config_values_raise_a_clear_error(field, value):
     with pytest.raises(ValueError) as err:

@@ -131,7 +131,7 @@ def test_return_curves(tmp_path):
     ax = fig.axes[0]
     assert len(ax.get_lines()) == 2 and len(ax.collections) == 2  # one line and one band per arch
     title = ax.get_title()
-    assert "mean over seeds" in title and "95% bootstrap CI" in title and "3 seeds per architecture" in title
+    assert "mean over seeds" in title and "95% bootstrap CI" in title and "3 seeds each" in title
     assert any("cpu preset · 2-core CPU" in t.get_text() for t in fig.texts)
     tgr = next(line for line in ax.get_lines() if line.get_label().startswith("TGR"))
     assert tgr.get_ydata()[-1] == pytest.approx(10 + 5 + 1)  # mean over seeds 0, 1, 2 at the last update

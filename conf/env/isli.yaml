@@ -34,6 +34,7 @@ goal_dist_min: 8.0          # m; chosen: Set A, goal 8-15 m from the swarm centr
 goal_dist_max: 15.0         # m; chosen: Set A
 prober_dist_min: 3.0        # m; chosen: prober spawns 3-5 m from the swarm centre, outside r_p yet well inside term_dist
 prober_dist_max: 5.0        # m; chosen: see prober_dist_min
+prober_bearing_spread: 0.7853981633974483  # rad; chosen: prober spawns ahead of the flock (goal bearing +- pi/4): at equal top speeds a prober behind the flock never catches it (measured)
 w_mli: 2.0                  # MLI weight, -; paper eq. reward_total
 w_ld: 0.05                  # LD weight, 1/m; paper eq. reward_total
 w_as: 0.05                  # AS weight, s/m; paper eq. reward_total

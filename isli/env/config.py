@@ -50,6 +50,7 @@ class EnvConfig:
     goal_dist_max: float = 15.0
     prober_dist_min: float = 3.0
     prober_dist_max: float = 5.0
+    prober_bearing_spread: float = 0.7853981633974483
     w_mli: float = 2.0
     w_ld: float = 0.05
     w_as: float = 0.05
@@ -121,6 +122,8 @@ def _check_ranges(v: dict) -> None:
     at_least("alpha", 1.0)  # below 1 the wells' gradient is infinite at their edge
     if not 0.0 <= v["spawn_heading_spread"] <= math.pi:
         _fail("spawn_heading_spread", v["spawn_heading_spread"], "must be in [0, pi] rad")
+    if not 0.0 <= v["prober_bearing_spread"] <= math.pi:
+        _fail("prober_bearing_spread", v["prober_bearing_spread"], "must be in [0, pi] rad")
     if v["goal_dist_max"] < v["goal_dist_min"]:
         _fail("goal_dist_max", v["goal_dist_max"], f"must be >= goal_dist_min = {v['goal_dist_min']}")
     if v["prober_dist_max"] < v["prober_dist_min"]:

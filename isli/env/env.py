@@ -59,7 +59,7 @@ def _reset_state(key, params: EnvParams) -> EnvState:
     goal_dist = params.goal_dist_min + (params.goal_dist_max - params.goal_dist_min) * u_g[1]
     goal = goal_dist * jnp.stack([jnp.cos(goal_bearing), jnp.sin(goal_bearing)])
     theta = dynamics.wrap_angle(goal_bearing + (2.0 * u_head - 1.0) * params.spawn_heading_spread)
-    prober_bearing = jnp.pi * (2.0 * u_g[2] - 1.0)
+    prober_bearing = dynamics.wrap_angle(goal_bearing + (2.0 * u_g[2] - 1.0) * params.prober_bearing_spread)
     prober_dist = params.prober_dist_min + (params.prober_dist_max - params.prober_dist_min) * u_g[3]
     p_p = prober_dist * jnp.stack([jnp.cos(prober_bearing), jnp.sin(prober_bearing)])
     theta_p = dynamics.wrap_angle(prober_bearing + jnp.pi)

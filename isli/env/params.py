@@ -61,6 +61,7 @@ class EnvParams:
     goal_dist_max: float = 15.0  # m
     prober_dist_min: float = 3.0  # m, prober spawn distance from the swarm centre
     prober_dist_max: float = 5.0  # m
+    prober_bearing_spread: float = 0.7853981633974483  # rad, prober spawn bearing = goal bearing +- this
 
     # --- reward (paper eq. reward_total)
     w_mli: float = 2.0

@@ -11,7 +11,7 @@ from isli.plots.common import (Written, calibration_table, new_figure, save_figu
                                wilson_interval)
 
 TRAINING_POINT = (15, 0.3)  # the paper's training environment: N = 15, v_max = 0.3 m/s
-PROBER_ORDER = ["learned", "random", "passive", "motion_classifier", "scripted_sweep"]
+PROBER_ORDER = ["learned", "random", "passive", "motion_classifier", "scripted_sweep", "motion_chaser"]
 SETTING_ORDER = ["isli", "isli_strong_leader", "obs_noise", "sensing_radius"]
 
 

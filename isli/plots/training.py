@@ -50,11 +50,11 @@ def fig_return_curves(metrics: pd.DataFrame, out_dir: Path | str, *, footer: str
         ax.set_ylabel("episode return")
         ax.legend(title="encoder", loc="best")
         counts = sorted(set(seeds.values()))
-        n_txt = f"{counts[0]} seeds per architecture" if len(counts) == 1 else (
-            "seeds per architecture: " + ", ".join(f"{ARCH_LABELS.get(a, a)} {seeds[a]}" for a in archs))
-        band = "band: 95% bootstrap CI of the mean across seeds" if max(counts) > 1 else "single seed: no band"
-        ax.set_title(f"Mean return per graph encoder ({source}), {n_txt}\n"
-                     f"line: mean over seeds; {band}", fontsize=9)
+        n_txt = f"{counts[0]} seeds each" if len(counts) == 1 else (
+            "seeds: " + ", ".join(f"{ARCH_LABELS.get(a, a)} {seeds[a]}" for a in archs))
+        band = "band: 95% bootstrap CI of the mean" if max(counts) > 1 else "single seed: no band"
+        ax.set_title(f"Mean return per graph encoder, {n_txt}\n"
+                     f"{source}; line: mean over seeds; {band}", fontsize=8)
     return save_figure(fig, out_dir, "return_curves", dpi)
 
 

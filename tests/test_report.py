@@ -1,0 +1,108 @@
+"""`python -m isli.report`: result tables from run records, checked against numbers worked out by hand."""
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from isli import report
+from isli.evaluate import accuracy_table, conditions_summary, headline, surface_table
+from isli.tracking import RunRecord
+
+
+def _train_run(root, arch, returns_per_seed):
+    """A completed arch_comparison run whose seed s logs returns_per_seed[s] at updates 0..U-1."""
+    rows = [{"update": u, "seed": s, "env_steps": (u + 1) * 100, "episode_return": float(r),
+             "leader_share": 0.1 * s, "r_ld": 2.0}
+            for s, seq in enumerate(returns_per_seed) for u, r in enumerate(seq)]
+    rec = RunRecord(root / "runs" / f"{arch}-x")
+    rec.write_table("metrics.parquet", pd.DataFrame(rows))
+    rec.update_summary(run_id=f"{arch}-x", job_type="train", sweep="arch_comparison", arch=arch, status="completed",
+                       preset="cpu", wall_time_s=10.0, created=1.0, machine="2-core CPU")
+
+
+def _episodes(n_correct, n, num_agents=19, v_max=0.3, prober="learned"):
+    return pd.DataFrame({
+        "prober": prober, "env_setting": "isli", "action_repeat": 1, "num_agents": num_agents, "v_max": v_max,
+        "seed": np.arange(n) % 2, "episode": np.arange(n), "leader": 0,
+        "prediction": [0] * n_correct + [1] * (n - n_correct), "correct": [True] * n_correct + [False] * (n - n_correct),
+        "confidence": 0.5, "brier": 0.25, "identified": [True] * n_correct + [False] * (n - n_correct),
+        "time_to_id_s": [4.0] * n_correct + [math.inf] * (n - n_correct), "episode_return": 1.0,
+        "episode_length_s": 20.0})
+
+
+def _eval_run(root, experiment, episodes, paper=None):
+    rec = RunRecord(root / "evals" / f"{experiment}-x")
+    rec.write_table("accuracy.parquet", accuracy_table(episodes))
+    rec.write_table("surface.parquet", surface_table(episodes, 6, 0.3))
+    prim = episodes[episodes["prober"] == "learned"]
+    rec.update_summary(run_id=f"{experiment}-x", job_type="eval", experiment=experiment, status="completed",
+                       arch="tgr", preset="cpu", created=2.0, source_run="tgr-x", paper_accuracy=paper,
+                       machine="2-core CPU", **headline(prim, 10), conditions=conditions_summary(episodes, 10))
+
+
+def test_t_interval_by_hand():
+    lo, hi = report.t_interval(np.array([1.0, 2.0, 3.0]))
+    half = 4.302652729911275 * 1.0 / math.sqrt(3)  # t_{0.975, 2} x s / sqrt(n), s = 1
+    assert lo == pytest.approx(2.0 - half) and hi == pytest.approx(2.0 + half)
+    assert all(math.isnan(x) for x in report.t_interval(np.array([5.0])))
+
+
+def test_report_tables_from_run_records(tmp_path):
+    root, out = tmp_path / "outputs", tmp_path / "results"
+    # 10 updates: the last 10% is update 9 alone; seed finals 9, 19, 29 -> mean 19, s.d. 10
+    _train_run(root, "tgr", [list(range(10)), [10 + u for u in range(10)], [20 + u for u in range(10)]])
+    _train_run(root, "ds", [[0.0] * 10, [2.0] * 10])
+    conf = pd.concat([_episodes(30, 40), _episodes(4, 40, prober="random")], ignore_index=True)
+    _eval_run(root, "confidence_n19", conf, paper=0.758)
+    written = report.build(root, out, log=lambda *_: None)
+    assert {p.name for p in written} >= {"arch_comparison.csv", "identification.csv", "accuracy_by_point.csv",
+                                          "RESULTS.md"}
+
+    arch = pd.read_csv(out / "arch_comparison.csv").set_index("arch")
+    assert arch.loc["tgr", "seeds"] == 3 and arch.loc["tgr", "final_return_mean"] == pytest.approx(19.0)
+    assert arch.loc["tgr", "final_return_sd"] == pytest.approx(10.0)
+    assert arch.loc["tgr", "start_return_mean"] == pytest.approx(10.0)  # update 0 of each seed: 0, 10, 20
+    assert arch.loc["tgr", "final_return_ci_low"] == pytest.approx(19.0 - 4.302652729911275 * 10 / math.sqrt(3))
+    assert arch.loc["ds", "final_return_mean"] == pytest.approx(1.0)
+    assert arch.loc["tgr", "env_steps_per_s_all_seeds"] == pytest.approx(3 * 1000 / 10.0)
+    assert list(arch.index) == ["tgr", "ds"]  # best first
+
+    ident = pd.read_csv(out / "identification.csv").set_index("prober")
+    assert ident.loc["learned", "accuracy"] == pytest.approx(0.75)
+    assert ident.loc["learned", "paper_accuracy"] == pytest.approx(0.758)
+    assert math.isnan(ident.loc["random", "paper_accuracy"])  # the paper's number belongs to its prober only
+    assert ident.loc["random", "accuracy"] == pytest.approx(0.1)
+    assert ident.loc["learned", "ci_low"] < 0.75 < ident.loc["learned", "ci_high"]
+    assert ident.loc["learned", "median_time_to_id_s"] == pytest.approx(4.0)
+    assert ident.loc["learned", "chance"] == pytest.approx(1 / 19)
+    page = (out / "RESULTS.md").read_text()
+    assert "75.0% [" in page and "75.8%" in page and "2-core CPU" in page
+    assert "generalization: no completed eval run" in page  # what is missing is named, with its command
+    assert "make generalize" in page
+
+
+def test_report_on_an_empty_root_names_what_to_run(tmp_path, capsys):
+    (tmp_path / "outputs").mkdir()
+    assert report.main(["--root", str(tmp_path / "outputs"), "--out", str(tmp_path / "r")]) == 0
+    assert "make sweep-arch" in capsys.readouterr().out
+    assert report.main(["--root", str(tmp_path / "nowhere")]) == 2
+    assert "nowhere" in capsys.readouterr().err
+
+
+def test_contact_diagnostic_counts_what_the_rollout_recorded():
+    from isli import env as isli_env
+    from isli.diagnose import contact_row, main
+
+    # the prober spawns 1 m ahead of a small flock that comes toward it: every episode touches
+    params = isli_env.make_params({"num_agents": 4, "max_steps": 200, "prober_dist_min": 1.0, "prober_dist_max": 1.0})
+    row = contact_row("scripted_sweep", params, episodes=4)
+    assert row["episodes"] == 4 and row["touched_fraction"] == 1.0 and 0.0 < row["median_first_touch_s"] < 10.0
+    assert 0.0 <= row["leader_share"] <= 1.0 and row["chance"] == 0.25 and row["interaction_steps"] >= 1
+    far = params.replace(prober_dist_min=9.0, prober_dist_max=9.0)  # 9 m away for 2 s: never touches
+    row = contact_row("random", far, episodes=4)
+    assert row["touched_fraction"] == 0.0 and row["leader_share"] == 0.0 and math.isnan(row["median_first_touch_s"])
+    with pytest.raises(SystemExit):
+        main(["--episodes", "0"])
