@@ -210,6 +210,11 @@ def fit_temperature_ragged(likelihood, proportions, masks, leaders, bounds=(1e-3
     return float(np.exp(res.x))
 
 
+def tie_breaker(*parts) -> np.random.Generator:
+    """The generator that splits tied posteriors, fixed by (prober, setting, rate, N, seed): reruns agree."""
+    return np.random.default_rng(int(hashlib.sha256("/".join(map(str, parts)).encode()).hexdigest()[:15], 16))
+
+
 def first_stay_above(p, threshold):
     """(E, K) -> (E,) first row from which p stays above threshold; K when the last row is not above."""
     below = p <= threshold
@@ -551,7 +556,7 @@ class Evaluation:
             prop = ro.proportions[s].reshape((V * E,) + ro.counts.shape[-2:])
             vis = ro.visible[s].reshape(prop.shape)
             post = posterior_to_end(lik, prop, vis, lengths, temp)
-            ident = identify(post)
+            ident = identify(post, tie_breaker(name, setting, ar, n, s))
             leader = ro.leader[s].reshape(-1)
             p_true = post[np.arange(V * E), :, leader]
             step = first_stay_above(p_true, est.threshold)

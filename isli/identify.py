@@ -629,19 +629,29 @@ def fit_temperature(likelihood: KDELikelihood, proportions, leaders, masks=None,
 # Metrics
 # --------------------------------------------------------------------------------------------------
 class Identification(NamedTuple):
-    prediction: np.ndarray  # argmax of the final posterior; -1 if no agent is visible at the end
+    prediction: np.ndarray  # argmax of the final posterior (ties broken at random); -1 if no agent is visible
     confidence: np.ndarray  # the final posterior of the predicted agent (paper's confidence score)
 
 
-def identify(posteriors) -> Identification:
-    """Prediction and confidence from the final step: (K, N) -> scalars, (E, K, N) -> (E,) arrays."""
+TIE_RTOL = 1e-9  # posteriors this close to the maximum count as tied
+
+
+def identify(posteriors, rng: np.random.Generator | int = 0) -> Identification:
+    """Prediction and confidence from the final step: (K, N) -> scalars, (E, K, N) -> (E,) arrays.
+
+    Agents tied for the largest posterior (a prober that touched nobody leaves all of them tied)
+    are split uniformly at random by `rng`: np.argmax would always name the lowest index, which
+    makes accuracy depend on how often agent 0 happens to lead in the test episodes.
+    """
     p = np.asarray(posteriors, np.float64)
     if p.ndim not in (2, 3):
         raise ValueError(f"posteriors must be (K, N) or (E, K, N); got shape {p.shape}")
     if p.shape[-2] == 0 or p.shape[-1] == 0:
         raise ValueError(f"posteriors has an empty axis: shape {p.shape}")
     final = p[..., -1, :]
-    pred = np.argmax(final, axis=-1)
+    rng = rng if isinstance(rng, np.random.Generator) else np.random.default_rng(rng)
+    tied = final >= final.max(axis=-1, keepdims=True) * (1.0 - TIE_RTOL)
+    pred = np.argmax(np.where(tied, rng.random(final.shape), -1.0), axis=-1)
     conf = np.take_along_axis(final, pred[..., None], axis=-1)[..., 0]
     pred = np.where(final.sum(-1) > 0, pred, -1)
     return Identification(pred, conf)

@@ -87,7 +87,8 @@ class Progress:
 
             self.live = RichProgress(
                 TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                TextColumn("{task.fields[rate]} steps/s · return {task.fields[ret]}"), TimeRemainingColumn(),
+                TextColumn("steps per seed · {task.fields[rate]} env steps/s (all seeds) · return {task.fields[ret]}"),
+                TimeRemainingColumn(),
             )
             self.task = self.live.add_task(label, total=total_steps, completed=done_steps, rate="-", ret="-")
             self.live.start()
@@ -97,7 +98,8 @@ class Progress:
         if self.live is not None:
             self.live.update(self.task, completed=done_steps, rate=f"{rate:,.0f}", ret=ret)
         else:
-            print(f"[{self.label}] {done_steps:,}/{self.total:,} steps · {rate:,.0f} steps/s · return {ret}", flush=True)
+            print(f"[{self.label}] {done_steps:,}/{self.total:,} steps per seed · {rate:,.0f} env steps/s (all seeds)"
+                  f" · return {ret}", flush=True)
 
     def close(self) -> None:
         if self.live is not None:

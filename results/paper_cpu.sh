@@ -2,13 +2,16 @@
 # `make paper-cpu`: the whole pipeline at the cpu preset, each step timed into results/wall_times.csv.
 # Sizes (chosen to fit this session's ~2 h of a 2-core CPU; override from the environment):
 #   ARCH_STEPS per seed and ARCH_SEEDS vmapped seeds for the architecture comparison,
+#   SURFACE_EPISODES test episodes per (N, v_max) point and trained seed of the generalization surface,
 #   GRID_STEPS per run for the 16-run grid search (a smoke-sized Table I: the ranking is noise at this size).
+# Every step skips what is already completed (runs and evals are identified by their config hash),
+# so rerunning this after an interruption redoes only the missing work.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 ARCH_STEPS=${ARCH_STEPS:-1500000}
 ARCH_SEEDS=${ARCH_SEEDS:-5}
-GRID_STEPS=${GRID_STEPS:-65536}
-EVAL_ARGS=${EVAL_ARGS:-}
+SURFACE_EPISODES=${SURFACE_EPISODES:-16}
+GRID_STEPS=${GRID_STEPS:-32768}
 PY=.venv/bin/python
 LOG=results/wall_times.csv
 [ -f "$LOG" ] || echo "step,command,wall_s,exit_status,finished" > "$LOG"
@@ -25,7 +28,7 @@ timed() {  # timed NAME CMD...: run CMD, append its wall time and exit status to
 
 timed arch_comparison $PY -m isli.train -m +sweep=arch_comparison hydra/launcher=parallel \
   ppo.total_timesteps=$ARCH_STEPS num_seeds=$ARCH_SEEDS
-timed evaluate_generalization $PY -m isli.evaluate_all --only generalization -- eval.episodes=${SURFACE_EPISODES:-8}
+timed evaluate_generalization $PY -m isli.evaluate_all --only generalization -- eval.episodes=$SURFACE_EPISODES
 timed evaluate $PY -m isli.evaluate_all --keep-going \
   --only confidence_n19 confidence_n19_fast disconnection control_rate_5hz baselines
 timed grid_search $PY -m isli.train -m +sweep=grid_search hydra/launcher=parallel ppo.total_timesteps=$GRID_STEPS

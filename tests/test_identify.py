@@ -309,6 +309,18 @@ def test_identify_hand():
     assert int(single.prediction) == 2 and float(single.confidence) == pytest.approx(0.6)
 
 
+def test_tied_posteriors_are_split_uniformly_not_toward_agent_zero():
+    uniform = np.full((4000, 1, 4), 0.25)  # a prober that touched nobody: every agent tied
+    pred = idf.identify(uniform, rng=1).prediction
+    counts = np.bincount(pred, minlength=4)
+    assert counts.min() > 900 and counts.max() < 1100  # about 1000 each; argmax alone gives [4000, 0, 0, 0]
+    two = np.tile(np.array([[[0.1, 0.45, 0.45]]]), (2000, 1, 1))  # agents 1 and 2 tied, agent 0 behind
+    pred = idf.identify(two, rng=2).prediction
+    assert set(pred.tolist()) == {1, 2} and 900 < (pred == 1).sum() < 1100
+    np.testing.assert_array_equal(idf.identify(uniform, rng=1).prediction, idf.identify(uniform, rng=1).prediction)
+    np.testing.assert_allclose(idf.identify(two, rng=2).confidence, 0.45)
+
+
 def test_time_to_identification_hand():
     p = [0.5, 0.95, 0.8, 0.92, 0.95, 0.97]
     r = idf.time_to_identification(p, threshold=0.9, dt=0.05)
