@@ -2,8 +2,9 @@
 
     python -m isli.evaluate_all [--run RUN] [--root outputs] [--quick] [--only NAME ...] [-- OVERRIDES]
 
-The best run is the completed `train` run of arch tgr with the highest final_return in the run
-index under --root (or --run, a run id or folder). Each experiment runs in its own process,
+The best run is the completed `train` run of arch tgr with the highest final_return among those
+trained for the most env steps in the run index under --root (a short grid-search run's return
+over a handful of episodes is no evidence against a long run's) (or --run, a run id or folder). Each experiment runs in its own process,
 `python -m isli.evaluate +experiment=NAME run=RUN output_root=ROOT`, one after the other, and the
 line it ends with says where its record landed. An experiment that is already completed is
 skipped by isli.evaluate itself. --quick shrinks every experiment (few episodes, a coarse grid,
@@ -43,7 +44,7 @@ class SelectionError(ValueError):
 
 
 def best_tgr_run(root: str | Path) -> dict:
-    """The completed TGR train run with the highest final_return (as an index row)."""
+    """The completed TGR train run with the highest final_return among the longest-trained ones (an index row)."""
     index = run_index(root)
     if index.empty:
         raise SelectionError(f"no runs under {str(root)!r}: train one first (make train)")
@@ -53,7 +54,8 @@ def best_tgr_run(root: str | Path) -> dict:
         found = ", ".join(f"{r.run_id} ({r.arch}, {r.status})" for r in index.itertuples() if r.job_type == "train")
         raise SelectionError(f"no completed TGR training run with a final_return under {str(root)!r}; "
                              f"train runs there: {found or 'none'} (make train)")
-    return runs.loc[runs["final_return"].idxmax()].to_dict()
+    longest = runs[runs["env_steps"] == runs["env_steps"].max()]
+    return longest.loc[longest["final_return"].idxmax()].to_dict()
 
 
 def record_path(overrides: list[str]) -> Path:

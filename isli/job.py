@@ -61,11 +61,19 @@ def check_finite(rows: pd.DataFrame) -> None:
 
 
 def final_metrics(metrics: pd.DataFrame) -> dict:
-    """The summary's final numbers: per-seed means over the last updates, then across seeds."""
+    """The summary's final numbers: per-seed means over the last updates, then across seeds.
+
+    Updates in which no episode ended log NaN and are left out. A seed whose last updates all ended
+    none (a short run: the last update may end none) falls back to its last update that ended some.
+    """
     last = metrics["update"].max()
     window = max(1, math.ceil((last + 1) * FINAL_FRACTION))
-    tail = metrics[metrics["update"] > last - window]
+    ended = metrics.dropna(subset=["episode_return"]).sort_values("update")
+    tail = ended[ended["update"] > last - window]
+    fallback = ended[~ended["seed"].isin(tail["seed"])].groupby("seed").tail(1)
+    tail = pd.concat([tail, fallback])
     per_seed = tail.groupby("seed")[["episode_return", "leader_share", "episode_length"]].mean()
+    per_seed = per_seed.reindex(sorted(metrics["seed"].unique()))
     out = {
         "final_return": float(np.nanmean(per_seed["episode_return"])) if per_seed["episode_return"].notna().any() else None,
         "final_return_per_seed": [None if np.isnan(x) else float(x) for x in per_seed["episode_return"]],

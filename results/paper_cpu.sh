@@ -14,14 +14,14 @@ SURFACE_EPISODES=${SURFACE_EPISODES:-16}
 GRID_STEPS=${GRID_STEPS:-32768}
 PY=.venv/bin/python
 LOG=results/wall_times.csv
-[ -f "$LOG" ] || echo "step,command,wall_s,exit_status,finished" > "$LOG"
+[ -f "$LOG" ] || echo "step,command,wall_s,exit_status,finished,note" > "$LOG"
 
 timed() {  # timed NAME CMD...: run CMD, append its wall time and exit status to $LOG
   local name=$1; shift
   local t0=$SECONDS status=0
   echo ">>> $name: $*"
   "$@" || status=$?
-  echo "$name,\"$*\",$((SECONDS - t0)),$status,$(date -u +%FT%TZ)" >> "$LOG"
+  echo "$name,\"$*\",$((SECONDS - t0)),$status,$(date -u +%FT%TZ)," >> "$LOG"
   echo "<<< $name: $((SECONDS - t0)) s, exit $status"
   return 0
 }
@@ -36,4 +36,5 @@ timed figures $PY -m isli.figures
 timed report $PY -m isli.report
 # the README's gallery: the PNGs (and the GIF) of this pipeline, committed under docs/figures
 mkdir -p docs/figures && cp figures/*.png figures/*.gif docs/figures/ 2>/dev/null || true
+cp figures/grid_search.md figures/grid_search.csv results/ 2>/dev/null || true
 timed contact_diagnostic $PY -m isli.diagnose --episodes 64 --out results/contact.csv

@@ -290,6 +290,20 @@ def test_temperature_fit_on_ragged_episodes_tempers_misleading_evidence():
     assert misled < 1.0 < honest <= 10.0
 
 
+def test_best_tgr_run_is_the_best_of_the_longest_trained(tmp_path):
+    from isli.evaluate_all import best_tgr_run
+    from isli.tracking import RunRecord
+
+    for run_id, arch, steps, ret, status in (("long-a", "tgr", 1000, 5.0, "completed"),
+                                             ("long-b", "tgr", 1000, 7.0, "completed"),
+                                             ("short", "tgr", 100, 50.0, "completed"),  # a grid-search-sized run
+                                             ("ds", "ds", 1000, 90.0, "completed"),
+                                             ("longer", "tgr", 5000, 99.0, "running")):
+        RunRecord(tmp_path / "runs" / run_id).update_summary(run_id=run_id, job_type="train", arch=arch, status=status,
+                                                             env_steps=steps, final_return=ret, created=1.0)
+    assert best_tgr_run(tmp_path)["run_id"] == "long-b"
+
+
 def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
     from isli.evaluate_all import EXPERIMENTS, QUICK, SelectionError, best_tgr_run, main
 

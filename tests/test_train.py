@@ -173,3 +173,23 @@ def test_two_runs_in_the_same_second_do_not_collide(tmp_path):
     register_configs()
     dirs = {OmegaConf.create({"d": "x_${isli_uid:}"}).d for _ in range(20)}
     assert len(dirs) == 20
+
+
+def test_final_metrics_skip_updates_in_which_no_episode_ended():
+    from isli.job import final_metrics
+
+    # 10 updates, 2 seeds; the window is the last 10% = update 9. Update 9 ended no episode (NaN),
+    # so each seed falls back to its last update that did: seed 0 -> 8.0, seed 1 -> 18.0.
+    rows = [{"update": u, "seed": s, "env_steps": (u + 1) * 10, "episode_return": float(u + 10 * s),
+             "leader_share": 0.1 * s, "episode_length": 5.0} for s in (0, 1) for u in range(10)]
+    m = pd.DataFrame(rows)
+    m.loc[m["update"] == 9, ["episode_return", "leader_share", "episode_length"]] = np.nan
+    out = final_metrics(m)
+    assert out["final_return_per_seed"] == [8.0, 18.0] and out["final_return"] == pytest.approx(13.0)
+    assert out["final_leader_share"] == pytest.approx(0.05) and out["env_steps"] == 100
+    m.loc[m["seed"] == 1, "episode_return"] = np.nan  # a seed that never finished an episode
+    assert final_metrics(m)["final_return_per_seed"] == [8.0, None]
+    m = pd.DataFrame(rows)  # with 20 updates the window is updates 18 and 19, NaN rows left out
+    m = pd.concat([m, m.assign(update=m["update"] + 10, episode_return=m["episode_return"] + 10)])
+    m.loc[(m["update"] == 19) & (m["seed"] == 0), "episode_return"] = np.nan
+    assert final_metrics(m)["final_return_per_seed"] == [18.0, pytest.approx(28.5)]

@@ -1,6 +1,6 @@
 # @package _global_
 # The default: a CPU-sized version of the task that shows learning in minutes on 2 cores.
-# Measured on this 2-core machine (busy): TGR at N=15 with 100 s episodes showed no trend in 330k steps
+# Measured on this 2-core machine (busy; with the old uniform prober spawn): TGR at N=15 with 100 s episodes showed no trend in 330k steps
 # (about 1-2k steps/s), while at N=6 with 20 s episodes its return rose from about -98 to -72..-83 in
 # 500k steps (reward-term trend: smoother actions, closer to the leader). preset=paper restores N=15.
 preset_name: cpu
@@ -10,7 +10,7 @@ env:
 ppo:
   num_envs: 64          # 64 envs x 64 steps = 4096 env steps per update
   num_steps: 64         # S5 training sequence length
-  total_timesteps: 1000000  # measured: 197 s of training here (about 6.5k steps/s), return -86 -> -46
+  total_timesteps: 1000000  # measured (`make train`, 2026-12-15): 3 min 21 s in all, 180 s of training, return -38 -> +1.8
   update_epochs: 4
   num_minibatches: 4
   lr: 1.0e-3            # chosen for short runs: at 1e-3 a DS prober at N=6 improved its return -94 -> -63 in 300k steps

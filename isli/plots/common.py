@@ -6,6 +6,7 @@ global figure state leaks between figures or tests and no display is needed.
 from __future__ import annotations
 
 import contextlib
+import textwrap
 from collections.abc import Iterator
 from pathlib import Path
 
@@ -48,11 +49,12 @@ def new_figure(width: float, height: float, footer: str | None, layout: str | No
 
 def add_footer(fig: Figure, footer: str | None, height: float) -> None:
     """Writes the footer (preset · machine · runs) bottom right and keeps the layout clear of it."""
-    frac = min(0.2, FOOTER_HEIGHT_IN / height)
+    text = textwrap.fill(footer or FOOTER_FALLBACK, width=int(fig.get_figwidth() * 16))  # 7 pt: ~16 chars/in
+    frac = min(0.3, FOOTER_HEIGHT_IN * (text.count("\n") + 1) / height)
     engine = fig.get_layout_engine()
     if engine is not None and hasattr(engine, "set"):
         engine.set(rect=(0, frac, 1, 1 - frac))
-    fig.text(0.995, frac * 0.3, footer or FOOTER_FALLBACK, ha="right", va="bottom",
+    fig.text(0.995, frac * 0.3 / (text.count("\n") + 1), text, ha="right", va="bottom",
              fontsize=7, color="0.35")
 
 

@@ -70,10 +70,14 @@ def fig_posterior_timeline(posterior: pd.DataFrame, out_dir: Path | str, *, pref
         ax = fig.add_subplot()
         leader = _draw_posteriors(ax, d)
         last = d[d["time_s"] == d["time_s"].max()]
-        guess = int(last.loc[last["posterior"].idxmax(), "agent"])
-        verdict = "" if leader is None else (" · final guess correct" if guess == leader
-                                             else f" · final guess agent {guess} (wrong)")
-        ax.set_title(f"Leader posterior, N={n} ({experiment}, episode {episode}){verdict}", fontsize=10)
+        top = last[last["posterior"] >= last["posterior"].max() * (1 - 1e-9)]["agent"].astype(int).tolist()
+        if leader is None:
+            verdict = ""
+        elif len(top) > 1:
+            verdict = f" · final posterior tied between {len(top)} agents" + (", the leader among them" if leader in top else "")
+        else:
+            verdict = " · final guess correct" if top[0] == leader else f" · final guess agent {top[0]} (wrong)"
+        ax.set_title(f"Leader posterior, N={n} ({experiment}, episode {episode})\n{verdict.lstrip(' ·')}", fontsize=9)
     return save_figure(fig, out_dir, "posterior_timeline", dpi)
 
 
@@ -118,16 +122,16 @@ def fig_disconnection_timeline(posterior: pd.DataFrame, meta: dict, out_dir: Pat
             after = dl[dl["time_s"] >= hide]
             if len(before):
                 t_b, p_b = before["time_s"].iloc[-1], before["posterior"].iloc[-1]
-                ax.annotate(f"before: $p_L$={p_b:.1%}", xy=(t_b, p_b), xytext=(-70, 12),
+                ax.annotate(f"before: $p_L$={p_b:.1%}", xy=(t_b, p_b), xytext=(-70, -24 if p_b > 0.8 else 12),
                             textcoords="offset points", fontsize=8, arrowprops={"arrowstyle": "->"})
             if len(after):
                 i = after["posterior"].idxmin()
                 t_m, p_m = after.loc[i, "time_s"], after.loc[i, "posterior"]
-                ax.annotate(f"min after: $p_L$={p_m:.1%}", xy=(t_m, p_m), xytext=(12, -22),
+                ax.annotate(f"min after: $p_L$={p_m:.1%}", xy=(t_m, p_m), xytext=(12, -40 if p_m > 0.8 else -22),
                             textcoords="offset points", fontsize=8, arrowprops={"arrowstyle": "->"})
             parts = [f"before {p_b:.1%}" if len(before) else "", f"min after {p_m:.1%}" if len(after) else ""]
-            title += " · leader " + " → ".join(p for p in parts if p)
-        ax.set_title(title, fontsize=10)
+            title += "\nleader's posterior: " + " → ".join(p for p in parts if p)
+        ax.set_title(title, fontsize=9)
     return save_figure(fig, out_dir, "disconnection_timeline", dpi)
 
 
@@ -242,7 +246,7 @@ def fig_episode_snapshots(traj, out_dir: Path | str, *, panels: int = 6, trail_s
         for ax, k in zip(axes, steps):
             _EpisodeFrame(ax, t, trail_s).show(k, centre[k], half[k])
             ax.set_title(f"t = {k * t['dt']:.1f} s")
-        fig.legend(handles=_legend_handles(t["r_p"]), loc="outside lower center", ncols=5, fontsize=8)
+        fig.legend(handles=_legend_handles(t["r_p"]), loc="outside right upper", ncols=1, fontsize=8)
         n = t["positions"].shape[1]
         fig.suptitle(f"One episode, N={n}: prober (red) probing the swarm (yellow) for its leader (green)",
                      fontsize=11)

@@ -120,7 +120,7 @@ def fig_confidence_histograms(episodes: pd.DataFrame, experiment: str, out_dir: 
                 ax.text(0.5, 0.5, f"no {what} predictions", ha="center", va="center",
                         transform=ax.transAxes, color="0.4")
             ax.axvline(chance, color="0.3", ls=":", lw=1, label=f"chance 1/N = {chance:.3f}")
-            ax.set(xlim=(0, 1), xlabel="confidence (final posterior of the predicted leader)",
+            ax.set(xlim=(0, 1), xlabel="confidence (final posterior of the guess)",
                    title=f"{what} predictions (n={len(part)})")
         ax_w.set_ylabel("episodes")
         ax_c.legend(loc="upper left", fontsize=7)
