@@ -28,9 +28,8 @@ from typing import Sequence
 import numpy as np
 
 from isli.env.params import EnvParams
+from isli.eval_config import PROBERS
 from isli.rollout import SCRIPTED_KINDS, Policy, learned_policy, scripted_policy
-
-PROBERS = ("learned", "random", "passive", "motion_classifier", "scripted_sweep", "motion_chaser")
 MOTION_FEATURES = ("speed_mean", "speed_std", "turn_rate", "alignment", "centroid_distance", "frontness",
                    "front_rank", "nn_distance")
 

@@ -2,9 +2,10 @@
 
     python -m isli.evaluate_all [--run RUN] [--root outputs] [--quick] [--only NAME ...] [-- OVERRIDES]
 
-The best run is the completed `train` run of arch tgr with the highest final_return among those
-trained for the most env steps in the run index under --root (a short grid-search run's return
-over a handful of episodes is no evidence against a long run's) (or --run, a run id or folder). Each experiment runs in its own process,
+The best run is --run (a run id or folder), else the completed `train` run of arch tgr with the
+highest final_return among those trained for the most env steps in the run index under --root: a
+short grid-search run's return over a handful of episodes is no evidence against a long run's.
+Each experiment runs in its own process,
 `python -m isli.evaluate +experiment=NAME run=RUN output_root=ROOT`, one after the other, and the
 line it ends with says where its record landed. An experiment that is already completed is
 skipped by isli.evaluate itself. --quick shrinks every experiment (few episodes, a coarse grid,

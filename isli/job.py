@@ -60,8 +60,8 @@ def check_finite(rows: pd.DataFrame) -> None:
         )
 
 
-def final_metrics(metrics: pd.DataFrame) -> dict:
-    """The summary's final numbers: per-seed means over the last updates, then across seeds.
+def final_window(metrics: pd.DataFrame) -> pd.DataFrame:
+    """The rows of one run's metrics that its final numbers average: the last FINAL_FRACTION of updates.
 
     Updates in which no episode ended log NaN and are left out. A seed whose last updates all ended
     none (a short run: the last update may end none) falls back to its last update that ended some.
@@ -71,8 +71,12 @@ def final_metrics(metrics: pd.DataFrame) -> dict:
     ended = metrics.dropna(subset=["episode_return"]).sort_values("update")
     tail = ended[ended["update"] > last - window]
     fallback = ended[~ended["seed"].isin(tail["seed"])].groupby("seed").tail(1)
-    tail = pd.concat([tail, fallback])
-    per_seed = tail.groupby("seed")[["episode_return", "leader_share", "episode_length"]].mean()
+    return pd.concat([tail, fallback])
+
+
+def final_metrics(metrics: pd.DataFrame) -> dict:
+    """The summary's final numbers: per-seed means over `final_window`, then across seeds."""
+    per_seed = final_window(metrics).groupby("seed")[["episode_return", "leader_share", "episode_length"]].mean()
     per_seed = per_seed.reindex(sorted(metrics["seed"].unique()))
     out = {
         "final_return": float(np.nanmean(per_seed["episode_return"])) if per_seed["episode_return"].notna().any() else None,

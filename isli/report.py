@@ -5,8 +5,9 @@
 Reads the run index (never wandb) like `isli.figures`, and writes into --out:
 
 * ``arch_comparison.csv``: per architecture of sweep arch_comparison, the return of each seed
-  averaged over the last `tail` of its updates (the last update alone is one noisy batch of
-  episodes), then mean, s.d., min, max and a t-based 95% interval across seeds.
+  averaged over the last 10% of its updates (the window of the run's summary, `isli.job.final_window`;
+  the last update alone is one noisy batch of episodes), then mean, s.d., min, max and a t-based 95%
+  interval across seeds.
 * ``identification.csv``: per completed eval experiment and condition (prober, env setting,
   control rate), the headline: accuracy with its Wilson 95% interval, chance, ECE, Brier, mean
   confidence, the fraction identified and the median time to identification, the mean return,
@@ -30,12 +31,12 @@ from scipy import stats
 
 from isli.figures import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves,
                           machine_of)
+from isli.job import FINAL_FRACTION, final_window
 from isli.plots.common import markdown_table
 from isli.tracking import run_index
 
 EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "generalization", "disconnection", "control_rate_5hz",
                "baselines")
-TAIL = 0.1  # chosen: a seed's final return is its mean over the last 10% of updates
 
 
 def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
@@ -48,18 +49,20 @@ def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
     return float(values.mean() - half), float(values.mean() + half)
 
 
-def seed_final_returns(metrics: pd.DataFrame, tail: float = TAIL) -> pd.DataFrame:
-    """Per (arch, run_id, seed): the mean episode_return and leader_share over the last `tail` of updates."""
-    m = metrics.dropna(subset=["episode_return"])
+def seed_final_returns(metrics: pd.DataFrame) -> pd.DataFrame:
+    """Per (arch, run_id, seed): the means over the run summary's final window (`isli.job.final_window`),
+    and the start return over as many of its first updates that ended episodes."""
     rows = []
-    for (arch, run_id, seed), g in m.groupby(["arch", "run_id", "seed"], sort=False):
-        g = g.sort_values("update")
-        cut = g["update"].max() - max(1, int(round(tail * g["update"].max())))
-        last, first = g[g["update"] > cut], g.head(max(1, len(g[g["update"] > cut])))
-        rows.append({"arch": arch, "run_id": run_id, "seed": int(seed), "env_steps": int(g["env_steps"].max()),
-                     "start_return": first["episode_return"].mean(), "final_return": last["episode_return"].mean(),
-                     "final_leader_share": last["leader_share"].mean() if "leader_share" in last else math.nan,
-                     "final_r_ld": last["r_ld"].mean() if "r_ld" in last else math.nan})
+    for (arch, run_id), run in metrics.groupby(["arch", "run_id"], sort=False):
+        tail = final_window(run)
+        ended = run.dropna(subset=["episode_return"]).sort_values("update")
+        for seed, last in tail.groupby("seed"):
+            first = ended[ended["seed"] == seed].head(len(last))
+            rows.append({"arch": arch, "run_id": run_id, "seed": int(seed),
+                         "env_steps": int(run.loc[run["seed"] == seed, "env_steps"].max()),
+                         "start_return": first["episode_return"].mean(), "final_return": last["episode_return"].mean(),
+                         "final_leader_share": last["leader_share"].mean() if "leader_share" in last else math.nan,
+                         "final_r_ld": last["r_ld"].mean() if "r_ld" in last else math.nan})
     return pd.DataFrame(rows)
 
 
@@ -168,7 +171,8 @@ def build(root: str | Path, out: str | Path, log=print) -> list[Path]:
         arch.to_csv(out / "arch_comparison.csv", index=False)
         written.append(out / "arch_comparison.csv")
         lines += [f"## Architecture comparison ({loaded['source']})", "",
-                  f"Final return = a seed's mean episode return over its last {TAIL:.0%} of updates; "
+                  f"Final return = a seed's mean episode return over its last {FINAL_FRACTION:.0%} of updates "
+                  "(as in each run's summary.json); "
                   "CI = Student-t 95% interval of the mean across seeds.", "",
                   _markdown(arch.drop(columns=["run_id"])), ""]
     except MissingInputs as err:

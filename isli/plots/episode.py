@@ -12,6 +12,7 @@ from matplotlib.collections import LineCollection
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
+from isli.identify import TIE_RTOL
 from isli.plots.common import Written, new_figure, save_figure, style
 
 SWARM, LEADER, PROBER = "#f5c400", "#1a9e3a", "#d62728"  # yellow swarm, green leader, red prober
@@ -70,7 +71,7 @@ def fig_posterior_timeline(posterior: pd.DataFrame, out_dir: Path | str, *, pref
         ax = fig.add_subplot()
         leader = _draw_posteriors(ax, d)
         last = d[d["time_s"] == d["time_s"].max()]
-        top = last[last["posterior"] >= last["posterior"].max() * (1 - 1e-9)]["agent"].astype(int).tolist()
+        top = last[last["posterior"] >= last["posterior"].max() * (1 - TIE_RTOL)]["agent"].astype(int).tolist()
         if leader is None:
             verdict = ""
         elif len(top) > 1:

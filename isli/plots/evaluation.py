@@ -7,11 +7,12 @@ import numpy as np
 import pandas as pd
 import seaborn as sns
 
+from isli.eval_config import PROBERS
 from isli.plots.common import (Written, calibration_table, new_figure, save_figure, style,
                                wilson_interval)
 
 TRAINING_POINT = (15, 0.3)  # the paper's training environment: N = 15, v_max = 0.3 m/s
-PROBER_ORDER = ["learned", "random", "passive", "motion_classifier", "scripted_sweep", "motion_chaser"]
+PROBER_ORDER = list(PROBERS)
 SETTING_ORDER = ["isli", "isli_strong_leader", "obs_noise", "sensing_radius"]
 
 
