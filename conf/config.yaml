@@ -6,6 +6,7 @@ defaults:
   - env: isli         # the swarm (set A); env=isli_strong_leader is set B
   - ppo: default      # the paper's PPO
   - logger: wandb     # wandb offline under the run folder; logger=none for local files only
+  - curriculum: none  # training aids that fade into the trained env (conf/curriculum/); none = no aid
   - preset: cpu       # sizes: cpu (default, minutes on 2 cores), smoke (< 1 min), paper (GPU scale)
 # +experiment=NAME composes experiments/NAME.yaml and +sweep=NAME composes sweeps/NAME.yaml:
 # conf/experiment and conf/sweep are links to those top-level folders.

@@ -19,10 +19,13 @@ eval:
   num_speeds: 12        # chosen: 12 speeds over v_range when v_max is null
   episodes: 16          # test episodes per (N, v_max) point and trained seed (paper: 1000; chosen: CPU-sized)
   seeds: null           # trained seeds to evaluate (indices into the checkpoint's seed axis); null: all of them
-  probers: [learned]    # learned | random | passive | motion_classifier | scripted_sweep (isli/baselines.py); the first is the headline
+  probers: [learned, oracle_station, motion_classifier]  # learned | random | passive | motion_classifier | scripted_sweep | motion_chaser | oracle_pursuit | oracle_station (isli/scripted.py); the first is the headline, the oracle (upper bound) and the passive classifier stand beside it
   env_settings: [isli]  # env settings (names of `settings` below, or isli = the trained env); the first is the headline
   settings:             # env overrides per setting, applied on top of the trained run's env (DESIGN.md, last section)
-    isli: {}            # the env the prober was trained in (set A, or whatever the run used)
+    isli: {}            # the env the prober was trained in (set C, or whatever the run used)
+    set_a:              # the paper's literal contact model (DESIGN.md set A): the unbounded 1/d push
+      r_p: 0.3          # DESIGN.md set A: r_p 0.3 m
+      push_cap: null    # the paper's eq. force_model, no cap
     isli_strong_leader: # set B of DESIGN.md: a push on the leader moves the flock clearly
       w_L: 25.0         # DESIGN.md set B: w_L 25
       K_La: 0.0         # DESIGN.md set B: K_La 0

@@ -6,6 +6,7 @@ eval:
   name: confidence_n19_fast  # the record folder and the figures find it by this name
   num_agents: [19]       # paper: N = 19
   v_max: [0.5]           # paper: v_max = 0.5 m/s
+  env_settings: [isli, set_a]  # chosen: set C (the trained env) first, then the paper's push (set A)
   episodes: 1000         # paper: 1000 environments (per trained seed here)
   paper_accuracy: 0.707  # paper: 707 of 1000 correct
   record:

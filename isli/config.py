@@ -38,6 +38,19 @@ class PPOConfig:
 
 
 @dataclass
+class CurriculumConfig:
+    """Training aids the evaluation never sees (isli.ppo.curriculum_params): start values of env fields
+    that fade linearly into the trained env's values over the first fade_fraction of the updates.
+    null: no aid for that field. Comments live in conf/curriculum/*.yaml."""
+
+    fade_fraction: float = 0.5
+    r_p: Optional[float] = None
+    w_ld: Optional[float] = None
+    prober_dist_min: Optional[float] = None
+    prober_dist_max: Optional[float] = None
+
+
+@dataclass
 class TrainLoopConfig:
     """How the jitted training is cut into chunks for progress, logging and checkpoints."""
 
@@ -73,6 +86,7 @@ class IsliConfig:
     model: ModelConfig = field(default_factory=ModelConfig)
     arch: Optional[ArchConfig] = None
     train: TrainLoopConfig = field(default_factory=TrainLoopConfig)
+    curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     # free-form notes an experiment file may attach (e.g. which paper figure it reproduces)
     notes: Optional[str] = None
@@ -86,6 +100,7 @@ def register_configs() -> None:
     cs.store(group="ppo", name="base_ppo", node=PPOConfig)
     cs.store(group="arch", name="base_arch", node=ArchConfig)
     cs.store(group="logger", name="base_logger", node=LoggerConfig)
+    cs.store(group="curriculum", name="base_curriculum", node=CurriculumConfig)
     if not OmegaConf.has_resolver("isli_uid"):
         # a random suffix makes Hydra's per-launch folder unique even for launches in the same second
         OmegaConf.register_new_resolver("isli_uid", lambda: uuid.uuid4().hex[:6], use_cache=True)

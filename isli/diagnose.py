@@ -1,69 +1,62 @@
-"""How often can a prober touch the swarm, and its leader? A diagnostic of the env's open parameters.
+"""What each env setting lets a prober find: the identifiability table (isli.identifiability).
 
-    python -m isli.diagnose [--episodes 64] [--out results/contact.csv]
+    python -m isli.diagnose [--episodes 64] [--out results/identifiability.csv] [--quick]
 
-The estimator can only name the leader from interactions, so before blaming the learner this
-measures what hand-written probers achieve in the same env (no learning involved): the fraction
-of episodes with any interaction, the interaction steps per episode, the time of the first touch,
-the leader's share of the interactions (chance = 1/N), and how often the most-touched agent is the
-leader. Each row is one (N, episode length, prober spawn bearing spread, prober).
+Rows: contact model (set C = the default env, set A = the paper's 1/d push) x N x v_max x the
+prober's top speed. Columns: oracle contact / leader share / argmax-q accuracy (pursuit and
+station-keeping), the motion chaser's, the push-response effect size, and the passive motion
+classifier's accuracy, beside chance. Every row uses the env's full episodes (env.max_steps).
 """
 from __future__ import annotations
 
 import argparse
-import math
 import sys
+import time
 from pathlib import Path
 
-import jax
-import numpy as np
 import pandas as pd
 
 from isli import env as isli_env
-from isli.baselines import make_policy
-from isli.rollout import evaluate_policy
+from isli.identifiability import Probe, identifiability_row
 
-PROBERS = ("motion_chaser", "scripted_sweep", "random")
-# (N, max_steps, prober_bearing_spread): the cpu preset's episodes with the prober anywhere (pi) and
-# ahead of the flock (the default, pi/4), then the default's full-length episodes at N = 6 and 15.
-CASES = ((6, 400, math.pi), (6, 400, math.pi / 4), (6, 2000, math.pi / 4), (15, 2000, math.pi / 4))
+SETTINGS = {"C": {}, "A": {"r_p": 0.3, "push_cap": None}}
+"""Contact models: set C (the default env) and set A (DESIGN.md, the paper's unbounded push)."""
+
+# (N, v_max, prober_v_max): the paper's training point and its N = 6 and N = 19 tests, then v = 0.5
+# with the paper's 0.3 m/s prober and with a 0.6 m/s one (DESIGN.md: the flock outruns 0.3 m/s)
+CASES = ((6, 0.3, 0.3), (15, 0.3, 0.3), (19, 0.3, 0.3), (19, 0.5, 0.3), (19, 0.5, 0.6))
+QUICK_CASES = ((19, 0.3, 0.3),)
 
 
-def contact_row(name: str, params, episodes: int, seed: int = 1) -> dict:
-    """Contact statistics of prober `name` over `episodes` episodes at v_max 0.3."""
-    r = evaluate_policy(make_policy(name, params), None, params, [0.3], episodes, jax.random.PRNGKey(seed),
-                        batch_size=episodes)
-    q = r.counts[..., -1, :].astype(float).reshape(-1, params.num_agents)  # final cumulative counts (E, N)
-    lead = r.leader.reshape(-1)
-    total = q.sum(-1)
-    touched = total > 0
-    share = np.where(touched, q[np.arange(len(lead)), lead] / np.maximum(total, 1), 0.0)
-    first = (r.counts.reshape(len(lead), -1, params.num_agents).sum(-1) > 0).argmax(-1) * float(params.dt)
-    return {"prober": name, "episodes": len(lead), "touched_fraction": touched.mean(),
-            "interaction_steps": total.mean(), "median_first_touch_s": float(np.median(first[touched])) if touched.any()
-            else math.nan, "leader_share": share.mean(), "chance": 1.0 / params.num_agents,
-            "most_touched_is_leader": ((q.argmax(-1) == lead) & touched).mean(), "mean_return": float(r.returns.mean()),
-            "mean_length_s": float(r.length.mean()) * float(params.dt)}
+def table(episodes: int, cases=CASES, log=print) -> pd.DataFrame:
+    """The identifiability table, one row per (setting, case)."""
+    rows = []
+    for setting, contact in SETTINGS.items():
+        for n, v, prober_v in cases:
+            params = isli_env.make_params({"num_agents": n, "prober_v_max": prober_v, **contact})
+            t0 = time.perf_counter()
+            row = {"setting": setting, "num_agents": n, "v_max": v, "prober_v_max": prober_v,
+                   "r_p": float(params.r_p), "push_cap": float(params.push_cap), "episodes": episodes,
+                   "episode_s": float(params.max_steps * params.dt),
+                   **identifiability_row(params, v, Probe(episodes=episodes))}
+            rows.append(row)
+            log(" ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items())
+                + f"  ({time.perf_counter() - t0:.0f} s)")
+    return pd.DataFrame(rows)
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m isli.diagnose", description=__doc__.split("\n")[0])
-    parser.add_argument("--episodes", type=int, default=64, help="episodes per row (default 64)")
-    parser.add_argument("--out", default="results/contact.csv", help="the CSV to write")
+    parser.add_argument("--episodes", type=int, default=64, help="episodes per prober and row (default 64)")
+    parser.add_argument("--out", default="results/identifiability.csv", help="the CSV to write")
+    parser.add_argument("--quick", action="store_true", help="only N = 19, v_max = 0.3 (both settings)")
     args = parser.parse_args(argv)
-    if args.episodes < 1:
-        parser.error(f"--episodes must be >= 1, got {args.episodes}")
-    rows = []
-    for n, steps, spread in CASES:
-        params = isli_env.make_params({"num_agents": n, "max_steps": steps, "prober_bearing_spread": spread})
-        for name in PROBERS:
-            row = {"num_agents": n, "max_steps": steps, "prober_bearing_spread": round(spread, 4),
-                   **contact_row(name, params, args.episodes)}
-            rows.append(row)
-            print(" ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items()), flush=True)
+    if args.episodes < 2:
+        parser.error(f"--episodes must be >= 2 (the passive classifier trains on half), got {args.episodes}")
+    frame = table(args.episodes, QUICK_CASES if args.quick else CASES)
     out = Path(args.out)
     out.parent.mkdir(parents=True, exist_ok=True)
-    pd.DataFrame(rows).to_csv(out, index=False)
+    frame.to_csv(out, index=False)
     print(f"[diagnose] wrote {out}")
     return 0
 

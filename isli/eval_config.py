@@ -15,8 +15,12 @@ from typing import Any, Dict, List, Optional
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, OmegaConf
 
-PROBERS = ("learned", "random", "passive", "motion_classifier", "scripted_sweep", "motion_chaser")
-ENV_SETTINGS = ("isli", "isli_strong_leader", "obs_noise", "sensing_radius")
+PROBERS = ("learned", "random", "passive", "motion_classifier", "scripted_sweep", "motion_chaser", "oracle_pursuit",
+           "oracle_station")
+REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound",
+              "motion_classifier": "passive classifier", "random": "random prober"}
+"""Probers printed beside the learned one, and what each stands for."""
+ENV_SETTINGS = ("isli", "set_a", "isli_strong_leader", "obs_noise", "sensing_radius")
 
 
 class EvalConfigError(ValueError):

@@ -854,16 +854,27 @@ def run_evaluation(cfg, overrides: str = "", log=print) -> dict:
 
 
 def print_headline(summary: dict, log=print) -> None:
+    """The headline accuracy, then per env setting every prober beside chance, its oracle bound, the passive
+    classifier and the paper (isli.eval_config.REFERENCES)."""
+    from isli.eval_config import REFERENCES
+
     acc, ci = summary.get("accuracy"), summary.get("accuracy_ci") or [math.nan, math.nan]
     paper = summary.get("paper_accuracy")
-    line = (f"[eval] {summary['run_id']}: accuracy {acc:.1%} (95% CI {ci[0]:.1%}-{ci[1]:.1%}, "
-            f"{summary.get('episodes')} episodes), ECE {summary.get('ece'):.3f}, Brier {summary.get('brier'):.3f}")
-    if paper is not None:
-        line += f"; paper {paper:.1%}"
-    log(line)
-    for c in summary.get("conditions", [])[1:]:
-        log(f"[eval]   {c['prober']:>17s} / {c['env_setting']:<18s} x{c['action_repeat']}: accuracy {c['accuracy']:.1%}"
-            f" (CI {c['accuracy_ci'][0]:.1%}-{c['accuracy_ci'][1]:.1%}), chance {c['chance']:.1%}")
+    paper_text = f"paper {paper:.1%}" if paper is not None else "paper: no figure"
+    log(f"[eval] {summary['run_id']}: accuracy {acc:.1%} (95% CI {ci[0]:.1%}-{ci[1]:.1%}, "
+        f"{summary.get('episodes')} episodes), ECE {summary.get('ece'):.3f}, Brier {summary.get('brier'):.3f}; "
+        f"{paper_text}")
+    conditions = summary.get("conditions", [])
+    for setting, repeat in dict.fromkeys((c["env_setting"], c["action_repeat"]) for c in conditions):
+        same = [c for c in conditions if (c["env_setting"], c["action_repeat"]) == (setting, repeat)]
+        refs = "; ".join(f"{REFERENCES[c['prober']]} ({c['prober']}) {c['accuracy']:.1%}" for c in same
+                         if c["prober"] in REFERENCES)
+        for c in same:
+            if c["prober"] in REFERENCES:
+                continue
+            log(f"[eval]   {c['prober']} / {setting} x{repeat}: {c['accuracy']:.1%} (CI {c['accuracy_ci'][0]:.1%}-"
+                f"{c['accuracy_ci'][1]:.1%}); chance {c['chance']:.1%}; {refs or 'no reference prober run'}; "
+                f"{paper_text}")
 
 
 # ------------------------------------------------------------------------------------------- the CLI

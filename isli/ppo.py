@@ -19,11 +19,12 @@ from flax.training.train_state import TrainState
 
 from isli import env as isli_env
 from isli.config import PPOConfig
+from isli.curriculum import curriculum_params, validate_curriculum
 from isli.env.types import Graph
 from isli.models import make_actor_critic
 
 # per-step quantities averaged over the episodes that end inside an update
-EPISODE_METRICS = ("episode_return", "episode_length", "leader_share")
+EPISODE_METRICS = ("episode_return", "episode_length", "leader_share", "argmax_correct")
 STEP_METRICS = ("r_mli", "r_ld", "r_as")
 LOSS_METRICS = ("loss_total", "loss_actor", "loss_value", "entropy", "approx_kl", "clip_frac")
 
@@ -62,6 +63,7 @@ class Setup:
     env_params: Any
     tx: optax.GradientTransformation
     num_updates: int
+    curriculum: Any = None  # isli.config.CurriculumConfig or None: training aids that fade into env_params
 
     @property
     def minibatch_envs(self) -> int:
@@ -78,7 +80,13 @@ def make_setup(cfg) -> Setup:
     lr = optax.linear_schedule(ppo.lr, 0.0, grad_steps) if ppo.anneal_lr else ppo.lr
     tx = optax.chain(optax.clip_by_global_norm(ppo.max_grad_norm), optax.adam(lr, eps=1e-5))
     net = make_actor_critic(cfg.arch, cfg.model)
-    return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates)
+    curriculum = cfg.get("curriculum") if hasattr(cfg, "get") else getattr(cfg, "curriculum", None)
+    curriculum = validate_curriculum(curriculum)
+    return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates,
+                 curriculum=curriculum)
+
+
+
 
 
 def validate_ppo(ppo: PPOConfig) -> None:
@@ -151,14 +159,14 @@ def bootstrap_mask(setup: Setup, info):
     return functools.reduce(jnp.logical_or, masks)
 
 
-def env_step(setup: Setup, runner: RunnerState, _):
-    """Act in all B envs once and record the transition."""
+def env_step(setup: Setup, env_params, runner: RunnerState, _):
+    """Act in all B envs once (in env_params, the curriculum's env of this update) and record the transition."""
     key, k_act, k_env = jax.random.split(runner.key, 3)
     params = runner.train_state.params
     carry, action, log_prob, value = policy_step(setup, params, runner.carry, runner.obs, runner.reset, k_act)
     env_keys = jax.random.split(k_env, setup.ppo.num_envs)
     step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
-    obs, env_state, reward, done, info = step(env_keys, runner.env_state, action, setup.env_params)
+    obs, env_state, reward, done, info = step(env_keys, runner.env_state, action, env_params)
     cut = bootstrap_mask(setup, info)
     if cut is not None:
         # the episode was cut, not finished: credit the value of the state it was cut in
@@ -245,7 +253,8 @@ def update_epoch(setup: Setup, state, _):
 def update_step(setup: Setup, runner: RunnerState, _):
     """Collect T steps in B envs, compute GAE, run the PPO epochs; returns this update's metrics."""
     init_carry = runner.carry
-    runner, traj = jax.lax.scan(partial(env_step, setup), runner, None, setup.ppo.num_steps)
+    env_params = curriculum_params(setup.curriculum, setup.env_params, runner.update, setup.num_updates)
+    runner, traj = jax.lax.scan(partial(env_step, setup, env_params), runner, None, setup.ppo.num_steps)
     advantages, targets = compute_gae(
         setup, traj, value_of(setup, runner.train_state.params, runner.carry, runner.obs, runner.reset)
     )
@@ -253,7 +262,9 @@ def update_step(setup: Setup, runner: RunnerState, _):
     state = (runner.train_state, init_carry, traj, advantages, targets, k_epochs)
     state, stats = jax.lax.scan(partial(update_epoch, setup), state, None, setup.ppo.update_epochs)
     runner = runner._replace(train_state=state[0], key=key, update=runner.update + 1)
-    return runner, update_metrics(traj, stats)
+    metrics = update_metrics(traj, stats)
+    metrics["curriculum_r_p"], metrics["curriculum_w_ld"] = env_params.r_p, env_params.w_ld
+    return runner, metrics
 
 
 def update_metrics(traj: Transition, stats) -> dict:

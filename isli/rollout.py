@@ -35,27 +35,20 @@ import numpy as np
 
 from isli import env as isli_env
 from isli.env.params import EnvParams
-from isli.env.types import NUM_ACTIONS, Graph
+from isli.env.types import Graph
+from isli.scripted import BEHAVIOURS, SCRIPTED_KINDS, velocity_to_action  # noqa: F401 (re-exported)
 
-SCRIPTED_KINDS = ("random", "passive", "scripted_sweep", "motion_chaser")
 POLICY_KINDS = ("learned",) + SCRIPTED_KINDS
-_HALF = (NUM_ACTIONS - 1) // 2  # the action index of zero velocity
 
 
 # ------------------------------------------------------------------------------------------- policies
 @dataclass(frozen=True)
 class Policy:
-    """A prober: `act(params, carry, obs (B, ...), first (B,), key) -> (carry, action (B, 2) int32)`.
+    """A prober: `act(params, carry, obs (B, ...), first (B,), key, leader (B,)) -> (carry, action (B, 2))`.
 
-    kind: "learned" (the trained actor-critic `net`), "random" (uniform random actions), "passive"
-    (a ghost: interaction radius 0, so it never touches an agent; it holds `standoff` m from the
-    visible centroid when `follow`, else stands still), "scripted_sweep" (drives to the visible agents
-    in turn, one at a time, moving on after touching it or after `dwell_steps` policy steps),
-    "motion_chaser" (drives to, and stays on, the agent a hand-written motion cue marks as the
-    leader: the visible agent with the smallest nearest-neighbour distance averaged over the steps it
-    was seen, DESIGN.md's 99.5% guesser; it switches only when another agent's average is below
-    `switch_ratio` times its target's).
-    Frozen and hashable: one compiled rollout per (policy, N, batch size, options).
+    kind: "learned" (the trained actor-critic `net`) or a scripted behaviour of `isli.scripted`
+    (random, passive, scripted_sweep, motion_chaser, oracle_pursuit, oracle_station); the fields
+    below are the behaviours' options. Frozen and hashable: one compiled rollout per policy.
     """
 
     kind: str
@@ -67,7 +60,10 @@ class Policy:
     standoff: float = 1.0  # m, passive follower's distance to the visible centroid
     follow: bool = True  # passive: follow the swarm (True) or stand still (False)
     dwell_steps: int = 100  # scripted_sweep: policy steps spent on one agent at most
-    switch_ratio: float = 0.8  # motion_chaser: hysteresis, so its own pushes do not make it flip targets
+    switch_ratio: float = 1.0  # motion_chaser: switch when another agent's mean NN distance is below this x its target's
+    station_fraction: float = 0.6  # oracle_station: holds this fraction of r_p from its target
+    station_gain: float = 10.0  # 1/s, oracle_station's proportional gain (lag 0.03 m at 0.3 m/s)
+    aim_follower: bool = False  # oracles: aim at the follower (leader + 1) mod N instead of the leader
 
     def __post_init__(self):
         if self.kind not in POLICY_KINDS:
@@ -83,22 +79,15 @@ class Policy:
     @property
     def ghost(self) -> bool:
         """True when the prober must not interact with the swarm (its interaction radius is 0)."""
-        return self.kind == "passive"
+        return self.kind != "learned" and BEHAVIOURS[self.kind].ghost
 
     def init_carry(self, batch: int, num_agents: int = 0):
         if self.kind == "learned":
             return self.net.initialize_carry(batch)
-        if self.kind == "scripted_sweep":
-            return (jnp.full((batch,), -1, jnp.int32), jnp.zeros((batch,), jnp.int32))
-        if self.kind == "motion_chaser":
-            if num_agents < 1:
-                raise ValueError(f"the motion_chaser's carry needs num_agents >= 1, got {num_agents}")
-            zeros = jnp.zeros((batch, num_agents), jnp.float32)
-            return jnp.full((batch,), -1, jnp.int32), zeros, zeros
-        return jnp.zeros((batch,), jnp.int32)
+        return BEHAVIOURS[self.kind].init_carry(self, batch, num_agents)
 
-    def act(self, params, carry, obs: Graph, first, key):
-        """key: (B,) per-episode keys. Returns (carry, action (B, 2) int32)."""
+    def act(self, params, carry, obs: Graph, first, key, leader=None):
+        """key: (B,) per-episode keys; leader: (B,) true leader indices (read by oracles only)."""
         if self.kind == "learned":
             seq = jax.tree_util.tree_map(lambda x: x[None], obs)
             carry, (logits, _) = self.net.apply(params, carry, seq, first[None])
@@ -108,80 +97,12 @@ class Policy:
             else:
                 action = jax.vmap(jax.random.categorical)(key, logits)  # per episode: chunking-invariant
             return carry, action.astype(jnp.int32)
-        if self.kind == "random":
-            return carry, jax.vmap(lambda k: jax.random.randint(k, (2,), 0, NUM_ACTIONS, jnp.int32))(key)
-        if self.kind == "passive":
-            return carry, jax.vmap(self._passive)(obs)
-        if self.kind == "motion_chaser":
-            *carry, action = jax.vmap(self._chase)(obs, *carry, first)
-            return tuple(carry), action
-        target, timer = carry
-        target, timer, action = jax.vmap(self._sweep)(obs, target, timer, first)
-        return (target, timer), action
-
-    # --- scripted behaviours, one env each, from the prober's own observation (prober frame)
-    def _relative(self, obs: Graph):
-        """Visible agents' positions relative to the prober in its frame (N, 2) m, and visibility (N,)."""
-        return obs.nodes[:-1] * self.term_dist, obs.node_mask[:-1]
-
-    def _passive(self, obs: Graph):
-        rel, vis = self._relative(obs)
-        if not self.follow:
-            return jnp.full((2,), _HALF, jnp.int32)
-        w = vis.astype(jnp.float32)
-        centre = jnp.sum(rel * w[:, None], 0) / jnp.maximum(w.sum(), 1.0)
-        dist = jnp.linalg.norm(centre)
-        speed = jnp.clip(dist - self.standoff, 0.0, self.prober_v_max)
-        v = jnp.where(dist > 1e-6, centre / jnp.maximum(dist, 1e-6), 0.0) * speed
-        return velocity_to_action(jnp.where(w.sum() > 0, v, 0.0), self.prober_v_max)
-
-    def _sweep(self, obs: Graph, target, timer, first):
-        rel, vis = self._relative(obs)
-        n = rel.shape[0]
-        idx = jnp.arange(n)
-        target = jnp.where(first, -1, target)
-        timer = jnp.where(first, 0, timer)
-        dist = jnp.linalg.norm(rel, axis=-1)
-        safe_t = jnp.clip(target, 0, n - 1)
-        touched = (target >= 0) & (dist[safe_t] <= 0.9 * self.r_p)
-        lost = (target < 0) | ~vis[safe_t]
-        switch = lost | touched | (timer >= self.dwell_steps)
-        # the next visible agent after the current target, cyclically by index
-        order = jnp.where(vis, (idx - target - 1) % n, n)
-        nxt = jnp.where(vis.any(), jnp.argmin(order), -1).astype(jnp.int32)
-        target = jnp.where(switch, nxt, target)
-        timer = jnp.where(switch, 0, timer + 1)
-        safe_t = jnp.clip(target, 0, n - 1)
-        goal = rel[safe_t]
-        d = jnp.linalg.norm(goal)
-        v = jnp.where((target >= 0) & (d > 1e-6), goal / jnp.maximum(d, 1e-6), 0.0) * self.prober_v_max
-        return target, timer, velocity_to_action(v, self.prober_v_max)
-
-    def _chase(self, obs: Graph, target, nn_sum, seen, first):
-        rel, vis = self._relative(obs)
-        n = rel.shape[0]
-        nn_sum, seen = jnp.where(first, 0.0, nn_sum), jnp.where(first, 0.0, seen)
-        pair = jnp.linalg.norm(rel[:, None] - rel[None], axis=-1)
-        pair = jnp.where(vis[:, None] & vis[None] & ~jnp.eye(n, dtype=bool), pair, jnp.inf)
-        nn = pair.min(axis=1)
-        counted = vis & jnp.isfinite(nn)  # an agent alone in view has no neighbour to measure
-        nn_sum = nn_sum + jnp.where(counted, nn, 0.0)
-        seen = seen + counted.astype(jnp.float32)
-        score = jnp.where(vis & (seen > 0), nn_sum / jnp.maximum(seen, 1.0), jnp.inf)
-        best = jnp.argmin(score).astype(jnp.int32)
-        safe_t = jnp.clip(target, 0, n - 1)
-        keep = ~first & (target >= 0) & vis[safe_t] & ~(score[best] < self.switch_ratio * score[safe_t])
-        target = jnp.where(keep, target, jnp.where(vis.any(), best, -1))
-        goal = rel[jnp.clip(target, 0, n - 1)]
-        d = jnp.linalg.norm(goal)
-        v = jnp.where((target >= 0) & (d > 1e-6), goal / jnp.maximum(d, 1e-6), 0.0) * self.prober_v_max
-        return target, nn_sum, seen, velocity_to_action(v, self.prober_v_max)
-
-
-def velocity_to_action(v_local, prober_v_max: float = 0.3):
-    """The inverse of env.action_to_velocity: the nearest action indices (2,) for a local velocity (m/s)."""
-    a = jnp.round(v_local / (prober_v_max / _HALF)) + _HALF
-    return jnp.clip(a, 0, NUM_ACTIONS - 1).astype(jnp.int32)
+        behaviour = BEHAVIOURS[self.kind]
+        if leader is None:
+            if behaviour.oracle:
+                raise ValueError(f"the {self.kind} prober reads the true leader: pass leader=")
+            leader = jnp.zeros(first.shape, jnp.int32)
+        return jax.vmap(functools.partial(behaviour.act, self))(carry, obs, first, key, leader)
 
 
 def learned_policy(net, greedy: bool = False, env_params: EnvParams | None = None) -> Policy:
@@ -190,7 +111,7 @@ def learned_policy(net, greedy: bool = False, env_params: EnvParams | None = Non
 
 
 def scripted_policy(kind: str, env_params: EnvParams | None = None, **options) -> Policy:
-    """A scripted prober of kind random | passive | scripted_sweep | motion_chaser (see Policy)."""
+    """A scripted prober of a kind in isli.scripted.BEHAVIOURS (see Policy)."""
     if kind not in SCRIPTED_KINDS:
         raise ValueError(f"unknown scripted prober {kind!r}; allowed: {', '.join(SCRIPTED_KINDS)}")
     return Policy(kind, **_policy_env_fields(env_params), **options)
@@ -302,7 +223,7 @@ def _rollout_one(policy: Policy, num_steps: int, action_repeat: int, hide_follow
     def policy_step(carry, j):
         state, obs, done, ret, length, pcarry, first = carry
         k_act = jax.vmap(jax.random.fold_in, in_axes=(0, None))(k_pol, j)
-        pcarry, action = policy.act(policy_params, pcarry, obs, first, k_act)
+        pcarry, action = policy.act(policy_params, pcarry, obs, first, k_act, state.leader)
         ts = j * action_repeat + jnp.arange(action_repeat)
         (state, obs, done, ret, length, _), rec = jax.lax.scan(
             sim_step, (state, obs, done, ret, length, action), ts)

@@ -26,12 +26,12 @@ timed() {  # timed NAME CMD...: run CMD, append its wall time and exit status to
   return 0
 }
 
-timed arch_comparison $PY -m isli.train -m +sweep=arch_comparison hydra/launcher=parallel \
+timed arch_comparison $PY -m isli.train -m +sweep=arch_comparison preset=cpu_n6 hydra/launcher=parallel \
   ppo.total_timesteps=$ARCH_STEPS num_seeds=$ARCH_SEEDS
 timed evaluate_generalization $PY -m isli.evaluate_all --only generalization -- eval.episodes=$SURFACE_EPISODES
 timed evaluate $PY -m isli.evaluate_all --keep-going \
   --only confidence_n19 confidence_n19_fast disconnection control_rate_5hz baselines
-timed grid_search $PY -m isli.train -m +sweep=grid_search hydra/launcher=parallel ppo.total_timesteps=$GRID_STEPS
+timed grid_search $PY -m isli.train -m +sweep=grid_search preset=cpu_n6 hydra/launcher=parallel ppo.total_timesteps=$GRID_STEPS
 timed figures $PY -m isli.figures
 timed report $PY -m isli.report
 # the README's gallery: the PNGs (and the GIF) of this pipeline, committed under docs/figures

@@ -96,6 +96,8 @@ def swarm_derivatives(p, theta, p_p, integ, goal, leader, prm, rule="boid"):
     d_ip = np.linalg.norm(rel, axis=1)
     near = (d_ip > 0) & (d_ip <= _f(prm.r_p))
     f = np.where(near[:, None], rel / np.where(near, d_ip ** 2, 1.0)[:, None], 0.0)
+    cap = _f(prm.push_cap) * v_max  # inf: the paper's push
+    f = np.array([clip(fi, cap) for fi in f])
 
     vel = force_sep + v_max * heading + f
     if rule == "boid":
@@ -130,7 +132,9 @@ def ref_step(s: RefState, action, prm, rule="boid"):
         if rule == "paper":
             if np.linalg.norm(v_l) > 0:
                 theta[s.leader] = np.arctan2(v_l[1], v_l[0])
-        p_p = p_p + h * (v_world - f.sum(0))
+        cap = _f(prm.push_cap) * _f(prm.v_max)  # the recoil is capped like each push
+        recoil = f.sum(0)
+        p_p = p_p + h * (v_world - (recoil * (cap / np.linalg.norm(recoil)) if np.linalg.norm(recoil) > cap else recoil))
         p = p + h * vel
         theta = theta + h * theta_dot
         integ = integ + h * e

@@ -35,7 +35,8 @@ def test_every_baseline_runs_through_the_same_estimator(trained):
     assert summary["status"] == "completed" and summary["experiment"] == "baselines"
     record = RunRecord(root / "evals" / summary["run_id"])
     episodes = record.read_table("episodes.parquet")
-    probers = ["learned", "random", "passive", "motion_classifier", "scripted_sweep", "motion_chaser"]
+    probers = ["learned", "oracle_station", "oracle_pursuit", "random", "passive", "motion_classifier",
+               "scripted_sweep", "motion_chaser"]
     counts = episodes.groupby(["prober", "env_setting", "seed"]).size()
     for prober in probers:
         for setting in ("isli", "sensing_radius"):

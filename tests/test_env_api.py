@@ -12,7 +12,7 @@ from isli.env import EnvConfig, EnvParams, EnvState, Graph, action_to_velocity, 
 
 RESET, STEP, STEP_ENV = jax.jit(reset), jax.jit(step), jax.jit(step_env)  # one compile per N, shared
 INFO_KEYS = {"terminated", "truncated", "reached_goal", "prober_lost", "leader", "q", "r_mli", "r_ld", "r_as",
-             "episode_return", "episode_length", "leader_share", "final_obs"}
+             "episode_return", "episode_length", "leader_share", "argmax_correct", "final_obs"}
 
 
 def test_public_names():
@@ -223,22 +223,22 @@ def test_unknown_config_key_is_named():
 def test_config_defaults_match_params_defaults_and_yaml_files():
     cfg = dataclasses.asdict(EnvConfig())
     p = EnvParams()
-    for name, value in cfg.items():
-        if name == "sensing_radius":
-            assert value is None and p.sensing_radius == float("inf")  # null means see everything
-        elif hasattr(p, name):
-            assert getattr(p, name) == value, name
+    # the schema is set C; EnvParams() is set A, the paper's push, and they differ only there
+    differ = {name: (value, getattr(p, name)) for name, value in cfg.items() if hasattr(p, name)
+              and getattr(p, name) != value}
+    assert differ == {"r_p": (0.15, 0.3), "push_cap": (0.5, float("inf")), "sensing_radius": (None, float("inf"))}
     a = OmegaConf.to_container(OmegaConf.load("conf/env/isli.yaml"))
-    b = OmegaConf.to_container(OmegaConf.load("conf/env/isli_strong_leader.yaml"))
-    for y in (a, b):
-        assert y.pop("defaults") == ["base_env", "_self_"]
-        assert set(y) == set(cfg)  # every key is listed
-    assert {k: v for k, v in a.items() if v != cfg[k]} == {}  # isli.yaml is Set A, the schema's defaults
-    assert {k: (a[k], b[k]) for k in a if a[k] != b[k]} == {"w_L": (12.0, 25.0), "K_La": (0.75, 0.0)}
-    for f in ("conf/env/isli.yaml", "conf/env/isli_strong_leader.yaml"):
+    assert a.pop("defaults") == ["base_env", "_self_"]
+    assert set(a) == set(cfg)  # every key is listed
+    assert {k: v for k, v in a.items() if v != cfg[k]} == {}  # isli.yaml is set C, the schema's defaults
+    overlays = {"isli_set_a": {"r_p": 0.3, "push_cap": None}, "isli_strong_leader": {"w_L": 25.0, "K_La": 0.0}}
+    for name, changes in overlays.items():
+        y = OmegaConf.to_container(OmegaConf.load(f"conf/env/{name}.yaml"))
+        assert y.pop("defaults") == ["isli", "_self_"] and y == changes  # overlays state only what they change
+        make_params({**a, **y})
+    for f in ("conf/env/isli.yaml", "conf/env/isli_set_a.yaml", "conf/env/isli_strong_leader.yaml"):
         lines = [ln for ln in open(f) if ln and not ln.startswith(("#", " ", "defaults")) and ln.strip()]
         assert all("#" in ln for ln in lines), f  # every key carries its comment
-    make_params(OmegaConf.load("conf/env/isli_strong_leader.yaml"))
 
 
 def test_one_compile_serves_a_sweep_over_traced_parameters():
@@ -256,3 +256,19 @@ def test_one_compile_serves_a_sweep_over_traced_parameters():
     sts = jax.tree_util.tree_map(lambda x: jnp.stack([x] * 3), st)
     _, st2, _, _, _ = jax.jit(jax.vmap(step_env, (None, 0, None, 0)))(jax.random.PRNGKey(0), sts, jnp.array([6, 6]), pb)
     assert not np.allclose(np.asarray(st2.p[0]), np.asarray(st2.p[2]))
+
+
+@pytest.mark.parametrize("q,leader,expected", [
+    ([0, 0, 0], 1, 0.0),      # no contact: nothing identified
+    ([3, 5, 1], 1, 1.0),      # the leader is the most touched
+    ([3, 5, 1], 0, 0.0),      # another agent is
+    ([5, 5, 1], 0, 0.5),      # tied with one other: half a hit, the expectation of a fair tie-break
+    ([2, 2, 2], 2, 1 / 3),
+])
+def test_argmax_correct_by_hand(q, leader, expected):
+    params = make_params({"num_agents": 3})
+    _, st = RESET(jax.random.PRNGKey(0), params)
+    far = st.p.mean(0) + jnp.array([5.0, 0.0])  # the prober touches nobody in this step
+    st = st.replace(q=jnp.asarray(q, jnp.int32), leader=jnp.int32(leader), p_p=far)
+    _, _, _, _, info = STEP_ENV(jax.random.PRNGKey(1), st, jnp.array([6, 6]), params)
+    assert float(info["argmax_correct"]) == pytest.approx(expected, rel=1e-6)

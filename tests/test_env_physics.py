@@ -6,8 +6,12 @@ import pytest
 
 from isli.env import EnvParams, make_params
 from isli.env import dynamics as D
+from isli.env import geometry as G
 
-P = make_params()  # Set A: w_al 2.3, w_sep 1, w_coh 2, d_al 1.8, d_sep 0.5, alpha 3, w_L 12, w_F 1
+P = make_params()  # set C (set A energies): w_al 2.3, w_sep 1, w_coh 2, d_al 1.8, d_sep 0.5, alpha 3, w_L 12, w_F 1
+
+
+SET_A = {"r_p": 0.3, "push_cap": None}  # the paper's unbounded 1/d push (DESIGN.md set A)
 
 
 def _energy(params, x, y, theta, leader=0, u_goal=(1.0, 0.0), scale=0.0):
@@ -186,7 +190,7 @@ def test_interaction_force_is_one_over_d_inside_r_p_and_zero_outside():
 
 
 def test_prober_recoil_is_minus_the_sum_of_the_forces():
-    params = make_params({"num_agents": 3})
+    params = make_params({"num_agents": 3, **SET_A})
     x, y = jnp.array([0.2, 0.0, 5.0]), jnp.array([0.0, 0.1, 5.0])
     p_p = jnp.zeros(2)
     v_p = jnp.array([0.1, -0.2])
@@ -200,7 +204,7 @@ def test_prober_recoil_is_minus_the_sum_of_the_forces():
 
 
 def test_every_agent_including_the_leader_feels_the_push():
-    params = make_params({"num_agents": 2})
+    params = make_params({"num_agents": 2, **SET_A})
     x, y = jnp.array([0.2, 3.0]), jnp.array([0.0, 3.0])
     il = jnp.array([True, False])
     args = (jnp.zeros(2), jnp.zeros(2), jnp.array([20.0, 0.0]), il, params, 0.01)
@@ -244,9 +248,42 @@ def test_dense_pair_layout_matches_the_flat_one(monkeypatch):
     params = make_params({"num_agents": 8})
     flat = _grads(params, x, y, theta, leader=5, scale=0.7)
     e_flat = _energy(params, x, y, theta, leader=5, scale=0.7)
-    monkeypatch.setattr(D, "DENSE_PAIRS_ABOVE", 4)
+    monkeypatch.setattr(G, "DENSE_PAIRS_ABOVE", 4)
     assert D.pair_weights(8).shape == (8, 8)
     dense = _grads(params, x, y, theta, leader=5, scale=0.7)
     assert float(_energy(params, x, y, theta, leader=5, scale=0.7)) == pytest.approx(float(e_flat), rel=1e-5)
     for a, b in zip(flat, dense):
         np.testing.assert_allclose(np.asarray(a), np.asarray(b), rtol=1e-4, atol=1e-6)
+
+
+def test_push_cap_bounds_each_push_and_the_recoil_by_hand():
+    # set C: r_p 0.15, push_cap 0.5, v_max 0.3 -> the push is at most 0.15 m/s
+    params = make_params({"num_agents": 3})
+    assert (params.r_p, params.push_cap) == (0.15, 0.5)
+    # agent 0 at 0.1 m on +x: 1/d = 10 m/s -> capped to 0.15 m/s along +x
+    # agent 1 at 0.12 m on +y: 1/0.12 = 8.33 m/s -> capped to 0.15 m/s along +y; agent 2 is out of reach
+    x, y = jnp.array([0.1, 0.0, 3.0]), jnp.array([0.0, 0.12, 3.0])
+    fx, fy, recoil = D.push_forces(x, y, jnp.zeros(2), params)
+    np.testing.assert_allclose(np.asarray(fx), [0.15, 0.0, 0.0], atol=1e-7)
+    np.testing.assert_allclose(np.asarray(fy), [0.0, 0.15, 0.0], atol=1e-7)
+    # recoil = the sum (0.15, 0.15), norm 0.212 > 0.15 -> scaled to 0.15 / sqrt(2) each
+    np.testing.assert_allclose(np.asarray(recoil), [0.15 / np.sqrt(2)] * 2, rtol=1e-6)
+    # a push below the cap is the paper's 1/d: an agent at 0.1 m with v_max 0.3 and cap 40 -> 10 m/s
+    loose = make_params({"num_agents": 3, "push_cap": 40.0})
+    fx, _, _ = D.push_forces(x, y, jnp.zeros(2), loose)
+    assert float(fx[0]) == pytest.approx(10.0, rel=1e-6)
+
+
+def test_an_infinite_push_cap_is_the_papers_push_bit_for_bit():
+    params = make_params({"num_agents": 3, **SET_A})
+    x, y = jnp.array([0.2, 0.0, 5.0]), jnp.array([0.0, 0.1, 5.0])
+    fx0, fy0 = D.interaction_force(x, y, jnp.zeros(2), params.r_p)
+    fx, fy, recoil = D.push_forces(x, y, jnp.zeros(2), params)
+    assert np.array_equal(np.asarray(fx), np.asarray(fx0)) and np.array_equal(np.asarray(fy), np.asarray(fy0))
+    assert np.array_equal(np.asarray(recoil), np.array([float(fx0.sum()), float(fy0.sum())], np.float32))
+
+
+@pytest.mark.parametrize("bad", [0.0, -0.5, "x"])
+def test_a_bad_push_cap_is_rejected_in_one_line(bad):
+    with pytest.raises(ValueError, match=r"env.push_cap = .* (must be > 0, or null|must be a number)"):
+        make_params({"push_cap": bad})

@@ -23,12 +23,13 @@ def _to_ref(st):
                     d_leader_prev=float(st.d_leader_prev), p_obs=f64(st.p), k=int(st.k))
 
 
-@pytest.mark.parametrize("rule,n", [("boid", 15), ("paper", 6)])
-def test_jax_step_matches_the_numpy_reference_for_100_steps(rule, n):
-    params = make_params({"leader_rule": rule, "num_agents": n})
+@pytest.mark.parametrize("rule,n,contact", [("boid", 15, {}), ("paper", 6, {}),
+                                            ("boid", 15, {"r_p": 0.3, "push_cap": None})])
+def test_jax_step_matches_the_numpy_reference_for_100_steps(rule, n, contact):
+    params = make_params({"leader_rule": rule, "num_agents": n, **contact})
     _, st = jax.jit(reset)(jax.random.PRNGKey(3), params)
-    # start the prober 0.15 m from an agent so that it pushes agents and counts interactions
-    p_p = st.p[0] + jnp.array([0.15, 0.0])
+    # start the prober 0.1 m from an agent so that it pushes agents and counts interactions
+    p_p = st.p[0] + jnp.array([0.1, 0.0])
     st = st.replace(p_p=p_p, d_leader_prev=jnp.linalg.norm(p_p - st.p[st.leader]))
     ref = _to_ref(st)
     worst = dict(p=0.0, theta=0.0, p_p=0.0, r=0.0, nodes=0.0, glob=0.0)

@@ -1,11 +1,13 @@
 defaults:
   - base_env
   - _self_
-# The iSLI swarm, parameter Set A (DESIGN.md "What a simulation of this model showed"): a cohesive
-# flock that reaches its goal. Schema: isli/env/config.py EnvConfig; table: isli/env/PARAMS.md.
+# The iSLI swarm, parameter set C: set A (DESIGN.md "What a simulation of this model showed"), a cohesive
+# flock that reaches its goal, with the bounded push of DESIGN.md "What the contact model allows".
+# env=isli_set_a is the paper's literal 1/d push (r_p 0.3, no cap). Schema: isli/env/config.py EnvConfig; table: isli/env/PARAMS.md.
 
 num_agents: 15              # N, agents; paper "Comparison with Baseline Models" (training N = 15)
 num_substeps: 4             # Euler substeps per policy step, -; chosen: Set A, dt/4 = 12.5 ms keeps the 1/d push stable
+forces: by_hand             # -, -; chosen: -grad E derived by hand (isli/env/energy.py), tested equal to jax.grad ("autodiff", the reference) to 1e-5
 leader_rule: boid           # -, -; chosen: DESIGN "What worked better" (boid leader); "paper" = literal leader law
 v_max: 0.3                  # v_max, m/s; paper eq. flock_dynamics, value from "Comparison with Baseline Models"
 w_coh: 2.0                  # w_coh, -; paper eq. cohesion_energy, value chosen: Set A
@@ -21,7 +23,8 @@ K_p: 0.5                    # K_p, 1/s; paper eq. leader law, value chosen: Set 
 K_i: 0.1                    # K_i, 1/s^2; paper eq. leader law, value chosen: Set A
 K_La: 0.75                  # K_La, 1/s; paper eq. leader law, value chosen: Set A
 w_goal: 9.0                 # w_goal, -; chosen: DESIGN boid leader's goal-steering heading energy, Set A
-r_p: 0.3                    # r_p, m; paper eqs. prober_neigh/counting, value chosen: Set A
+r_p: 0.15                   # r_p, m; paper eqs. prober_neigh/counting, value chosen: set C, oracle leader share 0.89-0.97 vs <= 0.46 at 0.3 (DESIGN.md)
+push_cap: 0.5               # largest push speed / v_max, -; chosen (beyond the paper): set C, a 0.3 m/s prober cannot shove at 1/d = 6.7 m/s; contact is sustained (DESIGN.md); null = the paper's push
 dt: 0.05                    # dt, s; paper "Robot Experiments" (policy at 20 Hz in simulation)
 prober_v_max: 0.3           # max |v_p| per axis, m/s; paper "Action space" (-0.3..0.3 in 0.05 steps)
 max_steps: 2000             # K, steps; chosen: Set A, 100 s lets the flock reach a 8-15 m goal (median ~50 s)

@@ -1,16 +1,17 @@
 # @package _global_
-# The default: a CPU-sized version of the task that shows learning in minutes on 2 cores.
-# Measured on this 2-core machine (busy; with the old uniform prober spawn): TGR at N=15 with 100 s episodes showed no trend in 330k steps
-# (about 1-2k steps/s), while at N=6 with 20 s episodes its return rose from about -98 to -72..-83 in
-# 500k steps (reward-term trend: smoother actions, closer to the leader). preset=paper restores N=15.
+# The default: the paper's training point (N = 15, v_max = 0.3 m/s) in set C, sized for 2 CPU cores.
+# Training aids (curriculum=contact) fade out over the first half; evaluation runs the env's full
+# 100 s episodes whatever the training length. preset=cpu_n6 is the former N = 6 default.
 preset_name: cpu
+defaults:
+  - override /curriculum: contact   # chosen: set C alone did not teach targeting in 1M steps (DESIGN.md)
 env:
-  num_agents: 6         # chosen for the CPU: the smallest swarm of the paper's generalization range
-  max_steps: 400        # chosen for the CPU: 20 s episodes, so that a few minutes hold hundreds of episodes
+  num_agents: 15        # paper: N = 15 in training
+  max_steps: 600        # chosen for the CPU: 30 s episodes; the flock meets a prober spawned 1-5 m ahead within ~10 s
 ppo:
   num_envs: 64          # 64 envs x 64 steps = 4096 env steps per update
   num_steps: 64         # S5 training sequence length
-  total_timesteps: 1000000  # measured (`make train`, 2026-12-15): 3 min 21 s in all, 180 s of training, return -38 -> +1.8
+  total_timesteps: 4000000  # chosen to fit about two hours of this 2-core machine (see README "Results")
   update_epochs: 4
   num_minibatches: 4
   lr: 1.0e-3            # chosen for short runs: at 1e-3 a DS prober at N=6 improved its return -94 -> -63 in 300k steps

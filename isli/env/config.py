@@ -13,16 +13,17 @@ from typing import Any, Optional
 
 import jax.numpy as jnp
 
-from isli.env.params import LEADER_RULES, EnvParams
+from isli.env.params import FORCE_PATHS, LEADER_RULES, EnvParams
 
 
 @dataclass
 class EnvConfig:
-    """Every environment parameter (Set A of DESIGN.md). See conf/env/isli.yaml for units/sources."""
+    """Every environment parameter: set C (set A of DESIGN.md with r_p 0.15 m and push_cap 0.5). See conf/env/isli.yaml."""
 
     num_agents: int = 15
     num_substeps: int = 4
     leader_rule: str = "boid"
+    forces: str = "by_hand"
     v_max: float = 0.3
     w_coh: float = 2.0
     w_al: float = 2.3
@@ -37,7 +38,8 @@ class EnvConfig:
     K_i: float = 0.1
     K_La: float = 0.75
     w_goal: float = 9.0
-    r_p: float = 0.3
+    r_p: float = 0.15
+    push_cap: Optional[float] = 0.5  # None: the paper's unbounded 1/d push
     dt: float = 0.05
     prober_v_max: float = 0.3
     max_steps: int = 2000
@@ -63,6 +65,7 @@ class EnvConfig:
 
 _FIELDS = {f.name: f for f in dataclasses.fields(EnvConfig)}
 _INT_FIELDS = {"num_agents", "num_substeps", "max_steps", "hide_step"}
+_NULLABLE = {"sensing_radius": "to see every agent", "push_cap": "for the paper's unbounded push"}
 
 
 def _fail(name, value, allowed):
@@ -90,15 +93,15 @@ def _check_types(values: dict) -> None:
         if name in _INT_FIELDS:
             if isinstance(value, bool) or not isinstance(value, int):
                 _fail(name, value, "must be an integer")
-        elif name == "leader_rule" or name == "hide_agents":
+        elif name in ("leader_rule", "hide_agents", "forces"):
             if not isinstance(value, str):
                 _fail(name, value, "must be a string")
-        elif name == "sensing_radius" and value is None:
+        elif name in _NULLABLE and value is None:
             continue
         else:
             if isinstance(value, bool) or not isinstance(value, (int, float)):
                 _fail(name, value, "must be a number")
-            if not math.isfinite(value) and name != "sensing_radius":
+            if not math.isfinite(value) and name not in _NULLABLE:
                 _fail(name, value, "must be finite")
 
 
@@ -113,6 +116,8 @@ def _check_ranges(v: dict) -> None:
     at_least("hide_step", -1)
     if v["leader_rule"] not in LEADER_RULES:
         _fail("leader_rule", v["leader_rule"], f"must be one of {LEADER_RULES}")
+    if v["forces"] not in FORCE_PATHS:
+        _fail("forces", v["forces"], f"must be one of {FORCE_PATHS}")
     for name in ("d_coh", "d_al", "d_sep", "r_p", "dt", "term_dist", "spawn_ref_agents"):
         at_least(name, 0.0, strict=True)
     for name in ("v_max", "prober_v_max", "w_coh", "w_al", "w_sep", "w_L", "w_F", "K_p", "K_i", "K_La",
@@ -128,8 +133,9 @@ def _check_ranges(v: dict) -> None:
         _fail("goal_dist_max", v["goal_dist_max"], f"must be >= goal_dist_min = {v['goal_dist_min']}")
     if v["prober_dist_max"] < v["prober_dist_min"]:
         _fail("prober_dist_max", v["prober_dist_max"], f"must be >= prober_dist_min = {v['prober_dist_min']}")
-    if v["sensing_radius"] is not None and not v["sensing_radius"] > 0:
-        _fail("sensing_radius", v["sensing_radius"], "must be > 0, or null to see every agent")
+    for name, meaning in _NULLABLE.items():
+        if v[name] is not None and not v[name] > 0:
+            _fail(name, v[name], f"must be > 0, or null {meaning}")
 
 
 def _hide_mask(text: str, num_agents: int):
@@ -158,13 +164,13 @@ def make_params(cfg: Any = None) -> EnvParams:
     values = {**dataclasses.asdict(EnvConfig()), **given}
     _check_types(values)
     _check_ranges(values)
-    kwargs = {k: val for k, val in values.items() if k not in ("hide_agents", "sensing_radius")}
+    kwargs = {k: val for k, val in values.items() if k not in ("hide_agents", *_NULLABLE)}
     for name in kwargs:
-        if name not in _INT_FIELDS and name != "leader_rule":
+        if name not in _INT_FIELDS and name not in ("leader_rule", "forces"):
             kwargs[name] = float(kwargs[name])
-    radius = values["sensing_radius"]
+    unbounded = {name: float("inf") if values[name] is None else float(values[name]) for name in _NULLABLE}
     return EnvParams(
         **kwargs,
-        sensing_radius=float("inf") if radius is None else float(radius),
+        **unbounded,
         hide_mask=_hide_mask(values["hide_agents"], values["num_agents"]),
     )

@@ -159,6 +159,9 @@ def _step_state(key, state: EnvState, action, params: EnvParams):
         "episode_return": ep_return,
         "episode_length": ep_length,
         "leader_share": jnp.where(q_total > 0, q[state.leader] / jnp.maximum(q_total, 1), 0.0).astype(jnp.float32),
+        # the estimator-free identification: the most-touched agent is the leader (ties split evenly)
+        "argmax_correct": jnp.where(q[state.leader] == jnp.max(q), 1.0 / jnp.sum(q == jnp.max(q)), 0.0)
+        * (q_total > 0),
     }
     return None, new_state, r, done, info
 
@@ -177,7 +180,9 @@ def step(key, state: EnvState, action, params: EnvParams):
 
     done = terminated | truncated. info: terminated, truncated, reached_goal, prober_lost (bool),
     leader (int32), q (N,) int32 cumulative interactions, r_mli, r_ld, r_as, and, valid where
-    done, episode_return, episode_length, leader_share = q_L / sum q (0 with no interactions);
+    done, episode_return, episode_length, leader_share = q_L / sum q (0 with no interactions),
+    argmax_correct = 1 / (number of agents tied at max q) if the leader is among them, else 0 (0 with
+    no interactions);
     final_obs, the observation of the step's own end state (before any reset), for bootstrapping
     the value where an episode is truncated. Where done, obs/state are the next episode's first.
     """

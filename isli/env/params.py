@@ -13,11 +13,14 @@ import jax.numpy as jnp
 from flax import struct
 
 LEADER_RULES = ("boid", "paper")
+FORCE_PATHS = ("by_hand", "autodiff")  # isli.env.energy.FORCE_PATHS
 
 
 @struct.dataclass
 class EnvParams:
-    """Every parameter of the iSLI environment. Defaults are Set A (DESIGN.md); units SI.
+    """Every parameter of the iSLI environment. Defaults are Set A (DESIGN.md, the paper's push); units SI.
+
+    The Hydra schema `isli.env.config.EnvConfig` defaults to set C (r_p 0.15 m, push_cap 0.5).
 
     hide_mask: (N,) bool or None (None: nobody is ever hidden).
     """
@@ -26,6 +29,7 @@ class EnvParams:
     num_agents: int = struct.field(pytree_node=False, default=15)  # N, swarm size
     num_substeps: int = struct.field(pytree_node=False, default=4)  # Euler substeps per policy step
     leader_rule: str = struct.field(pytree_node=False, default="boid")  # "boid" (DESIGN) | "paper"
+    forces: str = struct.field(pytree_node=False, default="by_hand")  # -grad E: "by_hand" | "autodiff" (reference)
 
     # --- swarm flocking energy (paper eqs. com_disp, cohesion_energy, align_energy, avoid_energy)
     v_max: float = 0.3  # m/s, agents' cruise speed
@@ -47,6 +51,7 @@ class EnvParams:
 
     # --- prober, interaction, timing
     r_p: float = 0.3  # m, interaction / counting radius
+    push_cap: float = float("inf")  # largest push speed as a multiple of v_max (inf: the paper's 1/d push)
     dt: float = 0.05  # s, policy step (20 Hz)
     prober_v_max: float = 0.3  # m/s, largest action component
     max_steps: int = 2000  # K, truncation

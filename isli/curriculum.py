@@ -1,0 +1,45 @@
+"""Training aids that the evaluation never sees: env fields that start elsewhere and fade into the
+trained env over the first part of training (DESIGN.md "What the contact model allows": set C is
+hard to explore, so contact is made easier early and the evaluated contact model holds at the end).
+"""
+from __future__ import annotations
+
+import jax.numpy as jnp
+
+
+CURRICULUM_FIELDS = ("r_p", "w_ld", "prober_dist_min", "prober_dist_max")
+"""Env fields a curriculum may start elsewhere; each fades linearly into the evaluated env's value."""
+
+
+def validate_curriculum(curriculum):
+    """A frozen (fade_fraction, ((field, start), ...)) or None; one clear error for a bad value."""
+    if curriculum is None:
+        return None
+    items = dict(curriculum)
+    fade = float(items.pop("fade_fraction", 0.5))
+    if not 0.0 < fade <= 1.0:
+        raise ValueError(f"curriculum.fade_fraction={fade!r} must lie in (0, 1]")
+    starts = []
+    for name, start in items.items():
+        if name not in CURRICULUM_FIELDS:
+            raise ValueError(f"curriculum.{name} is not a curriculum field; allowed: {', '.join(CURRICULUM_FIELDS)}")
+        if start is None:
+            continue
+        if not float(start) > 0.0:
+            raise ValueError(f"curriculum.{name}={start!r} must be > 0 (or null for no aid)")
+        starts.append((name, float(start)))
+    return (fade, tuple(starts)) if starts else None
+
+
+def curriculum_params(curriculum, env_params, update, num_updates: int):
+    """The env of PPO update `update` (traced, so no recompile): each aided field moves linearly from
+    its start to env_params' value, reached after fade_fraction of num_updates and kept from then on.
+
+    E.g. r_p from 0.3 to 0.15 with fade 0.5 of 100 updates: 0.3 at update 0, 0.225 at 25, 0.15 from 50.
+    """
+    if curriculum is None:
+        return env_params
+    fade, starts = curriculum
+    progress = jnp.clip(update / max(fade * num_updates, 1.0), 0.0, 1.0)
+    changes = {name: start + (getattr(env_params, name) - start) * progress for name, start in starts}
+    return env_params.replace(**changes)

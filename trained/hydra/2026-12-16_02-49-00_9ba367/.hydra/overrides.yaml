@@ -1,0 +1,4 @@
+- +arch=tgr
+- logger=none
+- output_root=trained
+- progress=true
