@@ -29,6 +29,7 @@ model:                  # widths of the prober network (the arch picks the encod
   t2v_dim: 8            # Time2Vec channels of the step k
   head_hidden: 64       # actor and critic MLP width
   head_layers: 2        # actor and critic MLP depth
+  leader_head: false    # beyond the paper: a head on y_k guessing the leader's offset, trained by ppo.leader_coef
 
 train:
   updates_per_chunk: 10 # PPO updates per jitted chunk; progress, logging and checkpoints happen between chunks

@@ -35,6 +35,7 @@ class PPOConfig:
     max_grad_norm: float = 10.0
     bootstrap_truncation: bool = True
     bootstrap_lost: bool = True
+    leader_coef: float = 0.0  # beyond the paper: weight of the auxiliary leader-position loss (needs model.leader_head)
 
 
 @dataclass

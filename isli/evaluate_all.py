@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from isli.tracking import run_index
+from isli.tracking import SHIPPED_ROOT, run_index
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 
@@ -95,9 +95,14 @@ def main(argv: list[str] | None = None) -> int:
             run = args.run
             print(f"[evaluate_all] evaluating run {run}", flush=True)
         else:
-            best = best_tgr_run(args.root)
-            run = best["run_id"]
-            print(f"[evaluate_all] best TGR run: {run} (final_return {best['final_return']:.2f}, "
+            try:
+                best = best_tgr_run(args.root)
+                where = "best TGR run"
+            except SelectionError as err:
+                best = best_tgr_run(SHIPPED_ROOT)  # a fresh clone: the prober committed with the repository
+                where = f"no trained TGR run of yours ({err}); using the shipped prober"
+            run = best["path"]
+            print(f"[evaluate_all] {where}: {best['run_id']} (final_return {best['final_return']:.2f}, "
                   f"preset {best.get('preset')}, {best['path']})", flush=True)
     except SelectionError as err:
         print(f"error: {err}", file=sys.stderr)

@@ -402,16 +402,19 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--dpi", type=int, default=150, help="PNG resolution (default: 150)")
     args = parser.parse_args(argv)
     root = Path(args.root)
-    if root.is_dir():
-        try:
-            from isli.tracking import run_index  # lazy: tracking is written alongside this module
-        except ImportError as err:
-            print(f"figures: cannot read the run index ({err}) — install the package: `make install`")
-            return 1
-        index = _resolve_paths(run_index(root), root)
-    else:
+    try:
+        from isli.tracking import SHIPPED_ROOT, run_index  # lazy: tracking is written alongside this module
+    except ImportError as err:
+        print(f"figures: cannot read the run index ({err}) — install the package: `make install`")
+        return 1
+    index = _resolve_paths(run_index(root), root) if root.is_dir() else pd.DataFrame()
+    if not root.is_dir():
         print(f"figures: no run folder {root}/ — run `make train` (or pass --root)")
-        index = pd.DataFrame()
+    if not (len(index) and (index["job_type"] == "train").any()):
+        shipped = _resolve_paths(run_index(SHIPPED_ROOT), SHIPPED_ROOT)
+        if len(shipped):
+            print(f"figures: no training run under {root}/: using the prober shipped in {SHIPPED_ROOT}/")
+            index = pd.concat([index, shipped], ignore_index=True) if len(index) else shipped
     report = build_all(index, args.out, dpi=args.dpi, only=args.only)
     index_md = write_index(report, args.out, args.root)
     print(f"\nwrote {len(report.written)} file(s) and {index_md}:")

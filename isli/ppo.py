@@ -20,13 +20,14 @@ from flax.training.train_state import TrainState
 from isli import env as isli_env
 from isli.config import PPOConfig
 from isli.curriculum import curriculum_params, validate_curriculum
+from isli.env.geometry import rotate
 from isli.env.types import Graph
 from isli.models import make_actor_critic
 
 # per-step quantities averaged over the episodes that end inside an update
 EPISODE_METRICS = ("episode_return", "episode_length", "leader_share", "argmax_correct")
 STEP_METRICS = ("r_mli", "r_ld", "r_as")
-LOSS_METRICS = ("loss_total", "loss_actor", "loss_value", "entropy", "approx_kl", "clip_frac")
+LOSS_METRICS = ("loss_total", "loss_actor", "loss_value", "entropy", "approx_kl", "clip_frac", "loss_leader")
 
 
 class Transition(NamedTuple):
@@ -40,6 +41,7 @@ class Transition(NamedTuple):
     reward: jnp.ndarray  # (B,) with gamma * V(final obs) added where the episode was truncated
     done: jnp.ndarray  # (B,) terminated | truncated
     info: dict  # (B,) episode and reward-term metrics
+    leader_offset: jnp.ndarray  # (B, 2) m, the true leader relative to the prober in its frame at `obs` (aux label)
 
 
 class RunnerState(NamedTuple):
@@ -80,6 +82,8 @@ def make_setup(cfg) -> Setup:
     lr = optax.linear_schedule(ppo.lr, 0.0, grad_steps) if ppo.anneal_lr else ppo.lr
     tx = optax.chain(optax.clip_by_global_norm(ppo.max_grad_norm), optax.adam(lr, eps=1e-5))
     net = make_actor_critic(cfg.arch, cfg.model)
+    if ppo.leader_coef > 0 and not net.leader_head:
+        raise ValueError(f"ppo.leader_coef={ppo.leader_coef} needs model.leader_head=true (the head it trains)")
     curriculum = cfg.get("curriculum") if hasattr(cfg, "get") else getattr(cfg, "curriculum", None)
     curriculum = validate_curriculum(curriculum)
     return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates,
@@ -105,6 +109,8 @@ def validate_ppo(ppo: PPOConfig) -> None:
             raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must lie in [0, 1]")
     if ppo.clip_eps <= 0.0:
         raise ValueError(f"ppo.clip_eps={ppo.clip_eps!r} must be > 0")
+    if ppo.leader_coef < 0.0:
+        raise ValueError(f"ppo.leader_coef={ppo.leader_coef!r} must be >= 0 (0: no auxiliary leader loss)")
 
 
 # ----------------------------------------------------------------------------- acting
@@ -173,9 +179,15 @@ def env_step(setup: Setup, env_params, runner: RunnerState, _):
         v_final = value_of(setup, params, carry, info["final_obs"], jnp.zeros_like(done))
         reward = reward + setup.ppo.gamma * jnp.where(cut, v_final, 0.0)
     logged = {name: info[name] for name in EPISODE_METRICS + STEP_METRICS}
-    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged)
+    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged,
+                            jax.vmap(leader_offset)(runner.env_state))
     runner = runner._replace(env_state=env_state, obs=obs, reset=done, carry=carry, key=key)
     return runner, transition
+
+
+def leader_offset(state):
+    """(p_L - p_p) in the prober frame (2,), m: the leader where `obs` shows it, before NRP scaling."""
+    return rotate(state.p[state.leader] - state.p_p, -state.theta_p)
 
 
 def compute_gae(setup: Setup, traj: Transition, last_value):
@@ -199,8 +211,15 @@ def compute_gae(setup: Setup, traj: Transition, last_value):
 
 
 def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, targets):
-    """Clipped surrogate + (clipped) value loss - entropy bonus, re-running whole sequences."""
-    _, (logits, value) = setup.net.apply(params, init_carry, batch.obs, batch.reset)
+    """Clipped surrogate + (clipped) value loss - entropy bonus (+ the auxiliary leader loss), re-running
+    whole sequences."""
+    if setup.ppo.leader_coef > 0:
+        (_, (logits, value)), sown = setup.net.apply(params, init_carry, batch.obs, batch.reset,
+                                                     mutable=["intermediates"])
+        loss_leader = leader_loss(sown["intermediates"]["leader_guess"][0], batch.leader_offset)
+    else:
+        _, (logits, value) = setup.net.apply(params, init_carry, batch.obs, batch.reset)
+        loss_leader = jnp.zeros(())
     log_prob = log_prob_of(logits, batch.action)
     ratio = jnp.exp(log_prob - batch.log_prob)
     adv = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
@@ -213,6 +232,7 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
     loss_value = 0.5 * value_err.mean()
     entropy = entropy_of(logits).mean()
     total = loss_actor + setup.ppo.vf_coef * loss_value - setup.ppo.ent_coef * entropy
+    total = total + setup.ppo.leader_coef * loss_leader
     stats = {
         "loss_total": total,
         "loss_actor": loss_actor,
@@ -220,8 +240,15 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
         "entropy": entropy,
         "approx_kl": ((ratio - 1) - jnp.log(ratio)).mean(),
         "clip_frac": (jnp.abs(ratio - 1) > eps).mean(),
+        "loss_leader": loss_leader,
     }
     return total, stats
+
+
+def leader_loss(guess, target):
+    """Mean squared error (T, B, 2) -> () of the leader-position guess, in m^2 (beyond the paper:
+    privileged supervision while training only; the evaluated prober sees its observation alone)."""
+    return jnp.mean(jnp.sum(jnp.square(guess - target), axis=-1))
 
 
 def update_minibatch(setup: Setup, train_state: TrainState, minibatch):

@@ -173,6 +173,10 @@ def index_row(record: RunRecord) -> dict | None:
     return row
 
 
+SHIPPED_ROOT = Path(__file__).resolve().parents[1] / "trained"
+"""Run records committed with the repository (the trained prober that `make evaluate` falls back to)."""
+
+
 def run_index(root: str | Path = "outputs") -> pd.DataFrame:
     """Every run record under `root` as one DataFrame (columns: INDEX_COLUMNS), oldest first."""
     root = Path(root)

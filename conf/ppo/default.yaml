@@ -20,3 +20,5 @@ max_grad_norm: 10.0     # global gradient-norm clip (chosen, measured: at PureJa
 bootstrap_truncation: true  # at a time-limit truncation, bootstrap with V(final obs) instead of 0
 bootstrap_lost: true    # chosen (beyond the paper): also bootstrap when the prober strays past term_dist;
                         # with a zero value there, leaving the swarm at once is the cheapest policy
+leader_coef: 0.0        # beyond the paper: weight of the auxiliary loss that trains model.leader_head to guess the
+                        # leader's offset (m^2); privileged labels while training only; 0 = the paper's PPO

@@ -45,6 +45,9 @@ class MLPHead(nn.Module):
 class ActorCritic(nn.Module):
     """g_k = encoder(o_k); y_k = S5Stack(g_k); logits_k = actor(y_k) (2, 13); v_k = critic(y_k).
 
+    With leader_head (beyond the paper), y_k also feeds a guess of the leader's offset (2,) m, sown into
+    the "intermediates" collection for PPO's auxiliary loss (isli.ppo.leader_loss).
+
     carry: tuple of n_layers (B, ssm_size/2) complex64; obs: Graph with leaves (T, B, ...);
     resets: (T, B) bool, True where step t starts an episode (the state is zeroed before it)
     -> (carry after step T-1, (logits (T, B, 2, 13), value (T, B))).
@@ -62,6 +65,7 @@ class ActorCritic(nn.Module):
     head_layers: int
     dt_min: float = 0.001
     dt_max: float = 0.1
+    leader_head: bool = False
 
     @nn.nowrap
     def _stack(self) -> S5Stack:
@@ -81,6 +85,11 @@ class ActorCritic(nn.Module):
         logits = MLPHead(self.head_hidden, self.head_layers, NUM_ACTION_AXES * NUM_ACTIONS, 0.01,
                          name="actor")(y)
         value = MLPHead(self.head_hidden, self.head_layers, 1, 1.0, name="critic")(y)
+        if self.leader_head:
+            # the leader's position guess (T, B, 2), m in the prober frame, read by PPO's auxiliary loss through
+            # `mutable=["intermediates"]`; acting ignores it
+            self.sow("intermediates", "leader_guess",
+                     MLPHead(self.head_hidden, 1, 2, 1.0, name="leader")(y).astype(jnp.float32))
         logits = logits.reshape(logits.shape[:-1] + (NUM_ACTION_AXES, NUM_ACTIONS))
         return carry, (logits.astype(jnp.float32), value[..., 0].astype(jnp.float32))
 
@@ -102,4 +111,5 @@ def make_actor_critic(arch: Any, model: Any) -> ActorCritic:
         head_layers=model.head_layers,
         dt_min=float(model.dt_min),
         dt_max=float(model.dt_max),
+        leader_head=bool(model.leader_head),
     )

@@ -35,6 +35,7 @@ class ModelConfig:
     head_layers: int = 2  # hidden layers of the actor and critic MLPs
     dt_min: float = 0.001  # S5 log-step init range, lower end (Smith et al. 2022)
     dt_max: float = 0.1  # S5 log-step init range, upper end
+    leader_head: bool = False  # beyond the paper: an MLP on y_k guessing where the leader is (training aid; ppo.leader_coef)
 
 
 def _as_dict(cfg: Any, cls: type) -> dict:

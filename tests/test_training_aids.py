@@ -1,0 +1,65 @@
+"""Training aids that the evaluation never sees: the curriculum's schedule and the auxiliary leader loss."""
+from __future__ import annotations
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+import pytest
+
+from conftest import compose_train
+from isli import env as isli_env
+from isli.curriculum import curriculum_params, validate_curriculum
+from isli.ppo import leader_loss, leader_offset, make_setup
+
+
+def test_the_curriculum_fades_linearly_into_the_evaluated_env():
+    env = isli_env.make_params({"num_agents": 6})  # set C: r_p 0.15, w_ld 0.05
+    cur = validate_curriculum({"fade_fraction": 0.5, "r_p": 0.3, "w_ld": 0.5, "prober_dist_min": None})
+    assert cur == (0.5, (("r_p", 0.3), ("w_ld", 0.5)))
+    # 100 updates, fade over 50: 0.3 at 0, 0.225 at 25, 0.15 from 50 on
+    for update, r_p, w_ld in ((0, 0.3, 0.5), (25, 0.225, 0.275), (50, 0.15, 0.05), (99, 0.15, 0.05)):
+        p = curriculum_params(cur, env, jnp.int32(update), 100)
+        assert float(p.r_p) == pytest.approx(r_p, rel=1e-6) and float(p.w_ld) == pytest.approx(w_ld, rel=1e-6)
+    assert curriculum_params(None, env, jnp.int32(0), 100) is env
+    assert validate_curriculum({"fade_fraction": 0.5, "r_p": None}) is None  # no aid at all
+
+
+@pytest.mark.parametrize("bad,match", [({"fade_fraction": 0.0, "r_p": 0.3}, "fade_fraction=0.0 must lie in"),
+                                       ({"r_p": -1.0}, r"curriculum.r_p=-1.0 must be > 0"),
+                                       ({"v_max": 0.5}, "not a curriculum field; allowed: r_p, w_ld")])
+def test_a_bad_curriculum_is_rejected_in_one_line(bad, match):
+    with pytest.raises(ValueError, match=match):
+        validate_curriculum(bad)
+
+
+def test_the_default_preset_trains_at_the_papers_point_with_the_contact_curriculum():
+    cfg = compose_train(["+arch=tgr"])
+    assert (cfg.env.num_agents, cfg.env.v_max, cfg.env.r_p, cfg.env.push_cap) == (15, 0.3, 0.15, 0.5)
+    assert cfg.curriculum.r_p == 0.3 and cfg.curriculum.fade_fraction == 0.5
+    assert compose_train(["+arch=tgr", "curriculum=none"]).curriculum.r_p is None
+
+
+def test_leader_offset_and_loss_by_hand():
+    params = isli_env.make_params({"num_agents": 3})
+    _, st = isli_env.reset(jax.random.PRNGKey(0), params)
+    # leader 1 at (1, 2), prober at (1, 1) heading +y: the leader is 1 m straight ahead -> (1, 0) in its frame
+    st = st.replace(p=jnp.array([[0.0, 0.0], [1.0, 2.0], [3.0, 3.0]]), leader=jnp.int32(1),
+                    p_p=jnp.array([1.0, 1.0]), theta_p=jnp.float32(np.pi / 2))
+    np.testing.assert_allclose(np.asarray(leader_offset(st)), [1.0, 0.0], atol=1e-6)
+    guess, target = jnp.zeros((2, 1, 2)), jnp.array([[[3.0, 4.0]], [[0.0, 1.0]]])
+    assert float(leader_loss(guess, target)) == pytest.approx((25.0 + 1.0) / 2)
+
+
+def test_the_leader_loss_needs_its_head_and_trains_it():
+    with pytest.raises(ValueError, match="ppo.leader_coef=1.0 needs model.leader_head=true"):
+        make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.leader_coef=1.0"]))
+    with pytest.raises(ValueError, match="ppo.leader_coef=-1.0 must be >= 0"):
+        make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.leader_coef=-1.0"]))
+    from isli.ppo import make_train, seed_keys
+
+    cfg = compose_train(["+arch=ds", "preset=smoke", "model.leader_head=true", "ppo.leader_coef=1.0"])
+    setup, init, chunk = make_train(cfg)
+    runners = init(seed_keys(0, 1))
+    _, metrics = chunk(runners, 4)
+    loss = np.asarray(metrics["loss_leader"])[0]
+    assert np.all(np.isfinite(loss)) and loss[-1] < loss[0]  # the head learns where the leader is

@@ -1,0 +1,6 @@
+- +arch=tgr
+- logger=none
+- output_root=trained
+- progress=true
+- model.leader_head=true
+- ppo.leader_coef=1.0
