@@ -18,6 +18,7 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from isli.config import IsliConfig, to_container
+from isli.run_lock import RunLock
 from isli.tracking import RunRecord, machine_description, run_id_for
 
 FINAL_FRACTION = 0.1  # final metrics average the last 10% of updates (at least one)
@@ -118,12 +119,32 @@ class Progress:
             self.live.stop()
 
 
+def validate_run_config(cfg) -> None:
+    """Every structural bound of a training config, checked before any JAX work or run record; ValueError
+    naming the bad value and what is allowed. The env, PPO, model and curriculum checks are make_setup's."""
+    from isli.ppo import make_setup
+
+    for name, value in (("num_seeds", cfg.num_seeds), ("train.updates_per_chunk", cfg.train.updates_per_chunk),
+                        ("train.checkpoint_every_chunks", cfg.train.checkpoint_every_chunks),
+                        ("train.keep_checkpoints", cfg.train.keep_checkpoints)):
+        if value < 1:
+            raise ValueError(f"{name}={value!r} must be >= 1")
+    make_setup(cfg)
+
+
 def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | None = None) -> dict:
     """Train (or resume, or skip) the run this config identifies; return its summary."""
     container = to_container(cfg)
     cfg = typed(container)
+    validate_run_config(cfg)  # before any record exists: a rejected config leaves nothing behind
     run_id = run_id_for(container)
     record = RunRecord(Path(cfg.output_root) / "runs" / run_id)
+    with RunLock(record.path):  # one process per run folder; a second launch is refused in one line
+        return _train_locked(cfg, container, record, run_id, overrides, hydra_dir)
+
+
+def _train_locked(cfg, container: dict, record: RunRecord, run_id: str, overrides: str, hydra_dir) -> dict:
+    """run_training's body, run while this process holds the run folder."""
     previous = record.read_summary()
     if previous.get("status") == "completed":
         if not cfg.resume:  # a finished run's data is never overwritten

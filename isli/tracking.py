@@ -19,6 +19,8 @@ from typing import Any, Iterable
 import pandas as pd
 import yaml
 
+from isli.run_lock import is_held
+
 # keys that change how a run is watched, not what it computes: left out of the run's identity
 NON_IDENTITY_KEYS = ("logger", "progress", "resume", "output_root", "train")
 # hyper-parameters copied from the config into index columns (the grid-search table reads these)
@@ -167,6 +169,8 @@ def index_row(record: RunRecord) -> dict | None:
         return None
     config = record.read_config() if record.config_path.exists() else {}
     row = {col: summary.get(col) for col in INDEX_COLUMNS if col not in INDEX_HPARAMS}
+    if row["status"] == "running" and row["job_type"] == "train" and not is_held(record.path):
+        row["status"] = "interrupted"  # its process is gone (killed, or the machine went down)
     row["path"] = str(record.path)
     row["run_id"] = summary.get("run_id", record.path.name)
     row.update(_flatten(config, INDEX_HPARAMS))

@@ -29,7 +29,7 @@ register_eval_configs()
 K = EPISODE_STEPS  # steps per test episode
 N = 6
 TINY = ("eval.v_max=[0.3,0.5]", "eval.episodes=2", "eval.estimator.fit_num_agents=[6,8]",
-        "eval.estimator.fit_episodes=2", "progress=false")
+        "eval.estimator.fit_episodes=2", "progress=false", "eval.probers=[learned]")  # references: test_baselines
 
 
 def cli(*args, root, cache):
@@ -314,3 +314,24 @@ def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
     assert main(["--root", str(tmp_path / "empty")]) == 2
     assert main(["--root", str(root), "--only", "nope"]) == 2
     assert set(QUICK) == set(EXPERIMENTS)
+
+
+def test_every_learned_number_is_printed_beside_chance_its_oracle_bound_the_classifier_and_the_paper():
+    from isli.evaluate import print_headline
+
+    assert list(compose_eval(["+experiment=confidence_n19", "run=x"]).eval.probers) == [
+        "learned", "oracle_station", "motion_classifier"]
+    cond = lambda prober, setting, acc: {"prober": prober, "env_setting": setting, "action_repeat": 1,  # noqa: E731
+                                         "accuracy": acc, "accuracy_ci": [acc - 0.01, acc + 0.01], "chance": 1 / 19}
+    summary = {"run_id": "confidence_n19-x", "accuracy": 0.2, "accuracy_ci": [0.19, 0.21], "episodes": 1000,
+               "ece": 0.1, "brier": 0.5, "paper_accuracy": 0.758,
+               "conditions": [cond("learned", "isli", 0.2), cond("oracle_station", "isli", 0.99),
+                              cond("motion_classifier", "isli", 0.97), cond("learned", "set_a", 0.1),
+                              cond("oracle_station", "set_a", 0.7)]}
+    lines = []
+    print_headline(summary, lines.append)
+    learned_c, learned_a = (ln for ln in lines if "learned /" in ln)
+    for needle in ("learned / isli x1: 20.0%", "chance 5.3%", "oracle bound (oracle_station) 99.0%",
+                   "passive classifier (motion_classifier) 97.0%", "paper 75.8%"):
+        assert needle in learned_c, (needle, learned_c)
+    assert "oracle bound (oracle_station) 70.0%" in learned_a and "passive classifier" not in learned_a
