@@ -28,12 +28,12 @@ CASES = ((6, 0.3, 0.3), (15, 0.3, 0.3), (19, 0.3, 0.3), (19, 0.5, 0.3), (19, 0.5
 QUICK_CASES = ((19, 0.3, 0.3),)
 
 
-def table(episodes: int, cases=CASES, log=print) -> pd.DataFrame:
-    """The identifiability table, one row per (setting, case)."""
+def table(episodes: int, cases=CASES, log=print, env: dict | None = None) -> pd.DataFrame:
+    """The identifiability table, one row per (setting, case); env: overrides for every row (tests)."""
     rows = []
     for setting, contact in SETTINGS.items():
         for n, v, prober_v in cases:
-            params = isli_env.make_params({"num_agents": n, "prober_v_max": prober_v, **contact})
+            params = isli_env.make_params({"num_agents": n, "prober_v_max": prober_v, **contact, **(env or {})})
             t0 = time.perf_counter()
             row = {"setting": setting, "num_agents": n, "v_max": v, "prober_v_max": prober_v,
                    "r_p": float(params.r_p), "push_cap": float(params.push_cap), "episodes": episodes,

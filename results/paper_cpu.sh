@@ -37,4 +37,4 @@ timed report $PY -m isli.report
 # the README's gallery: the PNGs (and the GIF) of this pipeline, committed under docs/figures
 mkdir -p docs/figures && cp figures/*.png figures/*.gif docs/figures/ 2>/dev/null || true
 cp figures/grid_search.md figures/grid_search.csv results/ 2>/dev/null || true
-timed contact_diagnostic $PY -m isli.diagnose --episodes 64 --out results/contact.csv
+timed identifiability $PY -m isli.diagnose --episodes 64 --out results/identifiability.csv

@@ -92,17 +92,16 @@ def test_report_on_an_empty_root_names_what_to_run(tmp_path, capsys):
     assert "nowhere" in capsys.readouterr().err
 
 
-def test_contact_diagnostic_counts_what_the_rollout_recorded():
-    from isli import env as isli_env
-    from isli.diagnose import contact_row, main
+def test_the_identifiability_table_has_a_row_per_setting_with_every_measure():
+    from isli.diagnose import main, table
 
-    # the prober spawns 1 m ahead of a small flock that comes toward it: every episode touches
-    params = isli_env.make_params({"num_agents": 4, "max_steps": 200, "prober_dist_min": 1.0, "prober_dist_max": 1.0})
-    row = contact_row("scripted_sweep", params, episodes=4)
-    assert row["episodes"] == 4 and row["touched_fraction"] == 1.0 and 0.0 < row["median_first_touch_s"] < 10.0
-    assert 0.0 <= row["leader_share"] <= 1.0 and row["chance"] == 0.25 and row["interaction_steps"] >= 1
-    far = params.replace(prober_dist_min=9.0, prober_dist_max=9.0)  # 9 m away for 2 s: never touches
-    row = contact_row("random", far, episodes=4)
-    assert row["touched_fraction"] == 0.0 and row["leader_share"] == 0.0 and math.isnan(row["median_first_touch_s"])
+    # the prober spawns 1 m ahead of a small flock that comes toward it, 10 s episodes
+    frame = table(4, ((4, 0.3, 0.3),), log=lambda *_: None,
+                  env={"max_steps": 200, "prober_dist_min": 1.0, "prober_dist_max": 1.0})
+    assert list(frame["setting"]) == ["C", "A"] and (frame["chance"] == 0.25).all()
+    assert list(frame["r_p"]) == [0.15, 0.3] and frame["push_cap"].tolist() == [0.5, float("inf")]
+    for col in ("oracle_pursuit_share", "oracle_station_accuracy", "motion_chaser_share", "passive_classifier_accuracy"):
+        assert frame[col].between(0.0, 1.0).all(), col
+    assert (frame["oracle_station_contact"] > 0).all()  # spawned 1 m ahead, an oracle always reaches the leader
     with pytest.raises(SystemExit):
-        main(["--episodes", "0"])
+        main(["--episodes", "1"])
