@@ -1,4 +1,0 @@
-- +arch=tgr
-- logger=none
-- output_root=trained
-- progress=true

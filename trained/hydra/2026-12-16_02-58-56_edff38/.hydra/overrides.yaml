@@ -1,6 +1,0 @@
-- +arch=tgr
-- logger=none
-- output_root=trained
-- progress=true
-- model.leader_head=true
-- ppo.leader_coef=1.0
