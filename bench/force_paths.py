@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import platform
 import sys
 import time
 
@@ -22,16 +21,11 @@ import numpy as np
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 
 from env_throughput import jax_rollout_fn  # noqa: E402
+from machine import machine  # noqa: E402
 from isli.env import make_params, reset  # noqa: E402
 from isli.env.energy import energy_gradients, energy_gradients_by_hand  # noqa: E402
 
 PATHS = ("autodiff", "by_hand")
-
-
-def machine() -> str:
-    model = next((ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name")),
-                 platform.processor())
-    return f"{model}, {os.cpu_count()} cores, load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}"
 
 
 def compiled_rollout(n: int, path: str, batch: int, steps: int):

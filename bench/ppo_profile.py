@@ -18,12 +18,14 @@ from pathlib import Path
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
+sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import jax  # noqa: E402
 import jax.numpy as jnp  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 
 from isli import env as isli_env  # noqa: E402
+from machine import machine  # noqa: E402
 from isli.config import register_configs  # noqa: E402
 from isli.ppo import compute_gae, env_step, init_runner, make_setup, update_epoch, value_of  # noqa: E402
 
@@ -87,9 +89,7 @@ def main() -> int:
         f"{setup.ppo.update_epochs} epochs x {setup.ppo.num_minibatches} minibatches (fwd + bwd)":
             (jax.jit(epochs), (runner, traj, adv, targets)),
     }
-    load = " ".join(f"{x:.2f}" for x in os.getloadavg())
-    cpu = next((ln.split(":", 1)[1].strip() for ln in open("/proc/cpuinfo") if ln.startswith("model name")), "?")
-    print(f"machine: {cpu}, {os.cpu_count()} cores, load average {load}; jax {jax.__version__}")
+    print(f"machine: {machine()}; jax {jax.__version__}")
     print(f"arch {args.arch}, N = {setup.env_params.num_agents}, B = {B} envs x T = {T} steps per update, "
           f"best of {args.repeats}")
     times = {name: best_time(fn, a, args.repeats) for name, (fn, a) in parts.items()}
@@ -99,7 +99,7 @@ def main() -> int:
         print(f"{name:<58} {1e3 * t:>9.1f} {100 * t / update:>11.1f}%")
     print(f"{'one update (rollout as trained + GAE + epochs)':<58} {1e3 * update:>9.1f} {100.0:>11.1f}%  "
           f"= {B * T / update:,.0f} env steps/s")
-    print(f"machine (end): load average {' '.join(f'{x:.2f}' for x in os.getloadavg())}")
+    print(f"machine (end): {machine()}")
     return 0
 
 

@@ -15,6 +15,8 @@ ppo:
   update_epochs: 4
   num_minibatches: 4
   lr: 1.0e-3            # chosen for short runs: at 1e-3 a DS prober at N=6 improved its return -94 -> -63 in 300k steps
+  leader_coef: 1.0      # chosen, beyond the paper: the auxiliary leader-offset loss (m^2); its head's error fell 0.96 -> 0.2 m^2
+                        # in 4M steps, but the leader share did not rise (README "Results"): effect on targeting not established
 model:
   d_model: 32           # small S5: the per-node layers and S5 width dominate CPU cost
   n_layers: 2
@@ -24,5 +26,6 @@ model:
   t2v_dim: 8
   head_hidden: 64
   head_layers: 2
+  leader_head: true     # the head ppo.leader_coef trains (ignored when acting)
 train:
   updates_per_chunk: 10
