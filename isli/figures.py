@@ -21,13 +21,14 @@ from pathlib import Path
 
 import numpy as np
 import pandas as pd
+import yaml
 
 from isli.plots.common import Written
 from isli.plots.episode import (check_trajectory, disconnection_event, fig_disconnection_timeline,
                                 fig_episode_gif, fig_episode_snapshots, fig_posterior_timeline)
 from isli.plots.evaluation import (fig_baseline_comparison, fig_confidence_histograms,
                                    fig_generalization_surface, fig_reliability_diagram, learned_isli)
-from isli.plots.training import fig_grid_search_table, fig_return_curves
+from isli.plots.training import fig_grid_search_table, fig_return_curves, fig_targeting_curves
 
 __all__ = [
     "fig_return_curves", "fig_generalization_surface", "fig_confidence_histograms",
@@ -43,6 +44,7 @@ EPISODE_EXPERIMENTS = ("control_rate_5hz", "generalization", "confidence_n19", "
 RELIABILITY_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "baselines", "generalization")
 # The commands that produce each kind of input (the Makefile's front door where it has a target).
 SWEEP_COMMANDS = {"arch_comparison": "make sweep-arch", "grid_search": "make sweep-grid"}
+TRAIN_COMMAND = "make train"
 EVAL_COMMANDS = {"generalization": "make generalize"}
 
 
@@ -165,6 +167,27 @@ def load_return_curves(index: pd.DataFrame) -> Loaded:
     if metrics["episode_return"].isna().all():
         raise MissingInputs(f"the train runs ({source}) logged no episode_return yet — run `{SWEEP_COMMANDS['arch_comparison']}`")
     return {"metrics": metrics, "source": source}, runs
+
+
+def load_targeting_curves(index: pd.DataFrame) -> Loaded:
+    """Train runs whose metrics log the leader share and the argmax-q accuracy, labelled by their aids."""
+    train = _select(index, job_type="train")
+    runs = train[[not _has(r, "metrics.parquet") for _, r in train.iterrows()]] if len(train) else train
+    frames = []
+    for _, r in runs.iterrows():
+        m = _read_parquet(r, "metrics.parquet", run_id=r["run_id"])
+        if "argmax_correct" not in m:
+            continue
+        config_path = Path(str(r["path"])) / "config.yaml"
+        config = (yaml.safe_load(config_path.read_text()) or {}) if config_path.exists() else {}
+        aids = [k for k, v in (config.get("curriculum") or {}).items() if k != "fade_fraction" and v is not None]
+        head = (config.get("ppo") or {}).get("leader_coef", 0) > 0
+        label = f"{r['run_id']} ({r['arch']}, {'curriculum' if aids else 'no curriculum'}" \
+            + (", leader head)" if head else ")")
+        frames.append(m.assign(label=label, num_agents=(config.get("env") or {}).get("num_agents", np.nan)))
+    if not frames:
+        raise MissingInputs(f"no train run logged argmax_correct yet — run `{TRAIN_COMMAND}`")
+    return {"metrics": pd.concat(frames, ignore_index=True)}, runs
 
 
 def load_grid_search(index: pd.DataFrame) -> Loaded:
@@ -304,6 +327,7 @@ class FigureSpec:
 
 REGISTRY: dict[str, FigureSpec] = {s.name: s for s in [
     FigureSpec("return_curves", load_return_curves, fig_return_curves, SWEEP_COMMANDS["arch_comparison"]),
+    FigureSpec("targeting_curves", load_targeting_curves, fig_targeting_curves, TRAIN_COMMAND),
     FigureSpec("grid_search_table", load_grid_search, fig_grid_search_table, SWEEP_COMMANDS["grid_search"]),
     FigureSpec("generalization_surface", load_generalization, fig_generalization_surface,
                eval_command("generalization")),

@@ -31,7 +31,8 @@ def make_metrics(archs=("ds", "tgr"), seeds=3, updates=6) -> pd.DataFrame:
                 rows.append({"arch": arch, "run_id": f"r-{arch}", "update": u, "seed": seed,
                              "env_steps": (u + 1) * 1000, "episode_return": a * 10 + u + seed,
                              "episode_length": 100, "r_mli": 0.0, "r_ld": 0.0, "r_as": 0.0,
-                             "leader_share": 0.1, "loss_total": 0.0, "loss_actor": 0.0,
+                             "leader_share": 0.1, "argmax_correct": 0.05 * seed, "episodes_done": 4,
+                             "loss_total": 0.0, "loss_actor": 0.0,
                              "loss_value": 0.0, "entropy": 1.0, "approx_kl": 0.0,
                              "steps_per_sec": 1e4, "wall_time_s": float(u)})
     return pd.DataFrame(rows)
@@ -287,8 +288,9 @@ def _run(root: Path, run_id: str, files: dict, **row) -> dict:
 @pytest.fixture
 def runs_root(tmp_path) -> tuple[Path, pd.DataFrame]:
     root = tmp_path / "outputs"
-    rows = [_run(root, f"a-{arch}", {"metrics.parquet": make_metrics(archs=(arch,))}, job_type="train",
-                 sweep="arch_comparison", arch=arch) for arch in ("ds", "tgr")]
+    aids = {"env": {"num_agents": 15}, "curriculum": {"fade_fraction": 0.5, "r_p": 0.3}, "ppo": {"leader_coef": 1.0}}
+    rows = [_run(root, f"a-{arch}", {"metrics.parquet": make_metrics(archs=(arch,)), "config.yaml": aids},
+                 job_type="train", sweep="arch_comparison", arch=arch) for arch in ("ds", "tgr")]
     rows.append(_run(root, "g0", {"metrics.parquet": make_metrics(archs=("tgr",))}, job_type="train",
                      sweep="grid_search"))
     rows.append(_run(root, "g1", {}, job_type="train", sweep="grid_search", status="failed", **{"ppo.clip_eps": 0.3}))
@@ -329,6 +331,18 @@ def test_every_loader_feeds_its_figure(runs_root):
     assert kwargs["traj"]["positions"].shape == (30, 7, 2)
     kwargs, runs = figures.load_grid_search(index)
     assert list(runs["run_id"]) == ["g0", "g1"] and set(kwargs["metrics"]["run_id"]) == {"g0"}
+    kwargs, _ = figures.load_targeting_curves(index)
+    labels = set(kwargs["metrics"]["label"])
+    assert "a-tgr (tgr, curriculum, leader head)" in labels and "g0 (tgr, no curriculum)" in labels
+
+
+def test_targeting_curves_weigh_updates_by_their_episodes(tmp_path):
+    m = make_metrics(archs=("tgr",), seeds=1, updates=2).assign(label="r", num_agents=15)
+    m["argmax_correct"], m["episodes_done"] = [1.0, 0.0], [1, 3]  # one hit in 4 episodes: 0.25, not 0.5
+    written = figures.fig_targeting_curves(m, tmp_path, footer="", dpi=DPI, window=2)
+    assert (tmp_path / "targeting_curves.png").stat().st_size > 0
+    right = written.figure.axes[1].lines[0].get_ydata()
+    assert right[0] == pytest.approx(1.0) and right[-1] == pytest.approx(0.25)
 
 
 def test_build_all_writes_files_and_index(runs_root, tmp_path):

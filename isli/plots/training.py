@@ -127,3 +127,34 @@ def _grid_markdown(table: pd.DataFrame, footer: str | None) -> str:
             "Final return: the last logged `episode_return` of each seed, mean ± s.d. across seeds; "
             "rows sorted best first, best in bold.\n\n"
             f"{markdown_table(shown)}\n\n_{footer or 'preset ?'}_\n")
+
+
+def fig_targeting_curves(metrics: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
+                         dpi: int = 150, window: int = 20) -> Written:
+    """Does the prober learn to target the leader? Per run: the leader's share of its interactions and
+    the estimator-free accuracy (the most-touched agent is the leader), over the episodes that ended in
+    each update, averaged over the episodes of `window` updates, beside chance 1/N.
+
+    metrics: one row per (run, seed, update) with run_id, label, num_agents, env_steps, leader_share,
+    argmax_correct, episodes_done.
+    """
+    df = metrics[metrics["episodes_done"] > 0]
+    with style():
+        fig = new_figure(8.4, 4.0, footer)
+        axes = fig.subplots(1, 2, sharex=True)
+        colors = sns.color_palette("colorblind", max(df["label"].nunique(), 1))
+        for color, (label, d) in zip(colors, df.groupby("label", sort=False)):
+            d = d.groupby("update").mean(numeric_only=True)
+            n = d["episodes_done"].rolling(window, min_periods=1).sum()
+            for ax, col in zip(axes, ("leader_share", "argmax_correct")):
+                # weighted by the episodes behind each update's mean: an update where one episode ended counts once
+                mean = (d[col] * d["episodes_done"]).rolling(window, min_periods=1).sum() / n
+                ax.plot(d["env_steps"], mean, color=color, lw=1.5, label=label)
+        chance = 1.0 / float(df["num_agents"].iloc[0]) if len(df) else np.nan
+        for ax, title in zip(axes, ("leader's share of interactions", "most-touched agent is the leader")):
+            ax.axhline(chance, color="0.4", ls=":", lw=1, label=f"chance 1/N = {chance:.3f}")
+            ax.set_xlabel("environment steps")
+            ax.set_title(title, fontsize=9)
+        axes[0].set_ylabel(f"per episode (mean over {window} updates)")
+        axes[1].legend(fontsize=6, loc="center right")
+    return save_figure(fig, out_dir, "targeting_curves", dpi)
