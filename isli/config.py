@@ -36,6 +36,7 @@ class PPOConfig:
     bootstrap_truncation: bool = True
     bootstrap_lost: bool = True
     leader_coef: float = 0.0  # beyond the paper: weight of the auxiliary leader-position loss (needs model.leader_head)
+    imitation_coef: float = 0.0  # beyond the paper: weight of the cross-entropy to the station-keeping oracle's action
 
 
 @dataclass

@@ -23,11 +23,13 @@ from isli.curriculum import curriculum_params, validate_curriculum
 from isli.env.geometry import rotate
 from isli.env.types import Graph
 from isli.models import make_actor_critic
+from isli.scripted import STATION_FRACTION, STATION_GAIN, station_velocity, velocity_to_action
 
 # per-step quantities averaged over the episodes that end inside an update
 EPISODE_METRICS = ("episode_return", "episode_length", "leader_share", "argmax_correct")
 STEP_METRICS = ("r_mli", "r_ld", "r_as")
-LOSS_METRICS = ("loss_total", "loss_actor", "loss_value", "entropy", "approx_kl", "clip_frac", "loss_leader")
+LOSS_METRICS = ("loss_total", "loss_actor", "loss_value", "entropy", "approx_kl", "clip_frac", "loss_leader",
+                "loss_imitation")
 
 
 class Transition(NamedTuple):
@@ -42,6 +44,7 @@ class Transition(NamedTuple):
     done: jnp.ndarray  # (B,) terminated | truncated
     info: dict  # (B,) episode and reward-term metrics
     leader_offset: jnp.ndarray  # (B, 2) m, the true leader relative to the prober in its frame at `obs` (aux label)
+    teacher_action: jnp.ndarray  # (B, 2) int32, the station-keeping oracle's action at `obs` (imitation label)
 
 
 class RunnerState(NamedTuple):
@@ -109,6 +112,8 @@ def validate_ppo(ppo: PPOConfig) -> None:
             raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must lie in [0, 1]")
     if ppo.clip_eps <= 0.0:
         raise ValueError(f"ppo.clip_eps={ppo.clip_eps!r} must be > 0")
+    if ppo.imitation_coef < 0.0:
+        raise ValueError(f"ppo.imitation_coef={ppo.imitation_coef!r} must be >= 0 (0: no imitation of the oracle)")
     if ppo.leader_coef < 0.0:
         raise ValueError(f"ppo.leader_coef={ppo.leader_coef!r} must be >= 0 (0: no auxiliary leader loss)")
 
@@ -179,8 +184,9 @@ def env_step(setup: Setup, env_params, runner: RunnerState, _):
         v_final = value_of(setup, params, carry, info["final_obs"], jnp.zeros_like(done))
         reward = reward + setup.ppo.gamma * jnp.where(cut, v_final, 0.0)
     logged = {name: info[name] for name in EPISODE_METRICS + STEP_METRICS}
-    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged,
-                            jax.vmap(leader_offset)(runner.env_state))
+    offset = jax.vmap(leader_offset)(runner.env_state)
+    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged, offset,
+                            jax.vmap(partial(teacher_action, env_params))(offset))
     runner = runner._replace(env_state=env_state, obs=obs, reset=done, carry=carry, key=key)
     return runner, transition
 
@@ -188,6 +194,13 @@ def env_step(setup: Setup, env_params, runner: RunnerState, _):
 def leader_offset(state):
     """(p_L - p_p) in the prober frame (2,), m: the leader where `obs` shows it, before NRP scaling."""
     return rotate(state.p[state.leader] - state.p_p, -state.theta_p)
+
+
+def teacher_action(env_params, offset):
+    """The station-keeping oracle's action (2,) int32 for a leader at `offset` (2,) m: the label of the
+    imitation loss (isli.scripted.station_velocity with the oracle's default standoff and gain)."""
+    v = station_velocity(offset, STATION_FRACTION * env_params.r_p, STATION_GAIN, env_params.prober_v_max)
+    return velocity_to_action(v, env_params.prober_v_max)
 
 
 def compute_gae(setup: Setup, traj: Transition, last_value):
@@ -233,6 +246,9 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
     entropy = entropy_of(logits).mean()
     total = loss_actor + setup.ppo.vf_coef * loss_value - setup.ppo.ent_coef * entropy
     total = total + setup.ppo.leader_coef * loss_leader
+    loss_imitation = -log_prob_of(logits, batch.teacher_action).mean()  # nats per step, two action axes
+    if setup.ppo.imitation_coef > 0:
+        total = total + setup.ppo.imitation_coef * loss_imitation
     stats = {
         "loss_total": total,
         "loss_actor": loss_actor,
@@ -241,6 +257,7 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
         "approx_kl": ((ratio - 1) - jnp.log(ratio)).mean(),
         "clip_frac": (jnp.abs(ratio - 1) > eps).mean(),
         "loss_leader": loss_leader,
+        "loss_imitation": loss_imitation,
     }
     return total, stats
 

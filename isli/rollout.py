@@ -36,7 +36,8 @@ import numpy as np
 from isli import env as isli_env
 from isli.env.params import EnvParams
 from isli.env.types import Graph
-from isli.scripted import BEHAVIOURS, SCRIPTED_KINDS, velocity_to_action  # noqa: F401 (re-exported)
+from isli.scripted import (BEHAVIOURS, SCRIPTED_KINDS, STATION_FRACTION, STATION_GAIN,  # noqa: F401 (re-exported)
+                           velocity_to_action)
 
 POLICY_KINDS = ("learned",) + SCRIPTED_KINDS
 
@@ -61,8 +62,8 @@ class Policy:
     follow: bool = True  # passive: follow the swarm (True) or stand still (False)
     dwell_steps: int = 100  # scripted_sweep: policy steps spent on one agent at most
     switch_ratio: float = 1.0  # motion_chaser: switch when another agent's mean NN distance is below this x its target's
-    station_fraction: float = 0.6  # oracle_station: holds this fraction of r_p from its target
-    station_gain: float = 10.0  # 1/s, oracle_station's proportional gain (lag 0.03 m at 0.3 m/s)
+    station_fraction: float = STATION_FRACTION  # oracle_station: holds this fraction of r_p from its target
+    station_gain: float = STATION_GAIN  # 1/s, oracle_station's proportional gain
     aim_follower: bool = False  # oracles: aim at the follower (leader + 1) mod N instead of the leader
 
     def __post_init__(self):

@@ -25,6 +25,8 @@ import jax.numpy as jnp
 from isli.env.types import NUM_ACTIONS, Graph
 
 ZERO_ACTION = (NUM_ACTIONS - 1) // 2  # the action index of zero velocity
+STATION_FRACTION = 0.6  # oracle_station holds this fraction of r_p from its target (DESIGN.md: 0.6 r_p)
+STATION_GAIN = 10.0  # 1/s, oracle_station's proportional gain: a lag of 0.03 m behind a target at 0.3 m/s
 
 
 def velocity_to_action(v_local, prober_v_max: float = 0.3):
@@ -115,15 +117,19 @@ def act_oracle_pursuit(policy, carry, obs, first, key, leader):
     return carry, velocity_to_action(drive_toward(rel[t], vis[t], policy.prober_v_max), policy.prober_v_max)
 
 
+def station_velocity(offset, standoff, gain, prober_v_max):
+    """Proportional control onto the point `standoff` m short of a target at `offset` (2,) m, on the line
+    to it: gain * error, scaled down to norm <= prober_v_max. Local frame, m/s (2,)."""
+    d = jnp.linalg.norm(offset)
+    v = gain * offset * (1.0 - standoff / jnp.maximum(d, 1e-6))
+    speed = jnp.linalg.norm(v)
+    return jnp.where(speed > prober_v_max, v * prober_v_max / jnp.maximum(speed, 1e-9), v)
+
+
 def act_oracle_station(policy, carry, obs, first, key, leader):
-    """Proportional control onto the point station_fraction * r_p short of the target, on the line to it."""
     rel, vis = relative_positions(policy, obs)
     t = oracle_target(policy, leader, rel.shape[0])
-    d = jnp.linalg.norm(rel[t])
-    error = rel[t] * (1.0 - policy.station_fraction * policy.r_p / jnp.maximum(d, 1e-6))
-    v = policy.station_gain * error
-    speed = jnp.linalg.norm(v)
-    v = jnp.where(speed > policy.prober_v_max, v * policy.prober_v_max / jnp.maximum(speed, 1e-9), v)
+    v = station_velocity(rel[t], policy.station_fraction * policy.r_p, policy.station_gain, policy.prober_v_max)
     return carry, velocity_to_action(jnp.where(vis[t], v, 0.0), policy.prober_v_max)
 
 

@@ -63,3 +63,30 @@ def test_the_leader_loss_needs_its_head_and_trains_it():
     _, metrics = chunk(runners, 4)
     loss = np.asarray(metrics["loss_leader"])[0]
     assert np.all(np.isfinite(loss)) and loss[-1] < loss[0]  # the head learns where the leader is
+
+
+def test_the_teacher_is_the_station_keeping_oracle_by_hand():
+    from isli.ppo import teacher_action
+
+    params = isli_env.make_params({"num_agents": 3})  # r_p 0.15: the station point is 0.09 m short of the leader
+    act = lambda x, y: teacher_action(params, jnp.array([x, y])).tolist()  # noqa: E731
+    assert act(1.0, 0.0) == [12, 6]  # far ahead: full speed forward
+    assert act(0.0, -2.0) == [6, 0]  # far to the right: full speed right
+    assert act(0.05, 0.0) == [0, 6]  # closer than the station point: backs off, 10/s x -0.04 m clipped to -0.3
+    assert act(0.1, 0.0) == [8, 6]  # 0.01 m beyond it: 0.1 m/s forward
+
+
+def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
+    with pytest.raises(ValueError, match="ppo.imitation_coef=-1.0 must be >= 0"):
+        make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.imitation_coef=-1.0"]))
+    from isli.ppo import make_train, seed_keys
+
+    final = {}
+    for coef in (0.0, 1.0):  # the same seed with and without the imitation term
+        cfg = compose_train(["+arch=ds", "preset=smoke", f"ppo.imitation_coef={coef}", "ppo.lr=3e-3"])
+        _, init, chunk = make_train(cfg)
+        _, metrics = chunk(init(seed_keys(0, 1)), 4)
+        loss = np.asarray(metrics["loss_imitation"])[0]
+        assert np.all(np.isfinite(loss))
+        final[coef] = loss[-1]
+    assert final[1.0] < final[0.0] - 0.05  # only the imitation term moves the policy toward the teacher

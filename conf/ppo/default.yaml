@@ -22,3 +22,6 @@ bootstrap_lost: true    # chosen (beyond the paper): also bootstrap when the pro
                         # with a zero value there, leaving the swarm at once is the cheapest policy
 leader_coef: 0.0        # beyond the paper: weight of the auxiliary loss that trains model.leader_head to guess the
                         # leader's offset (m^2); privileged labels while training only; 0 = the paper's PPO
+imitation_coef: 0.0     # beyond the paper: weight of the cross-entropy between the policy and the action of the
+                        # station-keeping oracle (isli/scripted.py) at every visited state, a privileged teacher
+                        # while training only (the evaluated prober acts on its observation); 0 = the paper's PPO
