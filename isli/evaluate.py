@@ -249,6 +249,9 @@ def recovery_times(p_true, lengths, hide_row, dt, cap=0.9):
     return before, low, rec
 
 
+from isli.identifiability import argmax_correct  # noqa: E402  (estimator-free identification, one home)
+
+
 def headline(episodes: pd.DataFrame, n_bins: int = 10) -> dict:
     """Accuracy + Wilson 95% CI, ECE, Brier, confidences and times of a set of episode rows."""
     from isli.identify import accuracy, expected_calibration_error
@@ -270,6 +273,9 @@ def headline(episodes: pd.DataFrame, n_bins: int = 10) -> dict:
         "median_time_to_id_s": float(np.median(tti[found])) if found.any() else None,
         "chance": float((1.0 / episodes["num_agents"]).mean()),
         "mean_return": float(episodes["episode_return"].mean()),
+        # estimator-free: the most-touched agent is the leader (ties split), and the leader's share of contacts
+        "argmax_accuracy": float(episodes["argmax_correct"].mean()) if "argmax_correct" in episodes else None,
+        "mean_leader_share": float(episodes["leader_share"].mean()) if "leader_share" in episodes else None,
     }
     if "recovery_time_s" in episodes and episodes["recovery_time_s"].notna().any():
         r = episodes["recovery_time_s"].dropna().to_numpy(float)
@@ -539,6 +545,7 @@ class Evaluation:
             "episode_length_s": lengths * self.dt, "reached_goal": ro.reached_goal[s].reshape(-1),
             "prober_lost": ro.prober_lost[s].reshape(-1),
             "leader_share": np.where(q_tot > 0, final_q[np.arange(V * E), leader] / np.maximum(q_tot, 1), 0.0),
+            "argmax_correct": argmax_correct(final_q.astype(float), leader),
             "action_repeat": ar, "control_hz": 1.0 / (self.dt * ar),
         })
 
@@ -867,14 +874,18 @@ def print_headline(summary: dict, log=print) -> None:
     conditions = summary.get("conditions", [])
     for setting, repeat in dict.fromkeys((c["env_setting"], c["action_repeat"]) for c in conditions):
         same = [c for c in conditions if (c["env_setting"], c["action_repeat"]) == (setting, repeat)]
-        refs = "; ".join(f"{REFERENCES[c['prober']]} ({c['prober']}) {c['accuracy']:.1%}" for c in same
-                         if c["prober"] in REFERENCES)
+        refs = "; ".join(f"{REFERENCES[c['prober']]} ({c['prober']}) {c['accuracy']:.1%}"
+                         + (f" (argmax q {c['argmax_accuracy']:.1%})" if c["prober"].startswith("oracle")
+                            and c.get("argmax_accuracy") is not None else "")
+                         for c in same if c["prober"] in REFERENCES)
         for c in same:
             if c["prober"] in REFERENCES:
                 continue
+            argmax = c.get("argmax_accuracy")
+            argmax_text = f", argmax q {argmax:.1%}" if argmax is not None else ""
             log(f"[eval]   {c['prober']} / {setting} x{repeat}: {c['accuracy']:.1%} (CI {c['accuracy_ci'][0]:.1%}-"
-                f"{c['accuracy_ci'][1]:.1%}); chance {c['chance']:.1%}; {refs or 'no reference prober run'}; "
-                f"{paper_text}")
+                f"{c['accuracy_ci'][1]:.1%}{argmax_text}); chance {c['chance']:.1%}; "
+                f"{refs or 'no reference prober run'}; {paper_text}")
 
 
 # ------------------------------------------------------------------------------------------- the CLI

@@ -58,9 +58,8 @@ def test_a_failing_job_does_not_stop_the_others(tmp_path):
     result = run_cli("isli.train", "-m", "+arch=ds", "env.num_agents=1,4", *TINY, cwd=tmp_path, timeout=600)
     assert result.returncode != 0  # the sweep reports the failure in its exit code
     index = run_index(tmp_path / "outputs")
-    assert sorted(index["status"]) == ["completed", "failed"]
-    failed = index[index["status"] == "failed"].iloc[0]
-    assert "num_agents" in failed["error"]
+    assert sorted(index["status"]) == ["completed"]  # the rejected config (N = 1) leaves no run record
+    assert "env.num_agents = 1 is invalid" in result.stderr + result.stdout
     assert "1 of 2 jobs completed" in result.stdout and "FAIL" in result.stdout
 
 
