@@ -59,6 +59,20 @@ def best_tgr_run(root: str | Path) -> dict:
     return longest.loc[longest["final_return"].idxmax()].to_dict()
 
 
+def choose_run(root: str | Path, shipped_root: str | Path) -> tuple[str, str]:
+    """(run folder, what to tell the user): the best TGR run under root, else the shipped prober."""
+    try:
+        best, where = best_tgr_run(root), "best TGR run"
+    except SelectionError as err:
+        try:  # a fresh clone: the prober committed with the repository
+            best = best_tgr_run(shipped_root)
+        except SelectionError:
+            raise err from None
+        where = f"no trained TGR run under {str(root)!r}; using the shipped prober"
+    return str(best["path"]), (f"{where}: {best['run_id']} (final_return {best['final_return']:.2f}, "
+                                f"preset {best.get('preset')}, {best['path']})")
+
+
 def record_path(overrides: list[str]) -> Path:
     """The eval record folder `python -m isli.evaluate OVERRIDES` writes (composed here, not run)."""
     from hydra import compose, initialize_config_dir
@@ -82,6 +96,9 @@ def main(argv: list[str] | None = None) -> int:
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--run", help="the run to evaluate (run id or folder); default: the best TGR run")
     parser.add_argument("--root", default="outputs", help="output_root holding the runs (default: outputs)")
+    parser.add_argument("--shipped-root", default=str(SHIPPED_ROOT),
+                        help="where the runs committed with the repository are, used when --root has none "
+                             f"(default: {SHIPPED_ROOT})")
     parser.add_argument("--quick", action="store_true", help="a reduced version of every experiment")
     parser.add_argument("--only", nargs="+", metavar="NAME", help=f"only these experiments ({', '.join(EXPERIMENTS)})")
     parser.add_argument("--keep-going", action="store_true", help="run the remaining experiments after a failure")
@@ -95,15 +112,8 @@ def main(argv: list[str] | None = None) -> int:
             run = args.run
             print(f"[evaluate_all] evaluating run {run}", flush=True)
         else:
-            try:
-                best = best_tgr_run(args.root)
-                where = "best TGR run"
-            except SelectionError as err:
-                best = best_tgr_run(SHIPPED_ROOT)  # a fresh clone: the prober committed with the repository
-                where = f"no trained TGR run of yours ({err}); using the shipped prober"
-            run = best["path"]
-            print(f"[evaluate_all] {where}: {best['run_id']} (final_return {best['final_return']:.2f}, "
-                  f"preset {best.get('preset')}, {best['path']})", flush=True)
+            run, message = choose_run(args.root, args.shipped_root)
+            print(f"[evaluate_all] {message}", flush=True)
     except SelectionError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2

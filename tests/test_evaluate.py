@@ -305,13 +305,17 @@ def test_best_tgr_run_is_the_best_of_the_longest_trained(tmp_path):
 
 
 def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
-    from isli.evaluate_all import EXPERIMENTS, QUICK, SelectionError, best_tgr_run, main
+    from isli.evaluate_all import EXPERIMENTS, QUICK, SelectionError, best_tgr_run, choose_run, main
 
     root, run_path = trained
     assert best_tgr_run(root)["run_id"] == run_path.name
     with pytest.raises(SelectionError, match="train one first"):
         best_tgr_run(tmp_path / "empty")
-    assert main(["--root", str(tmp_path / "empty")]) == 2
+    assert main(["--root", str(tmp_path / "empty"), "--shipped-root", str(tmp_path / "none")]) == 2
+    # a fresh clone: nothing under --root, so the shipped prober, and it says so
+    path, message = choose_run(tmp_path / "empty", root)
+    assert path == str(run_path) and "using the shipped prober" in message
+    assert choose_run(root, tmp_path / "none")[0] == str(run_path)  # the user's own run comes first
     assert main(["--root", str(root), "--only", "nope"]) == 2
     assert set(QUICK) == set(EXPERIMENTS)
 
