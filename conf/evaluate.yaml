@@ -33,7 +33,9 @@ eval:
       obs_noise_std: 0.1  # chosen: 0.1 m, a fifth of d_sep (0.5 m): blurs spacing and speed cues, keeps the flock's shape
     sensing_radius:     # the prober sees only nearby agents
       sensing_radius: 2.0 # chosen: 2 m, about twice the median flock radius (1.1 m at N=15): part of the flock is out of view
-  env: {}               # env overrides for every setting (e.g. {max_steps: 3600}); N and v_max come from the grid
+  env:                  # env overrides for every setting; N and v_max come from the grid
+    max_steps: 2000     # the env's full 100 s episodes, whatever the training length (a 30 s training run is not
+                        # tested on 30 s); experiments may lengthen them (disconnection: 3600)
   action_repeat: 1      # sim steps each action is held (int or list): 1 = the 20 Hz training rate, 4 = 5 Hz
   batch_size: 64        # envs per compiled call (the last call is padded); bounds memory, not results
   seed: 0               # base PRNG seed of the test and calibration episodes (disjoint key streams)

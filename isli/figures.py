@@ -181,9 +181,10 @@ def load_targeting_curves(index: pd.DataFrame) -> Loaded:
         config_path = Path(str(r["path"])) / "config.yaml"
         config = (yaml.safe_load(config_path.read_text()) or {}) if config_path.exists() else {}
         aids = [k for k, v in (config.get("curriculum") or {}).items() if k != "fade_fraction" and v is not None]
-        head = (config.get("ppo") or {}).get("leader_coef", 0) > 0
-        label = f"{r['run_id']} ({r['arch']}, {'curriculum' if aids else 'no curriculum'}" \
-            + (", leader head)" if head else ")")
+        ppo = config.get("ppo") or {}
+        extras = [name for name, key in (("leader head", "leader_coef"), ("imitation", "imitation_coef"))
+                  if (ppo.get(key) or 0) > 0]
+        label = f"{r['run_id']} ({', '.join([r['arch'], 'curriculum' if aids else 'no curriculum', *extras])})"
         frames.append(m.assign(label=label, num_agents=(config.get("env") or {}).get("num_agents", np.nan)))
     if not frames:
         raise MissingInputs(f"no train run logged argmax_correct yet — run `{TRAIN_COMMAND}`")

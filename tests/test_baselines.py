@@ -20,7 +20,8 @@ register_eval_configs()
 
 
 N = 6
-SMALL = ("eval.num_agents=[6]", "eval.v_max=[0.3]", "eval.episodes=4", "eval.estimator.fit_num_agents=[6]",
+SMALL = (f"eval.env.max_steps={EPISODE_STEPS}", "eval.num_agents=[6]", "eval.v_max=[0.3]", "eval.episodes=4",
+         "eval.estimator.fit_num_agents=[6]",
          "eval.estimator.fit_episodes=4", "progress=false")
 
 

@@ -29,7 +29,8 @@ register_eval_configs()
 K = EPISODE_STEPS  # steps per test episode
 N = 6
 TINY = ("eval.v_max=[0.3,0.5]", "eval.episodes=2", "eval.estimator.fit_num_agents=[6,8]",
-        "eval.estimator.fit_episodes=2", "progress=false", "eval.probers=[learned]")  # references: test_baselines
+        "eval.estimator.fit_episodes=2", "progress=false", "eval.probers=[learned]",  # references: test_baselines
+        f"eval.env.max_steps={EPISODE_STEPS}")  # the default is the env's full 100 s
 
 
 def cli(*args, root, cache):
@@ -323,8 +324,9 @@ def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
 def test_every_learned_number_is_printed_beside_chance_its_oracle_bound_the_classifier_and_the_paper():
     from isli.evaluate import print_headline
 
-    assert list(compose_eval(["+experiment=confidence_n19", "run=x"]).eval.probers) == [
-        "learned", "oracle_station", "motion_classifier"]
+    confidence = compose_eval(["+experiment=confidence_n19", "run=x"]).eval
+    assert list(confidence.probers) == ["learned", "oracle_station", "motion_classifier"]
+    assert confidence.env.max_steps == 2000  # tested on 100 s episodes, whatever the training length
     cond = lambda prober, setting, acc: {"prober": prober, "env_setting": setting, "action_repeat": 1,  # noqa: E731
                                          "accuracy": acc, "accuracy_ci": [acc - 0.01, acc + 0.01], "chance": 1 / 19}
     summary = {"run_id": "confidence_n19-x", "accuracy": 0.2, "accuracy_ci": [0.19, 0.21], "episodes": 1000,

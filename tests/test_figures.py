@@ -288,7 +288,8 @@ def _run(root: Path, run_id: str, files: dict, **row) -> dict:
 @pytest.fixture
 def runs_root(tmp_path) -> tuple[Path, pd.DataFrame]:
     root = tmp_path / "outputs"
-    aids = {"env": {"num_agents": 15}, "curriculum": {"fade_fraction": 0.5, "r_p": 0.3}, "ppo": {"leader_coef": 1.0}}
+    aids = {"env": {"num_agents": 15}, "curriculum": {"fade_fraction": 0.5, "r_p": 0.3},
+            "ppo": {"leader_coef": 1.0, "imitation_coef": 1.0}}
     rows = [_run(root, f"a-{arch}", {"metrics.parquet": make_metrics(archs=(arch,)), "config.yaml": aids},
                  job_type="train", sweep="arch_comparison", arch=arch) for arch in ("ds", "tgr")]
     rows.append(_run(root, "g0", {"metrics.parquet": make_metrics(archs=("tgr",))}, job_type="train",
@@ -333,7 +334,7 @@ def test_every_loader_feeds_its_figure(runs_root):
     assert list(runs["run_id"]) == ["g0", "g1"] and set(kwargs["metrics"]["run_id"]) == {"g0"}
     kwargs, _ = figures.load_targeting_curves(index)
     labels = set(kwargs["metrics"]["label"])
-    assert "a-tgr (tgr, curriculum, leader head)" in labels and "g0 (tgr, no curriculum)" in labels
+    assert "a-tgr (tgr, curriculum, leader head, imitation)" in labels and "g0 (tgr, no curriculum)" in labels
 
 
 def test_targeting_curves_weigh_updates_by_their_episodes(tmp_path):

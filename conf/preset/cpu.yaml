@@ -15,8 +15,10 @@ ppo:
   update_epochs: 4
   num_minibatches: 4
   lr: 1.0e-3            # chosen for short runs: at 1e-3 a DS prober at N=6 improved its return -94 -> -63 in 300k steps
-  leader_coef: 1.0      # chosen, beyond the paper: the auxiliary leader-offset loss (m^2); its head's error fell 0.96 -> 0.2 m^2
-                        # in 4M steps, but the leader share did not rise (README "Results"): effect on targeting not established
+  leader_coef: 1.0      # chosen, beyond the paper: the auxiliary leader-offset loss (m^2); alone (run tgr-0682f6e0d8) its error fell
+                        # 0.96 -> 0.2 m^2 in 4M steps but the leader share did not rise (0.01-0.02): no measured effect on targeting
+  imitation_coef: 1.0   # chosen, beyond the paper: cross-entropy to the station-keeping oracle's action; with it (run tgr-18e946ae1b)
+                        # the leader share rose 0.02 -> 0.05-0.07 and N = 19 accuracy 4.5% -> 10% (README "Results")
 model:
   d_model: 32           # small S5: the per-node layers and S5 width dominate CPU cost
   n_layers: 2
