@@ -45,7 +45,9 @@ class SelectionError(ValueError):
 
 
 def best_tgr_run(root: str | Path) -> dict:
-    """The completed TGR train run with the highest final_return among the longest-trained ones (an index row)."""
+    """The completed TGR train run that best targets the leader among the longest-trained ones (an index row):
+    the highest final leader share of interactions (the identification's training-time proxy), then the
+    highest final_return."""
     index = run_index(root)
     if index.empty:
         raise SelectionError(f"no runs under {str(root)!r}: train one first (make train)")
@@ -56,7 +58,9 @@ def best_tgr_run(root: str | Path) -> dict:
         raise SelectionError(f"no completed TGR training run with a final_return under {str(root)!r}; "
                              f"train runs there: {found or 'none'} (make train)")
     longest = runs[runs["env_steps"] == runs["env_steps"].max()]
-    return longest.loc[longest["final_return"].idxmax()].to_dict()
+    share = longest["final_leader_share"].astype(float).fillna(-1.0)
+    return longest.assign(_share=share).sort_values(["_share", "final_return"], ascending=False).iloc[0] \
+        .drop("_share").to_dict()
 
 
 def choose_run(root: str | Path, shipped_root: str | Path) -> tuple[str, str]:
@@ -69,7 +73,9 @@ def choose_run(root: str | Path, shipped_root: str | Path) -> tuple[str, str]:
         except SelectionError:
             raise err from None
         where = f"no trained TGR run under {str(root)!r}; using the shipped prober"
-    return str(best["path"]), (f"{where}: {best['run_id']} (final_return {best['final_return']:.2f}, "
+    share = best.get("final_leader_share")
+    share_text = f"final leader share {share:.3f}, " if share is not None and share == share else ""
+    return str(best["path"]), (f"{where}: {best['run_id']} ({share_text}final_return {best['final_return']:.2f}, "
                                 f"preset {best.get('preset')}, {best['path']})")
 
 

@@ -27,7 +27,8 @@ NON_IDENTITY_KEYS = ("logger", "progress", "resume", "output_root", "train")
 INDEX_HPARAMS = ("ppo.clip_eps", "ppo.ent_coef", "model.d_model", "model.n_layers", "env.num_agents", "env.v_max")
 INDEX_COLUMNS = (
     "run_id", "job_type", "sweep", "arch", "status", "overrides", "env_steps", "wall_time_s",
-    "final_return", "path", "num_seeds", "preset", "experiment", "source_run", "created", "error",
+    "final_return", "final_leader_share", "path", "num_seeds", "preset", "experiment", "source_run", "created",
+    "error",
 ) + INDEX_HPARAMS
 STATUSES = ("running", "interrupted", "completed", "failed")
 

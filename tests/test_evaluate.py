@@ -341,3 +341,15 @@ def test_every_learned_number_is_printed_beside_chance_its_oracle_bound_the_clas
                    "passive classifier (motion_classifier) 97.0%", "paper 75.8%"):
         assert needle in learned_c, (needle, learned_c)
     assert "oracle bound (oracle_station) 70.0%" in learned_a and "passive classifier" not in learned_a
+
+
+def test_the_best_tgr_run_is_the_one_that_targets_the_leader(tmp_path):
+    from isli.evaluate_all import best_tgr_run
+    from isli.tracking import RunRecord
+
+    for run_id, ret, share in (("tgr-high-return", -100.0, 0.006), ("tgr-targets", -230.0, 0.041),
+                               ("tgr-shorter", 50.0, 0.9)):
+        RunRecord(tmp_path / "runs" / run_id).update_summary(
+            run_id=run_id, job_type="train", status="completed", arch="tgr", final_return=ret,
+            final_leader_share=share, env_steps=100 if run_id == "tgr-shorter" else 4000)
+    assert best_tgr_run(tmp_path)["run_id"] == "tgr-targets"  # the longest-trained, then the leader share
