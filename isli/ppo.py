@@ -20,10 +20,9 @@ from flax.training.train_state import TrainState
 from isli import env as isli_env
 from isli.config import PPOConfig
 from isli.curriculum import curriculum_params, validate_curriculum
-from isli.env.geometry import rotate
 from isli.env.types import Graph
 from isli.models import make_actor_critic
-from isli.scripted import STATION_FRACTION, STATION_GAIN, station_velocity, velocity_to_action
+from isli.privileged import leader_loss, leader_offset, teacher_action  # noqa: F401 (re-exported)
 
 # per-step quantities averaged over the episodes that end inside an update
 EPISODE_METRICS = ("episode_return", "episode_length", "leader_share", "argmax_correct")
@@ -191,18 +190,6 @@ def env_step(setup: Setup, env_params, runner: RunnerState, _):
     return runner, transition
 
 
-def leader_offset(state):
-    """(p_L - p_p) in the prober frame (2,), m: the leader where `obs` shows it, before NRP scaling."""
-    return rotate(state.p[state.leader] - state.p_p, -state.theta_p)
-
-
-def teacher_action(env_params, offset):
-    """The station-keeping oracle's action (2,) int32 for a leader at `offset` (2,) m: the label of the
-    imitation loss (isli.scripted.station_velocity with the oracle's default standoff and gain)."""
-    v = station_velocity(offset, STATION_FRACTION * env_params.r_p, STATION_GAIN, env_params.prober_v_max)
-    return velocity_to_action(v, env_params.prober_v_max)
-
-
 def compute_gae(setup: Setup, traj: Transition, last_value):
     """Generalized advantage estimates and value targets, (T, B) each, by a reverse scan."""
     gamma, lam = setup.ppo.gamma, setup.ppo.gae_lambda
@@ -260,12 +247,6 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
         "loss_imitation": loss_imitation,
     }
     return total, stats
-
-
-def leader_loss(guess, target):
-    """Mean squared error (T, B, 2) -> () of the leader-position guess, in m^2 (beyond the paper:
-    privileged supervision while training only; the evaluated prober sees its observation alone)."""
-    return jnp.mean(jnp.sum(jnp.square(guess - target), axis=-1))
 
 
 def update_minibatch(setup: Setup, train_state: TrainState, minibatch):
