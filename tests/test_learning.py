@@ -1,8 +1,8 @@
 """The learning test: a short PPO run must beat a random prober on the same evaluation seeds.
 
-It trains a DS prober at N=6 for 300k env steps (about a minute on 2 cores) and compares the mean
-per-step reward of its policy with uniform random actions over the same 32 episodes. Measured when
-written: random about -0.23 per step, trained about -0.16. The test asks for a margin of 0.03 — less
+It trains two DS probers (vmapped seeds) at N=6, set A, for 300k env steps (about a minute on 2 cores) and
+compares their mean per-step reward with uniform random actions over the same 32 episodes. Measured
+(2026-12-16, Intel Xeon): random -0.111 per step, the two trained seeds -0.047 on average. The test asks for a margin of 0.03 — less
 than half the measured gain — and a trained prober that is closer to the leader. With learning broken
 (e.g. ppo.lr=0) the policy stays at its near-uniform initialisation and the test fails.
 """
@@ -18,8 +18,8 @@ from isli.ppo import make_train, policy_step, seed_keys
 
 MARGIN = 0.03  # per-step reward the trained prober must gain over random
 EVAL_EPISODES = 32
-OVERRIDES = [
-    "+arch=ds", "logger=none", "progress=false", "env.num_agents=6", "env.max_steps=400",
+OVERRIDES = [  # the plain paper PPO in set A at N = 6, as measured when written (the former cpu preset, no aids)
+    "+arch=ds", "preset=cpu_n6", "num_seeds=2", "logger=none", "progress=false", "env.num_agents=6", "env.max_steps=400",
     "ppo.num_envs=32", "ppo.num_steps=64", "ppo.total_timesteps=300000", "ppo.lr=1e-3",
 ]
 
@@ -50,10 +50,14 @@ def rollout(setup, params, key, random_actions: bool):
 def test_a_short_training_beats_a_random_prober():
     cfg = compose_train(OVERRIDES)
     setup, init, chunk = make_train(cfg)
-    runners, _ = chunk(init(seed_keys(0, 1)), setup.num_updates)
-    params = jax.tree_util.tree_map(lambda x: x[0], runners.train_state.params)
+    runners, _ = chunk(init(seed_keys(0, 2)), setup.num_updates)
     key = jax.random.PRNGKey(1234)  # the same evaluation episodes for both probers
-    trained_reward, trained_dist = rollout(setup, params, key, random_actions=False)
+    # two seeds, averaged: one seed's outcome after 300k steps moves by ~0.02/step with float-level
+    # changes (XLA fusion order), which is the size of the margin
+    trained = [rollout(setup, jax.tree_util.tree_map(lambda x: x[s], runners.train_state.params), key, False)
+               for s in range(2)]
+    trained_reward, trained_dist = (sum(t[i] for t in trained) / 2 for i in range(2))
+    params = jax.tree_util.tree_map(lambda x: x[0], runners.train_state.params)
     random_reward, random_dist = rollout(setup, params, key, random_actions=True)
     print(f"trained {trained_reward:.4f}/step at {trained_dist:.2f} m; random {random_reward:.4f}/step at {random_dist:.2f} m")
     assert trained_reward > random_reward + MARGIN
