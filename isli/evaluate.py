@@ -249,9 +249,6 @@ def recovery_times(p_true, lengths, hide_row, dt, cap=0.9):
     return before, low, rec
 
 
-from isli.identifiability import argmax_correct  # noqa: E402  (estimator-free identification, one home)
-
-
 def headline(episodes: pd.DataFrame, n_bins: int = 10) -> dict:
     """Accuracy + Wilson 95% CI, ECE, Brier, confidences and times of a set of episode rows."""
     from isli.identify import accuracy, expected_calibration_error
@@ -533,6 +530,8 @@ class Evaluation:
     def _base_rows(self, name, setting, ar, n, ro, s, seed_label):
         V, E = ro.v_max.size, ro.episode.size
         lengths = ro.length[s].reshape(-1)
+        from isli.identifiability import argmax_correct  # lazy, like every JAX-side import here
+
         counts = ro.counts[s].reshape((V * E,) + ro.counts.shape[-2:])
         final_q = counts[np.arange(V * E), np.maximum(lengths - 1, 0)]
         leader = ro.leader[s].reshape(-1)

@@ -233,8 +233,9 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
     entropy = entropy_of(logits).mean()
     total = loss_actor + setup.ppo.vf_coef * loss_value - setup.ppo.ent_coef * entropy
     total = total + setup.ppo.leader_coef * loss_leader
-    loss_imitation = -log_prob_of(logits, batch.teacher_action).mean()  # nats per step, two action axes
-    if setup.ppo.imitation_coef > 0:
+    loss_imitation = jnp.zeros(())
+    if setup.ppo.imitation_coef > 0:  # nats per step, two action axes; skipped (0) for the paper's PPO
+        loss_imitation = -log_prob_of(logits, batch.teacher_action).mean()
         total = total + setup.ppo.imitation_coef * loss_imitation
     stats = {
         "loss_total": total,

@@ -81,12 +81,12 @@ def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
         make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.imitation_coef=-1.0"]))
     from isli.ppo import make_train, seed_keys
 
-    final = {}
-    for coef in (0.0, 1.0):  # the same seed with and without the imitation term
+    losses = {}
+    for coef in (0.0, 1.0):
         cfg = compose_train(["+arch=ds", "preset=smoke", f"ppo.imitation_coef={coef}", "ppo.lr=3e-3"])
         _, init, chunk = make_train(cfg)
         _, metrics = chunk(init(seed_keys(0, 1)), 4)
-        loss = np.asarray(metrics["loss_imitation"])[0]
-        assert np.all(np.isfinite(loss))
-        final[coef] = loss[-1]
-    assert final[1.0] < final[0.0] - 0.05  # only the imitation term moves the policy toward the teacher
+        losses[coef] = np.asarray(metrics["loss_imitation"])[0]
+    assert np.all(losses[0.0] == 0.0)  # the paper's PPO skips the term (nothing is computed)
+    loss = losses[1.0]
+    assert np.all(np.isfinite(loss)) and loss[-1] < loss[0] - 0.05  # the policy moves toward the teacher
