@@ -16,7 +16,8 @@ num_seeds: 1            # independent probers trained side by side in ONE compil
 sweep_name: null        # set by sweeps/*.yaml; groups runs in the index and in wandb
 output_root: outputs    # where run records land (relative to the directory you launch from)
 resume: true            # rerunning the same config resumes its run (identified by the config hash)
-progress: true          # live progress bar
+progress: true          # a live bar on a terminal; elsewhere a line every train.progress_every_s
+wait: false             # a run folder held by another process: false refuses (exit 4), true waits (--wait)
 preset_name: cpu        # set by the preset file; recorded in every run record and figure
 
 model:                  # widths of the prober network (the arch picks the encoder; presets set these)
@@ -35,6 +36,7 @@ train:
   updates_per_chunk: 10 # PPO updates per jitted chunk; progress, logging and checkpoints happen between chunks
   checkpoint_every_chunks: 1   # orbax checkpoint cadence, in chunks
   keep_checkpoints: 2   # checkpoints kept on disk
+  progress_every_s: 30  # without a terminal, one progress line per this many seconds (and one at the end)
 
 hydra:
   run:
@@ -49,3 +51,33 @@ hydra:
   callbacks:
     sweep_summary:        # ends every multirun with a table of completed and failed jobs
       _target_: isli.sweep_summary.SweepSummary
+  help:                   # `python -m isli.train --help`
+    app_name: isli.train
+    template: |-
+      python -m isli.train +arch=NAME [KEY=VALUE ...] [--wait]
+      python -m isli.train -m +sweep=NAME [KEY=VALUE ...]        (a multirun: one fresh process per job)
+
+      Trains a prober for interactive swarm leader identification with PPO (paper: policy.tex). A run is
+      identified by a hash of its resolved config: the same command resumes it from its last checkpoint, or
+      skips it once completed. Its record lands in ${output_root}/runs/<arch>-<hash>/ (config.yaml,
+      summary.json with status and heartbeat, metrics.parquet, checkpoints/, run.log); python -m isli.runs lists them.
+
+      Main overrides
+        +arch=tgr|gat_ds_rn|gat_ds|ds   the encoder (required)
+        preset=cpu|cpu_n6|smoke|paper   sizes: cpu (default, the shipped prober's config: N = 15, set C, curriculum,
+                                        about an hour on 2 cores), cpu_n6 (N = 6, set A, minutes), smoke (< 1 min),
+                                        paper (the paper's widths and 100M steps: a GPU)
+        env=isli|isli_set_a|isli_strong_leader   contact model: set C (default), set A (the paper's push), set B
+        curriculum=contact|none         training aids that fade into the trained env
+        num_seeds=K                     K probers trained side by side in one program (vmap over seeds)
+        seed=S  ppo.total_timesteps=T  env.num_agents=N  env.v_max=V  logger=none  output_root=DIR
+        progress=false                  no bar (without a terminal: a line every train.progress_every_s seconds)
+        --wait                          wait for a run folder another process holds, instead of exiting 4
+        +sweep=grid_search|arch_comparison  with -m: the paper's Table I grid, or the encoder comparison
+
+      Exit codes: 0 done, 1 the run failed (its record says why), 2 bad command line or config (nothing
+      written), 3 a sweep in which some jobs failed, 4 the run folder is busy, 130 interrupted.
+
+      == Config groups ==
+      $APP_CONFIG_GROUPS
+      Show the composed config with --cfg job; Hydra's own flags with --hydra-help.

@@ -8,6 +8,7 @@ defaults:
 run: ???                # the trained run: its folder (outputs/runs/<id>) or its run id in the index under output_root
 output_root: outputs    # where the index is searched and where eval records land (<output_root>/evals/<id>)
 progress: true          # one log line per fit and per swarm size
+wait: false             # an eval record held by another process: false refuses (exit 4), true waits (--wait)
 compilation_cache: true # JAX's persistent cache (isli/jax_cache.py; ISLI_JAX_CACHE moves or disables it): each eval
                         # runs in its own process, and one rollout program per N costs 20-40 s to compile on 2 CPU cores
 
@@ -84,3 +85,29 @@ hydra:
   callbacks:
     sweep_summary:      # ends every multirun with a table of completed and failed jobs (reads run.json in each job folder)
       _target_: isli.sweep_summary.SweepSummary
+  help:                 # `python -m isli.evaluate --help`
+    app_name: isli.evaluate
+    template: |-
+      python -m isli.evaluate run=RUN [+experiment=NAME] [KEY=VALUE ...] [--wait]
+
+      Evaluates a trained prober: rolls out every prober of eval.probers in every env setting, fits the
+      Bayesian KDE estimator of the leader on held-out episodes, and scores the posterior (accuracy with its
+      Wilson interval, ECE, Brier, time to identification). Every learned number is printed beside chance,
+      the oracle bound (oracle_station), the passive motion classifier and the paper's figure. The record
+      lands in ${output_root}/evals/<experiment>-<hash>/ (episodes.parquet, accuracy.parquet, summary.json).
+
+      Main overrides
+        run=ID|PATH                      a run id in the index under output_root, or a run folder
+                                         (the shipped prober: run=trained/runs/tgr-18e946ae1b)
+        +experiment=confidence_n19|confidence_n19_fast|generalization|disconnection|control_rate_5hz|baselines
+        eval.episodes=K  eval.num_agents=[N,...]  eval.v_max=[V,...]  eval.seeds=[0,...]
+        eval.probers=[learned,oracle_station,motion_classifier,...]  eval.env_settings=[isli,set_a,...]
+        progress=false  output_root=DIR
+        --wait                           wait for an eval record another process holds, instead of exiting 4
+      python -m isli.evaluate_all (make evaluate) runs every experiment on the best TGR run.
+
+      Exit codes: 0 done, 1 the evaluation failed (its record says why), 2 bad command line or config
+      (nothing written), 3 a multirun in which some jobs failed, 4 the record is busy, 130 interrupted.
+
+      == Config groups ==
+      $APP_CONFIG_GROUPS

@@ -59,6 +59,7 @@ class TrainLoopConfig:
     updates_per_chunk: int = 10
     checkpoint_every_chunks: int = 1
     keep_checkpoints: int = 2
+    progress_every_s: float = 30.0
 
 
 @dataclass
@@ -83,6 +84,7 @@ class IsliConfig:
     output_root: str = "outputs"
     resume: bool = True
     progress: bool = True
+    wait: bool = False
     env: EnvConfig = field(default_factory=EnvConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
     model: ModelConfig = field(default_factory=ModelConfig)

@@ -112,6 +112,7 @@ class EvaluateConfig:
     output_root: str = "outputs"
     progress: bool = True
     compilation_cache: bool = True
+    wait: bool = False
     eval: EvalConfig = field(default_factory=EvalConfig)
 
 

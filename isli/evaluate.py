@@ -39,7 +39,6 @@ import math
 import os
 import sys
 import time
-import traceback
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -49,6 +48,9 @@ import pandas as pd
 
 from isli.eval_config import (EvalConfigError, action_repeats, grid_num_agents, grid_v_max, register_eval_configs,
                               validate_eval)
+from isli.cli import hydra_exit, mark_task_started, outcome
+from isli.exit_codes import ExitCode
+from isli.lifecycle import run_lifecycle
 from isli.tracking import RunRecord, machine_description, run_index
 
 SPLIT_TEST, SPLIT_FIT = 0, 1  # disjoint key streams: test episodes never serve the fit
@@ -813,10 +815,23 @@ def run_evaluation(cfg, overrides: str = "", log=print) -> dict:
     source_run = source_summary.get("run_id", source_record.path.name)
     eval_id = f"{ev['name']}-{eval_identity(source_run, ev)}"
     record = RunRecord(output_root / EVALS_DIR / eval_id)
-    previous = record.read_summary()
-    if previous.get("status") == "completed":
-        log(f"[eval] {eval_id} is already completed: nothing to do ({record.path})")
-        return previous
+    with run_lifecycle(record, wait=bool(cfg.get("wait", False)), log=log) as life:
+        previous = record.read_summary()
+        if previous.get("status") == "completed":
+            log(f"[eval] {eval_id} is already completed: nothing to do ({record.path})")
+            return previous
+        summary = _evaluate(cfg, ev_node, ev, life, eval_id, source_record, source_summary, previous, overrides, log)
+    if summary.get("merge_group") is not None:
+        merge_parts(output_root, summary, ev, log=log)
+    print_headline(summary, log)
+    return summary
+
+
+def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunRecord, source_summary: dict,
+              previous: dict, overrides: str, log) -> dict:
+    """run_evaluation's body, while this process owns the eval record: restore, roll out, score, write."""
+    record, output_root = life.record, Path(cfg.output_root)
+    source_run = source_summary.get("run_id", source_record.path.name)
     if cfg.compilation_cache:  # the project's persistent XLA cache (isli.jax_cache; ISLI_JAX_CACHE moves it)
         from isli.jax_cache import enable_compilation_cache
 
@@ -827,36 +842,23 @@ def run_evaluation(cfg, overrides: str = "", log=print) -> dict:
     evaluation = Evaluation(source, ev_node, record, log=quiet)  # checks the envs before any rollout
     record.write_config({"run": str(cfg.run), "source_run": source_run, "output_root": str(output_root), "eval": ev})
     group = eval_identity(source_run, ev, drop=("num_agents",)) if ev["merge_parts"] else None
-    summary = record.update_summary(
+    life.start(
         run_id=eval_id, job_type="eval", experiment=ev["name"], source_run=source_run,
-        source_path=str(source_record.path), arch=source.arch, preset=source.preset, status="running", error=None,
+        source_path=str(source_record.path), arch=source.arch, preset=source.preset,
         created=previous.get("created", time.time()), machine=machine_description(), overrides=overrides,
         num_seeds=len(source.seeds), seeds=source.seeds, num_agents=evaluation.ns, v_max=evaluation.vs,
         episodes_per_point=ev["episodes"], episode_steps=evaluation.max_steps, dt=evaluation.dt,
         train_num_agents=source.train_num_agents, train_v_max=source.train_v_max,
         paper_accuracy=ev["paper_accuracy"], merge_group=group, source_status=source_summary.get("status"))
     log(f"[eval] {eval_id}: {ev['name']} on {source_run} ({source.arch}, {len(source.seeds)} seeds) -> {record.path}")
-    try:
-        episodes = evaluation.run()
-        posterior = pd.concat(evaluation.posterior_rows, ignore_index=True) if evaluation.posterior_rows else None
-        write_outputs(record, ev, episodes, posterior, source.train_num_agents, source.train_v_max)
-        if evaluation.meta is not None:
-            (record.path / "meta.json").write_text(json.dumps(evaluation.meta, indent=2))
-        n_bins = ev["estimator"]["calibration_bins"]
-        summary = record.update_summary(status="completed", wall_time_s=time.perf_counter() - t0,
-                                        **headline(primary_episodes(episodes, ev), n_bins),
-                                        conditions=conditions_summary(episodes, n_bins), notes=evaluation.notes)
-    except KeyboardInterrupt:
-        record.update_summary(status="interrupted", error="KeyboardInterrupt: rerun the same command to start again")
-        raise
-    except BaseException as err:
-        record.update_summary(status="failed", error=f"{type(err).__name__}: {err}",
-                              traceback=traceback.format_exc()[-4000:])
-        raise
-    if group is not None:
-        merge_parts(output_root, summary, ev, log=log)
-    print_headline(summary, log)
-    return summary
+    episodes = evaluation.run()
+    posterior = pd.concat(evaluation.posterior_rows, ignore_index=True) if evaluation.posterior_rows else None
+    write_outputs(record, ev, episodes, posterior, source.train_num_agents, source.train_v_max)
+    if evaluation.meta is not None:
+        (record.path / "meta.json").write_text(json.dumps(evaluation.meta, indent=2))
+    n_bins = ev["estimator"]["calibration_bins"]
+    return life.finish(wall_time_s=time.perf_counter() - t0, **headline(primary_episodes(episodes, ev), n_bins),
+                       conditions=conditions_summary(episodes, n_bins), notes=evaluation.notes)
 
 
 def print_headline(summary: dict, log=print) -> None:
@@ -907,12 +909,7 @@ def run_job_file(path: str, overrides: str = "") -> int:
 
     register_eval_configs()
     cfg = OmegaConf.merge(OmegaConf.structured(EvaluateConfig), OmegaConf.load(path))
-    try:
-        run_evaluation(cfg, overrides=overrides)
-    except (EvalError, EvalConfigError, ValueError) as err:
-        print(f"error: {err}", file=sys.stderr)
-        return 2
-    return 0
+    return int(outcome(lambda: run_evaluation(cfg, overrides=overrides)))
 
 
 def _run_in_fresh_process(cfg, overrides: str) -> None:
@@ -939,7 +936,8 @@ def _run_in_fresh_process(cfg, overrides: str) -> None:
     result = subprocess.run([sys.executable, "-m", "isli.evaluate", "--job", str(config_path), overrides],
                             env=env, cwd=os.getcwd())
     if result.returncode != 0:
-        raise RuntimeError(f"eval job failed (exit {result.returncode}) with overrides: {overrides}")
+        # not raised: the other jobs go on, and the sweep summary reports this one and sets the exit code
+        print(f"[eval] job failed (exit {result.returncode}) with overrides: {overrides}", file=sys.stderr)
 
 
 def _hydra_main():
@@ -953,6 +951,7 @@ def _hydra_main():
     def main(cfg) -> None:
         from omegaconf import OmegaConf
 
+        mark_task_started()
         try:
             overrides = " ".join(HydraConfig.get().overrides.task)
         except ValueError:
@@ -960,15 +959,13 @@ def _hydra_main():
         if OmegaConf.is_missing(cfg, "run"):
             print("error: no run given: add run=RUN_ID or run=PATH/TO/outputs/runs/RUN_ID "
                   "(`python -m isli.runs --job-type train` lists them)", file=sys.stderr)
-            sys.exit(2)
-        try:
-            if HydraConfig.get().mode == RunMode.MULTIRUN:
-                _run_in_fresh_process(cfg, overrides)
-            else:
-                run_evaluation(cfg, overrides=overrides)
-        except (EvalError, EvalConfigError, ValueError) as err:  # they name the bad value: no traceback
-            print(f"error: {err}", file=sys.stderr)
-            sys.exit(2)
+            sys.exit(ExitCode.USAGE)
+        if HydraConfig.get().mode == RunMode.MULTIRUN:
+            code = outcome(lambda: _run_in_fresh_process(cfg, overrides))
+        else:
+            code = outcome(lambda: run_evaluation(cfg, overrides=overrides))
+        if code:
+            sys.exit(code)
 
     return main
 
@@ -979,4 +976,4 @@ if __name__ == "__main__":
     logging.getLogger("absl").setLevel(logging.WARNING)
     if len(sys.argv) >= 3 and sys.argv[1] == "--job":
         sys.exit(run_job_file(sys.argv[2], " ".join(sys.argv[3:])))
-    _hydra_main()()
+    sys.exit(hydra_exit(_hydra_main()))

@@ -9,7 +9,6 @@ import logging
 import math
 import sys
 import time
-import traceback
 from pathlib import Path
 from typing import Any
 
@@ -18,7 +17,10 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from isli.config import IsliConfig, to_container
-from isli.run_lock import RunLock
+from isli.cli import outcome
+from isli.exit_codes import ExitCode
+from isli.lifecycle import Lifecycle, run_lifecycle
+from isli.progress import Progress
 from isli.tracking import RunRecord, machine_description, run_id_for
 
 FINAL_FRACTION = 0.1  # final metrics average the last 10% of updates (at least one)
@@ -88,37 +90,6 @@ def final_metrics(metrics: pd.DataFrame) -> dict:
     return out
 
 
-class Progress:
-    """A rich progress bar on a terminal; one log line per chunk elsewhere (CI, multirun children)."""
-
-    def __init__(self, enabled: bool, total_steps: int, done_steps: int, label: str):
-        self.live = None
-        self.label = label
-        self.total = total_steps
-        if enabled and sys.stdout.isatty():
-            from rich.progress import BarColumn, MofNCompleteColumn, Progress as RichProgress, TextColumn, TimeRemainingColumn
-
-            self.live = RichProgress(
-                TextColumn("[bold]{task.description}"), BarColumn(), MofNCompleteColumn(),
-                TextColumn("steps per seed · {task.fields[rate]} env steps/s (all seeds) · return {task.fields[ret]}"),
-                TimeRemainingColumn(),
-            )
-            self.task = self.live.add_task(label, total=total_steps, completed=done_steps, rate="-", ret="-")
-            self.live.start()
-
-    def update(self, done_steps: int, rate: float, mean_return: float) -> None:
-        ret = "-" if np.isnan(mean_return) else f"{mean_return:.1f}"
-        if self.live is not None:
-            self.live.update(self.task, completed=done_steps, rate=f"{rate:,.0f}", ret=ret)
-        else:
-            print(f"[{self.label}] {done_steps:,}/{self.total:,} steps per seed · {rate:,.0f} env steps/s (all seeds)"
-                  f" · return {ret}", flush=True)
-
-    def close(self) -> None:
-        if self.live is not None:
-            self.live.stop()
-
-
 def validate_run_config(cfg) -> None:
     """Every structural bound of a training config, checked before any JAX work or run record; ValueError
     naming the bad value and what is allowed. The env, PPO, model and curriculum checks are make_setup's."""
@@ -129,49 +100,52 @@ def validate_run_config(cfg) -> None:
                         ("train.keep_checkpoints", cfg.train.keep_checkpoints)):
         if value < 1:
             raise ValueError(f"{name}={value!r} must be >= 1")
+    if not cfg.train.progress_every_s >= 0:
+        raise ValueError(f"train.progress_every_s={cfg.train.progress_every_s!r} must be >= 0 (seconds between lines)")
     make_setup(cfg)
 
 
 def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | None = None) -> dict:
-    """Train (or resume, or skip) the run this config identifies; return its summary."""
+    """Train (or resume, or skip) the run this config identifies; return its summary.
+
+    ValueError (a config that cannot train: no record is written), RunBusy (another process holds the run),
+    RunFailed (the run started and failed: its record says so), or KeyboardInterrupt.
+    """
     container = to_container(cfg)
     cfg = typed(container)
     validate_run_config(cfg)  # before any record exists: a rejected config leaves nothing behind
     run_id = run_id_for(container)
     record = RunRecord(Path(cfg.output_root) / "runs" / run_id)
-    with RunLock(record.path):  # one process per run folder; a second launch is refused in one line
-        return _train_locked(cfg, container, record, run_id, overrides, hydra_dir)
+    with run_lifecycle(record, wait=cfg.wait) as life:  # one process per run folder
+        previous = record.read_summary()
+        if previous.get("status") == "completed":
+            if not cfg.resume:  # a finished run's data is never overwritten
+                raise ValueError(f"resume=false, but run {run_id} is already completed in {record.path}; "
+                                 "delete that folder to train it again, or change the seed")
+            print(f"[isli] run {run_id} is already completed: nothing to train ({record.path})", flush=True)
+            return previous
+        record.write_config(container)
+        life.start(run_id=run_id, job_type="train", arch=cfg.arch.name, sweep=cfg.sweep_name,
+                   preset=cfg.preset_name, num_seeds=cfg.num_seeds, overrides=overrides,
+                   created=previous.get("created", time.time()), machine=machine_description(), hydra_dir=hydra_dir)
+        return _train(cfg, container, life, run_id, overrides)
 
 
-def _train_locked(cfg, container: dict, record: RunRecord, run_id: str, overrides: str, hydra_dir) -> dict:
-    """run_training's body, run while this process holds the run folder."""
-    previous = record.read_summary()
-    if previous.get("status") == "completed":
-        if not cfg.resume:  # a finished run's data is never overwritten
-            raise ValueError(f"resume=false, but run {run_id} is already completed in {record.path}; "
-                             "delete that folder to train it again, or change the seed")
-        print(f"[isli] run {run_id} is already completed: nothing to train ({record.path})", flush=True)
-        return previous
-
-    # imported here so that config errors above never wait for JAX
-    import jax
+def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -> dict:
+    """The chunked training loop of a started run: resume, train, log, checkpoint, finish."""
+    import jax  # imported here so that config errors above never wait for JAX
 
     from isli.checkpoint import Checkpoints
     from isli.jax_cache import enable_compilation_cache
     from isli.ppo import make_train, seed_keys
     from isli.wandb_log import WandbRun
 
+    record = life.record
     enable_compilation_cache()
-    record.write_config(container)
-    record.update_summary(
-        run_id=run_id, job_type="train", status="running", arch=cfg.arch.name, sweep=cfg.sweep_name,
-        preset=cfg.preset_name, num_seeds=cfg.num_seeds, overrides=overrides, error=None,
-        created=previous.get("created", time.time()), machine=machine_description(), hydra_dir=hydra_dir,
-    )
     checkpoints = wandb_run = progress = None
     exit_code = 1
     try:
-        setup, init, chunk = make_train(cfg)  # validates env, model and PPO settings before compiling
+        setup, init, chunk = make_train(cfg)
         record.update_summary(num_updates=setup.num_updates)
         steps_per_update = setup.ppo.num_envs * setup.ppo.num_steps
         wandb_run = WandbRun(
@@ -190,8 +164,9 @@ def _train_locked(cfg, container: dict, record: RunRecord, run_id: str, override
             record.truncate_metrics(0)
         metrics = record.read_metrics()
         wall = float(metrics["wall_time_s"].max()) if metrics is not None and len(metrics) else 0.0
-        progress = Progress(cfg.progress, setup.num_updates * steps_per_update, done * steps_per_update, run_id)
-        chunks_done = 0
+        progress = Progress(cfg.progress, setup.num_updates * steps_per_update, done * steps_per_update, run_id,
+                            num_seeds=cfg.num_seeds, every_s=cfg.train.progress_every_s)
+        chunks_done, compiled_sizes = 0, set()
         while done < setup.num_updates:
             n = min(cfg.train.updates_per_chunk, setup.num_updates - done)
             start = time.perf_counter()
@@ -207,23 +182,19 @@ def _train_locked(cfg, container: dict, record: RunRecord, run_id: str, override
             metrics = record.append_metrics(rows)
             if chunks_done % cfg.train.checkpoint_every_chunks == 0 or done == setup.num_updates:
                 checkpoints.save(done, runners)
+            life.beat(updates_done=done)
             means = rows.groupby("update").mean(numeric_only=True)
             for update, row in means.iterrows():
                 wandb_run.log({k: float(v) for k, v in row.items() if k != "seed"}, step=int(update))
-            progress.update(done * steps_per_update, float(rows["steps_per_sec"].iloc[0]),
-                            float(np.nanmean(rows["episode_return"])) if rows["episode_return"].notna().any() else float("nan"))
+            ended = rows["episode_return"].notna().any()
+            progress.update(done * steps_per_update, n * steps_per_update, elapsed, compiled=n not in compiled_sizes,
+                            mean_return=float(np.nanmean(rows["episode_return"])) if ended else float("nan"))
+            compiled_sizes.add(n)  # each new chunk size compiles once (the persistent cache may make it quick)
         finals = final_metrics(metrics)
-        summary = record.update_summary(status="completed", wall_time_s=wall, **finals)
+        summary = life.finish(wall_time_s=wall, **finals)
         wandb_run.summary(finals)
         exit_code = 0
         return summary
-    except KeyboardInterrupt:
-        record.update_summary(status="interrupted", error="KeyboardInterrupt: rerun the same command to resume")
-        raise
-    except BaseException as err:
-        record.update_summary(status="failed", error=f"{type(err).__name__}: {err}",
-                              traceback=traceback.format_exc()[-4000:])
-        raise
     finally:
         if progress is not None:
             progress.close()
@@ -237,19 +208,13 @@ def main(argv: list[str]) -> int:
     """`python -m isli.job CONFIG.yaml [OVERRIDES]`: one job in a fresh process."""
     if not argv:
         print("usage: python -m isli.job CONFIG.yaml [overrides text]", file=sys.stderr)
-        return 2
+        return int(ExitCode.USAGE)
     path = Path(argv[0])
     if not path.exists():
         print(f"error: job config {path} does not exist", file=sys.stderr)
-        return 2
+        return int(ExitCode.USAGE)
     container: Any = OmegaConf.to_container(OmegaConf.load(path))
-    hydra_dir = str(path.parent)
-    try:
-        run_training(container, overrides=" ".join(argv[1:]), hydra_dir=hydra_dir)
-    except Exception as err:
-        print(f"error: {type(err).__name__}: {err}", file=sys.stderr)
-        return 1
-    return 0
+    return int(outcome(lambda: run_training(container, overrides=" ".join(argv[1:]), hydra_dir=str(path.parent))))
 
 
 if __name__ == "__main__":

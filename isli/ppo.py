@@ -111,6 +111,11 @@ def validate_ppo(ppo: PPOConfig) -> None:
             raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must lie in [0, 1]")
     if ppo.clip_eps <= 0.0:
         raise ValueError(f"ppo.clip_eps={ppo.clip_eps!r} must be > 0")
+    if ppo.max_grad_norm <= 0.0:
+        raise ValueError(f"ppo.max_grad_norm={ppo.max_grad_norm!r} must be > 0 (the global-norm clip of the gradient)")
+    for name in ("vf_coef", "ent_coef"):
+        if getattr(ppo, name) < 0.0:
+            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be >= 0")
     if ppo.imitation_coef < 0.0:
         raise ValueError(f"ppo.imitation_coef={ppo.imitation_coef!r} must be >= 0 (0: no imitation of the oracle)")
     if ppo.leader_coef < 0.0:

@@ -26,16 +26,20 @@ class RunLock:
         self.path = Path(folder) / LOCK_NAME
         self._fd: int | None = None
 
-    def acquire(self) -> "RunLock":
+    def acquire(self, wait: bool = False, log=print) -> "RunLock":
+        """Take the lock; a held one raises RunBusy naming its holder, or with `wait` blocks until it is free."""
         self.path.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(self.path, os.O_RDWR | os.O_CREAT, 0o644)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
             holder = os.pread(fd, 256, 0).decode(errors="replace").strip() or "another process"
-            os.close(fd)
-            raise RunBusy(f"run folder {self.path.parent} is in use by {holder}; wait for it to finish or stop "
-                          "it, then rerun (a run whose process died is taken over automatically)") from None
+            if not wait:
+                os.close(fd)
+                raise RunBusy(f"run folder {self.path.parent} is in use by {holder}; rerun with --wait to wait for "
+                              "it, or stop it (a run whose process died is taken over automatically)") from None
+            log(f"[isli] waiting for run folder {self.path.parent}, in use by {holder}")
+            fcntl.flock(fd, fcntl.LOCK_EX)
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"pid {os.getpid()} on {socket.gethostname()} since {time.strftime('%Y-%m-%d %H:%M:%S')}"
                   .encode(), 0)

@@ -1,5 +1,5 @@
 """A Hydra callback that ends every multirun with one table: which jobs completed and which failed.
-A sweep with a failed job exits with status 1, after every other job has run."""
+A sweep with a failed job exits, after every other job has run, with 3 (some completed) or 1 (none did)."""
 from __future__ import annotations
 
 import json
@@ -9,6 +9,9 @@ from typing import Any
 
 from hydra.experimental.callback import Callback
 from omegaconf import DictConfig
+
+from isli.cli import mark_task_started
+from isli.exit_codes import ExitCode
 
 
 def job_outcomes(sweep_dir: Path) -> list[dict]:
@@ -43,4 +46,5 @@ class SweepSummary(Callback):
             print(line)
         sys.stdout.flush()
         if failed:
-            sys.exit(1)
+            mark_task_started()  # the jobs ran (maybe in other processes): this exit is the sweep's, not Hydra's
+            sys.exit(ExitCode.SWEEP_PARTIAL if len(failed) < len(outcomes) else ExitCode.RUN_FAILED)

@@ -8,10 +8,12 @@ The run index reads every record under a root into one pandas DataFrame; figures
 """
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import os
 import platform
+import socket
 import time
 from pathlib import Path
 from typing import Any, Iterable
@@ -22,15 +24,16 @@ import yaml
 from isli.run_lock import is_held
 
 # keys that change how a run is watched, not what it computes: left out of the run's identity
-NON_IDENTITY_KEYS = ("logger", "progress", "resume", "output_root", "train")
+NON_IDENTITY_KEYS = ("logger", "progress", "resume", "output_root", "train", "wait")
 # hyper-parameters copied from the config into index columns (the grid-search table reads these)
 INDEX_HPARAMS = ("ppo.clip_eps", "ppo.ent_coef", "model.d_model", "model.n_layers", "env.num_agents", "env.v_max")
 INDEX_COLUMNS = (
     "run_id", "job_type", "sweep", "arch", "status", "overrides", "env_steps", "wall_time_s",
     "final_return", "final_leader_share", "path", "num_seeds", "preset", "experiment", "source_run", "created",
-    "error",
+    "error", "pid", "host", "heartbeat",
 ) + INDEX_HPARAMS
 STATUSES = ("running", "interrupted", "completed", "failed")
+STALE_AFTER_S = 900.0  # a run held on another host whose heartbeat is older than this reads `interrupted`
 
 
 def config_hash(container: dict) -> str:
@@ -59,16 +62,25 @@ def machine_description() -> str:
     return f"{kind} · {cores}-core {platform.machine()} host"
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
+def _atomic_write(path: Path, write) -> None:
+    """`write(tmp)` then rename over `path`: readers see the old file or the new one, never half of one.
+    A write that fails removes its temporary file and re-raises."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    tmp.write_text(text)
-    os.replace(tmp, path)
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    _atomic_write(path, lambda tmp: tmp.write_text(text))
 
 
 def _atomic_write_parquet(path: Path, frame: pd.DataFrame) -> None:
-    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
-    frame.to_parquet(tmp, index=False)
-    os.replace(tmp, path)
+    _atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
 
 
 class RunRecord:
@@ -163,6 +175,15 @@ def _flatten(container: dict, keys: Iterable[str]) -> dict:
     return out
 
 
+def owner_gone(summary: dict, folder: Path) -> bool:
+    """Whether the process that left a run `running` is gone: on this host its lock tells; a run held on
+    another host (a shared folder) counts as gone once its heartbeat is older than STALE_AFTER_S."""
+    host = summary.get("host")
+    if host is None or host == socket.gethostname():
+        return not is_held(folder)
+    return time.time() - float(summary.get("heartbeat") or 0.0) > STALE_AFTER_S
+
+
 def index_row(record: RunRecord) -> dict | None:
     """One row of the run index, or None where the folder holds no summary."""
     summary = record.read_summary()
@@ -170,7 +191,7 @@ def index_row(record: RunRecord) -> dict | None:
         return None
     config = record.read_config() if record.config_path.exists() else {}
     row = {col: summary.get(col) for col in INDEX_COLUMNS if col not in INDEX_HPARAMS}
-    if row["status"] == "running" and row["job_type"] == "train" and not is_held(record.path):
+    if row["status"] == "running" and owner_gone(summary, record.path):
         row["status"] = "interrupted"  # its process is gone (killed, or the machine went down)
     row["path"] = str(record.path)
     row["run_id"] = summary.get("run_id", record.path.name)

@@ -17,6 +17,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
+from isli.cli import hydra_exit, mark_task_started, outcome
 from isli.config import ARCH_CHOICES, register_configs, to_container
 from isli.tracking import run_id_for
 
@@ -84,11 +85,10 @@ def run_in_fresh_process(cfg: DictConfig, overrides: str, job_dir: Path) -> None
 
 @hydra.main(version_base="1.3", config_path="../conf", config_name="config")
 def main(cfg: DictConfig) -> None:
-    try:
-        require_arch(cfg)
-    except ConfigError as err:
-        print(f"error: {err}", file=sys.stderr)
-        sys.exit(2)
+    mark_task_started()
+    code = outcome(lambda: require_arch(cfg))
+    if code:
+        sys.exit(code)
     overrides = task_overrides()
     job_dir = point_to_run(cfg, overrides)
     if HydraConfig.get().mode == RunMode.MULTIRUN:
@@ -96,12 +96,10 @@ def main(cfg: DictConfig) -> None:
         return
     from isli.job import run_training
 
-    try:
-        run_training(cfg, overrides=overrides, hydra_dir=str(job_dir))
-    except ValueError as err:  # validation errors name the bad value; no traceback needed
-        print(f"error: {err}", file=sys.stderr)
-        sys.exit(2)
+    code = outcome(lambda: run_training(cfg, overrides=overrides, hydra_dir=str(job_dir)))
+    if code:
+        sys.exit(code)
 
 
 if __name__ == "__main__":
-    main()
+    sys.exit(hydra_exit(main))

@@ -141,11 +141,11 @@ def test_cli_bad_values_exit_with_a_clear_message(tmp_path, override, needle):
 
 def test_cli_wrong_type_names_the_key(tmp_path):
     result = run_cli("isli.train", "+arch=tgr", "ppo.clip_eps=abc", cwd=tmp_path, timeout=120)
-    assert result.returncode != 0
+    assert result.returncode == 2  # Hydra's composition error: a usage error under the project's convention
     assert "clip_eps" in result.stderr and "abc" in result.stderr
 
 
 def test_sweep_over_missing_key_is_refused(tmp_path):
     result = run_cli("isli.train", "-m", "+arch=tgr", "ppo.no_such_key=1,2", "logger=none", cwd=tmp_path, timeout=120)
-    assert result.returncode != 0
+    assert result.returncode == 2
     assert "no_such_key" in result.stderr

@@ -56,7 +56,7 @@ def test_runs_cli_filters_and_exports(finished_sweep, capsys, tmp_path):
 
 def test_a_failing_job_does_not_stop_the_others(tmp_path):
     result = run_cli("isli.train", "-m", "+arch=ds", "env.num_agents=1,4", *TINY, cwd=tmp_path, timeout=600)
-    assert result.returncode != 0  # the sweep reports the failure in its exit code
+    assert result.returncode == 3  # some jobs completed, one failed: the partial-sweep exit code
     index = run_index(tmp_path / "outputs")
     assert sorted(index["status"]) == ["completed"]  # the rejected config (N = 1) leaves no run record
     assert "env.num_agents = 1 is invalid" in result.stderr + result.stdout

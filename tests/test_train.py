@@ -15,6 +15,7 @@ import pytest
 
 from conftest import SMOKE, compose_train, run_cli
 from isli.job import NonFiniteLoss, check_finite, run_training
+from isli.lifecycle import RunFailed
 from isli.ppo import compute_gae, make_train, seed_keys, Setup, Transition
 from isli.tracking import RunRecord, run_index
 
@@ -107,8 +108,9 @@ def test_failed_run_is_recorded_with_its_error(smoke_cfg, monkeypatch):
         raise NonFiniteLoss("non-finite loss at update 0, seed 0")
 
     monkeypatch.setattr(job, "check_finite", broken)
-    with pytest.raises(NonFiniteLoss):
+    with pytest.raises(RunFailed) as err:
         run_training(smoke_cfg)
+    assert isinstance(err.value.__cause__, NonFiniteLoss) and "non-finite loss" in str(err.value)
     record = only_run(Path(smoke_cfg.output_root))
     summary = record.read_summary()
     assert summary["status"] == "failed" and "non-finite loss" in summary["error"]
