@@ -26,7 +26,8 @@ $(STAMP): requirements.lock pyproject.toml $(UV)
 	$(UV) pip install --quiet --python $(PY) --no-deps --no-build-isolation -e .
 	touch $@
 
-test: install  ## the whole test suite (what CI runs)
+test: install  ## the layering contract (pyproject.toml [tool.importlinter]), then the whole test suite (what CI runs)
+	$(VENV)/bin/lint-imports
 	$(PY) -m pytest $(ARGS)
 
 train: install  ## train a TGR prober at the cpu preset (python -m isli.train +arch=tgr)

@@ -1,11 +1,25 @@
 """Checkpoints of the whole runner state through orbax, one step per saved PPO update count."""
 from __future__ import annotations
 
+import logging
 from pathlib import Path
 from typing import Any
 
 import jax
 import orbax.checkpoint as ocp
+
+SAVE_WAIT_WARNING = "Waiting for previous save to complete"
+
+
+class _NoSaveWaitWarning(logging.Filter):
+    """Orbax counts our own `wait_until_finished` after each save as "waiting for the previous save" and
+    warns on every save that followed one slower than 1 s: a message about a wait we chose, once per chunk."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return SAVE_WAIT_WARNING not in record.getMessage()
+
+
+logging.getLogger("absl").addFilter(_NoSaveWaitWarning())
 
 
 class Checkpoints:

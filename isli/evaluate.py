@@ -217,14 +217,6 @@ def tie_breaker(*parts) -> np.random.Generator:
     return np.random.default_rng(int(hashlib.sha256("/".join(map(str, parts)).encode()).hexdigest()[:15], 16))
 
 
-def first_stay_above(p, threshold):
-    """(E, K) -> (E,) first row from which p stays above threshold; K when the last row is not above."""
-    below = p <= threshold
-    K = p.shape[1]
-    last_below = np.where(below.any(1), K - 1 - np.argmax(below[:, ::-1], axis=1), -1)
-    return last_below + 1
-
-
 def recovery_times(p_true, lengths, hide_row, dt, cap=0.9):
     """Disconnection metrics per episode (see the module docstring); NaN where the episode ended first."""
     E, K = p_true.shape
@@ -552,7 +544,7 @@ class Evaluation:
 
     def score_estimator(self, name, setting, ar, n, ro, liks, primary):
         """Episode rows of a prober scored by its KDE estimator; records posteriors of the primary condition."""
-        from isli.identify import identify
+        from isli.identify import brier_per_episode, first_stay_above, identify
 
         est = self.ev.estimator
         V, E = ro.v_max.size, ro.episode.size
@@ -567,16 +559,15 @@ class Evaluation:
             ident = identify(post, tie_breaker(name, setting, ar, n, s))
             leader = ro.leader[s].reshape(-1)
             p_true = post[np.arange(V * E), :, leader]
-            step = first_stay_above(p_true, est.threshold)
+            step = first_stay_above(p_true, est.threshold)  # row k of post is env step k + 1
             found = step < post.shape[1]
-            onehot = np.eye(n)[leader]
             rows = self._base_rows(name, setting, ar, n, ro, s, seed_label)
             rows["prediction"] = ident.prediction
             rows["confidence"] = ident.confidence
             rows["correct"] = ident.prediction == leader
             rows["identified"] = found
             rows["time_to_id_s"] = np.where(found, (step + 1) * self.dt, np.inf)
-            rows["brier"] = ((post[:, -1] - onehot) ** 2).sum(-1)
+            rows["brier"] = brier_per_episode(post[:, -1], leader)
             if self.hide_step >= 0:
                 b, lo, rec = recovery_times(p_true, lengths, self.hide_step - 1, self.dt)
                 rows["leader_posterior_before_hide"], rows["leader_posterior_min_after_hide"] = b, lo
@@ -590,6 +581,8 @@ class Evaluation:
 
     def score_motion(self, setting, ar, n, ro):
         """Episode rows of the motion classifier on held-out (test) episodes."""
+        from isli.identify import brier_per_episode
+
         mc = self.motion_classifier(setting, ar)
         f, ok = self._motion(ro)
         pred, conf, prob = mc.predict(f, ok, self._ids(SPLIT_TEST, n, ro))
@@ -601,7 +594,7 @@ class Evaluation:
         rows["identified"] = found
         # it decides after watching the whole episode
         rows["time_to_id_s"] = np.where(found, rows["episode_length_s"], np.inf)
-        rows["brier"] = ((prob - np.eye(n)[leader]) ** 2).sum(-1)
+        rows["brier"] = brier_per_episode(prob, leader)
         return [rows]
 
     def _record(self, name, setting, ar, n, ro, post, vis, lengths, leader):
@@ -838,8 +831,14 @@ def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunReco
         enable_compilation_cache()
     t0 = time.perf_counter()
     source = load_source(source_record, ev["seeds"])
-    quiet = log if cfg.progress else (lambda *_: None)  # progress=false: only the first and last lines
-    evaluation = Evaluation(source, ev_node, record, log=quiet)  # checks the envs before any rollout
+    shown = log if cfg.progress else (lambda *_: None)  # progress=false: only the first and last lines
+
+    def log_and_beat(line: str) -> None:  # the evaluation logs once per fit and per swarm size
+        shown(line)
+        if life.started:
+            life.beat()
+
+    evaluation = Evaluation(source, ev_node, record, log=log_and_beat)  # checks the envs before any rollout
     record.write_config({"run": str(cfg.run), "source_run": source_run, "output_root": str(output_root), "eval": ev})
     group = eval_identity(source_run, ev, drop=("num_agents",)) if ev["merge_parts"] else None
     life.start(

@@ -709,6 +709,11 @@ def accuracy(predictions, leaders, level: float = 0.95) -> Accuracy:
 
 def brier_score(final_posteriors, leaders) -> float:
     """Multiclass Brier score, mean_e sum_j (p_ej - [j = L_e])^2: (E, N) (or (E, K, N): last step)."""
+    return float(np.mean(brier_per_episode(final_posteriors, leaders)))
+
+
+def brier_per_episode(final_posteriors, leaders) -> np.ndarray:
+    """sum_j (p_ej - [j = L_e])^2 per episode: (E, N) (or (E, K, N): last step) -> (E,)."""
     p = np.asarray(final_posteriors, np.float64)
     if p.ndim == 3:
         p = p[:, -1, :]
@@ -719,7 +724,7 @@ def brier_score(final_posteriors, leaders) -> float:
         raise ValueError(f"leaders must be in [0, {p.shape[1]})")
     onehot = np.zeros_like(p)
     onehot[np.arange(p.shape[0]), lead] = 1.0
-    return float(np.mean(np.sum((p - onehot) ** 2, axis=1)))
+    return np.sum((p - onehot) ** 2, axis=1)
 
 
 def _calibration_bins(confidence, correct, n_bins: int):
@@ -770,7 +775,7 @@ def _check_threshold(threshold: float) -> None:
         raise ValueError(f"threshold must be in (0, 1), got {threshold!r}")
 
 
-def _first_stay_above(p: np.ndarray, threshold: float) -> np.ndarray:
+def first_stay_above(p: np.ndarray, threshold: float) -> np.ndarray:
     """(..., K) -> (...,) first k with p[k:] > threshold everywhere; K when p[-1] <= threshold."""
     K = p.shape[-1]
     below = p <= threshold
@@ -807,7 +812,7 @@ def time_to_identification_batch(posterior_of_true_leader, threshold: float = 0.
         raise ValueError("posterior_of_true_leader has K = 0 steps")
     if not np.all(np.isfinite(p)):
         raise ValueError("posterior_of_true_leader must be finite")
-    step = _first_stay_above(p, threshold)
+    step = first_stay_above(p, threshold)
     found = step < p.shape[1]
     return IdentificationTime(step, step * float(dt), found)
 

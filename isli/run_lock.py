@@ -19,6 +19,16 @@ class RunBusy(ValueError):
     """Another live process holds the run folder."""
 
 
+def _holder(fd: int, patience_s: float = 1.0) -> str:
+    """Who holds the lock, as its holder wrote it; it writes just after taking the lock, so wait a moment."""
+    deadline = time.monotonic() + patience_s
+    while True:
+        text = os.pread(fd, 256, 0).decode(errors="replace").strip()
+        if text or time.monotonic() > deadline:
+            return text or "another process"
+        time.sleep(0.02)
+
+
 class RunLock:
     """Take with `acquire()` (RunBusy if held); `release()` or process exit lets go."""
 
@@ -33,7 +43,7 @@ class RunLock:
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
-            holder = os.pread(fd, 256, 0).decode(errors="replace").strip() or "another process"
+            holder = _holder(fd)
             if not wait:
                 os.close(fd)
                 raise RunBusy(f"run folder {self.path.parent} is in use by {holder}; rerun with --wait to wait for "

@@ -13,7 +13,8 @@ from matplotlib.colors import to_rgba
 from PIL import Image
 
 from isli import figures
-from isli.plots.common import bootstrap_mean_ci, calibration_table, wilson_interval
+from isli.identify import expected_calibration_error, wilson_interval
+from isli.plots.common import bootstrap_mean_ci
 from isli.plots.episode import _views, disconnection_event, pick_small_swarm_episode
 from isli.plots.training import final_returns
 
@@ -99,19 +100,18 @@ def assert_files(written, suffixes=(".png", ".pdf")):
 
 # ------------------------------------------------------------------ statistics
 
-def test_wilson_matches_known_values():
-    lo, hi = wilson_interval(5, 10)
-    assert lo == pytest.approx(0.2366, abs=1e-4) and hi == pytest.approx(0.7634, abs=1e-4)
-    lo, hi = wilson_interval(0, 10)
-    assert lo == 0.0 and 0 < hi < 0.35
-
-
-def test_ece_is_zero_when_calibrated_and_one_when_sure_and_wrong():
-    conf = np.full(10, 0.75)
-    _, ece = calibration_table(conf, [True] * 7 + [False] * 2 + [True], bins=10)  # 80% at 0.75
-    assert ece == pytest.approx(0.05)
-    table, ece = calibration_table(np.ones(5), np.zeros(5, bool), bins=10)
-    assert ece == pytest.approx(1.0) and table["count"].sum() == 5 and table["count"].iloc[-1] == 5
+def test_the_figure_ece_and_the_summary_ece_agree_on_ties_at_bin_edges(tmp_path):
+    """A confidence of exactly 0.5 (a tie of two agents) once fell in bin (0.4, 0.5] in the figure and in
+    [0.5, 0.6) in the summary; the two ECEs then differed (0.275 against 0.225 here)."""
+    conf = np.array([0.5, 0.5, 0.55, 0.45])
+    correct = np.array([1, 1, 0, 0], bool)
+    e = make_episodes("confidence_n19").head(len(conf)).assign(confidence=conf, correct=correct)
+    written = figures.fig_reliability_diagram(e, tmp_path, dpi=DPI)
+    # by hand, bins [lo, hi): [0.4, 0.5) holds 0.45 (wrong); [0.5, 0.6) holds 0.5, 0.5, 0.55 (2 of 3 right)
+    ece = 1 / 4 * abs(0.0 - 0.45) + 3 / 4 * abs(2 / 3 - (0.5 + 0.5 + 0.55) / 3)
+    assert ece == pytest.approx(0.225)
+    assert expected_calibration_error(conf, correct) == pytest.approx(ece)
+    assert written.figure.axes[0].get_title() == f"confidence_n19 · ECE {ece:.3f} · n=4"
 
 
 def test_bootstrap_band_brackets_the_mean_and_collapses_for_constant_seeds():
@@ -246,8 +246,8 @@ def test_reliability_diagram(tmp_path):
     assert_files(written)
     fig = written.figure
     assert len(fig.axes) == 4
-    _, ece = calibration_table(e.loc[e["experiment"] == "confidence_n19", "confidence"],
-                               e.loc[e["experiment"] == "confidence_n19", "correct"])
+    ece = expected_calibration_error(e.loc[e["experiment"] == "confidence_n19", "confidence"],
+                                     e.loc[e["experiment"] == "confidence_n19", "correct"])
     assert fig.axes[0].get_title() == f"confidence_n19 · ECE {ece:.3f} · n=40"
 
 
@@ -258,7 +258,7 @@ def test_baseline_comparison(tmp_path):
     assert_files(written, (".png", ".pdf", ".csv"))
     t = written.table
     row = t[(t["prober"] == "random") & (t["env_setting"] == "obs_noise")].iloc[0]
-    lo, hi = wilson_interval(row["correct"], 20)
+    lo, hi = wilson_interval(int(row["correct"]), 20)
     assert (row["ci_lo"], row["ci_hi"]) == (pytest.approx(lo), pytest.approx(hi))
     assert row["chance"] == pytest.approx(1 / 15)
     ax = written.figure.axes[0]

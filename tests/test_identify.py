@@ -415,3 +415,10 @@ def _ds(is_leader):
 def test_bad_inputs_raise(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_brier_per_episode_by_hand():
+    p = np.array([[0.5, 0.25, 0.25], [0.0, 1.0, 0.0]])
+    # episode 0, leader 0: 0.25 + 0.0625 + 0.0625; episode 1, leader 2: 0 + 1 + 1
+    assert idf.brier_per_episode(p, [0, 2]).tolist() == [0.375, 2.0]
+    assert idf.brier_score(p, [0, 2]) == pytest.approx(1.1875)

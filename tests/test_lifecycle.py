@@ -170,3 +170,21 @@ def test_a_stale_record_of_another_host_reads_interrupted_once_its_heartbeat_is_
     assert statuses == {"fresh": "running", "stale": "interrupted"}
     with RunLock(tmp_path / "runs" / "fresh"):  # a lock on this host does not change another host's reading
         assert run_index(tmp_path).set_index("run_id").loc["fresh", "status"] == "running"
+
+
+def test_ctrl_c_ends_in_one_line_exit_130_and_an_interrupted_record_that_resumes(tmp_path):
+    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1", f"output_root={tmp_path}"]
+    record = _record(tmp_path, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1")
+    child = subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    deadline = time.time() + 300
+    while time.time() < deadline and not record.read_summary().get("updates_done"):
+        time.sleep(0.5)
+    child.send_signal(signal.SIGINT)
+    _, err = child.communicate(timeout=120)
+    assert child.returncode == 130, err[-3000:]
+    lines = [line for line in err.splitlines() if line.strip()]
+    assert len(lines) == 1 and lines[0].startswith("error: interrupted"), err[-3000:]
+    summary = record.read_summary()
+    assert summary["status"] == "interrupted" and "rerun the same command to resume" in summary["error"]
+    assert record.checkpoint_dir.exists() and not list(record.path.glob(".*.tmp"))

@@ -1,6 +1,7 @@
 """End-to-end training: tiny runs through the real CLI and the real PPO, run records, resume, wandb."""
 from __future__ import annotations
 
+import logging
 import json
 import signal
 import subprocess
@@ -196,3 +197,21 @@ def test_final_metrics_skip_updates_in_which_no_episode_ended():
     m = pd.concat([m, m.assign(update=m["update"] + 10, episode_return=m["episode_return"] + 10)])
     m.loc[(m["update"] == 19) & (m["seed"] == 0), "episode_return"] = np.nan
     assert final_metrics(m)["final_return_per_seed"] == [18.0, pytest.approx(28.5)]
+
+
+def test_orbax_save_wait_warning_is_silenced_and_other_warnings_pass(tmp_path, monkeypatch, caplog):
+    import jax.numpy as jnp
+    import orbax.checkpoint.checkpoint_manager as manager
+
+    from isli.checkpoint import SAVE_WAIT_WARNING, Checkpoints
+
+    monkeypatch.setattr(manager, "_WAIT_FOR_PREV_SAVE_WARNING_THRESHOLD_SECS", -1.0)  # warn on every save
+    checkpoints = Checkpoints(tmp_path / "ckpt", keep=2)
+    with caplog.at_level(logging.WARNING, logger="absl"):
+        for step in (1, 2, 3):
+            checkpoints.save(step, {"w": jnp.ones(3) * step})
+        logging.getLogger("absl").warning("another orbax warning")
+    checkpoints.close()
+    messages = [r.getMessage() for r in caplog.records]
+    assert "another orbax warning" in messages
+    assert not [m for m in messages if SAVE_WAIT_WARNING in m]

@@ -97,39 +97,6 @@ def _quiet_nan_warnings() -> Iterator[None]:
         yield
 
 
-def wilson_interval(k, n, z: float = 1.96) -> tuple[np.ndarray, np.ndarray]:
-    """Wilson score interval for a binomial proportion k/n (95% for z = 1.96); vectorised."""
-    k = np.asarray(k, dtype=float)
-    n = np.asarray(n, dtype=float)
-    p = k / n
-    denom = 1.0 + z**2 / n
-    centre = (p + z**2 / (2 * n)) / denom
-    half = z * np.sqrt(p * (1 - p) / n + z**2 / (4 * n**2)) / denom
-    return np.clip(centre - half, 0, 1), np.clip(centre + half, 0, 1)
-
-
-def calibration_table(confidence, correct, bins: int = 10) -> tuple[pd.DataFrame, float]:
-    """Equal-width confidence bins on [0, 1]: count, mean confidence and accuracy per bin, and the ECE.
-
-    ECE = sum_b (n_b / n) |accuracy_b - mean confidence_b| over the non-empty bins.
-    """
-    conf = np.clip(np.asarray(confidence, dtype=float), 0.0, 1.0)
-    hit = np.asarray(correct, dtype=bool)
-    edges = np.linspace(0.0, 1.0, bins + 1)
-    which = np.clip(np.digitize(conf, edges[1:-1], right=True), 0, bins - 1)
-    df = pd.DataFrame({"bin": which, "confidence": conf, "correct": hit.astype(float)})
-    per = df.groupby("bin").agg(count=("correct", "size"), mean_confidence=("confidence", "mean"),
-                                accuracy=("correct", "mean"))
-    per = per.reindex(range(bins))
-    per["count"] = per["count"].fillna(0).astype(int)
-    per.insert(0, "bin_lo", edges[:-1])
-    per.insert(1, "bin_hi", edges[1:])
-    filled = per[per["count"] > 0]
-    ece = float((filled["count"] / filled["count"].sum()
-                 * (filled["accuracy"] - filled["mean_confidence"]).abs()).sum())
-    return per.reset_index(drop=True), ece
-
-
 def markdown_table(df: pd.DataFrame) -> str:
     """A GitHub-flavoured markdown table of df's values as strings (no tabulate dependency)."""
     head = "| " + " | ".join(map(str, df.columns)) + " |"

@@ -8,8 +8,8 @@ import pandas as pd
 import seaborn as sns
 
 from isli.eval_config import PROBERS
-from isli.plots.common import (Written, calibration_table, new_figure, save_figure, style,
-                               wilson_interval)
+from isli.identify import expected_calibration_error, reliability_table, wilson_interval
+from isli.plots.common import Written, new_figure, save_figure, style
 
 TRAINING_POINT = (15, 0.3)  # the paper's training environment: N = 15, v_max = 0.3 m/s
 PROBER_ORDER = list(PROBERS)
@@ -147,12 +147,14 @@ def fig_reliability_diagram(episodes: pd.DataFrame, out_dir: Path | str, *, foot
                             gridspec_kw={"height_ratios": [3, 1]})
         for j, exp in enumerate(experiments):
             d = e[e["experiment"] == exp]
-            table, ece = calibration_table(d["confidence"], d["correct"], bins=bins)
+            # the summary's own table and ECE (bins [lo, hi), 1.0 in the last), so figure and summary agree
+            table = reliability_table(d["confidence"], d["correct"], bins)
+            ece = expected_calibration_error(d["confidence"], d["correct"], bins)
             top, bottom = axes[0, j], axes[1, j]
-            centres = table["bin_lo"] + width / 2
+            centres = table["lower"] + width / 2
             top.bar(centres, table["accuracy"].fillna(0), width=width * 0.95, color="tab:blue",
                     edgecolor="white", label="accuracy")
-            top.hlines(table["mean_confidence"], table["bin_lo"] + 0.1 * width, table["bin_hi"] - 0.1 * width,
+            top.hlines(table["mean_confidence"], table["lower"] + 0.1 * width, table["upper"] - 0.1 * width,
                        colors="tab:red", lw=2.2, label="mean confidence in bin")
             top.plot([0, 1], [0, 1], "--", color="0.3", lw=1, label="perfect calibration")
             top.set(xlim=(0, 1), ylim=(0, 1), title=f"{exp} · ECE {ece:.3f} · n={len(d)}")
@@ -171,7 +173,8 @@ def baseline_table(episodes: pd.DataFrame) -> pd.DataFrame:
          .agg(correct=("correct", "sum"), episodes=("correct", "size"),
               chance=("num_agents", lambda n: float((1.0 / n).mean()))))
     t["accuracy"] = t["correct"] / t["episodes"]
-    t["ci_lo"], t["ci_hi"] = wilson_interval(t["correct"], t["episodes"])
+    bounds = [wilson_interval(int(k), int(n)) for k, n in zip(t["correct"], t["episodes"])]
+    t["ci_lo"], t["ci_hi"] = [b[0] for b in bounds], [b[1] for b in bounds]
     return t
 
 
