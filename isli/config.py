@@ -10,9 +10,9 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
 from isli.env.config import EnvConfig
-from isli.models.config import ArchConfig, ModelConfig
+from isli.models.config import ENCODER_NAMES, ArchConfig, ModelConfig
 
-ARCH_CHOICES = ("ds", "gat_ds", "gat_ds_rn", "tgr")
+ARCH_CHOICES = ENCODER_NAMES  # the encoders of isli.models.encoders, by their one list
 
 
 @dataclass

@@ -23,6 +23,11 @@ REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound"
 ENV_SETTINGS = ("isli", "set_a", "isli_strong_leader", "obs_noise", "sensing_radius")
 
 
+EVAL_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "generalization", "disconnection", "control_rate_5hz",
+                    "baselines")
+"""The evaluation experiments (experiments/<name>.yaml with an `eval:` node), in the report's order."""
+
+
 class EvalConfigError(ValueError):
     """An evaluation config the program cannot run; the message names the bad value and what is allowed."""
 

@@ -21,12 +21,13 @@ import sys
 import time
 from pathlib import Path
 
+from isli.eval_config import EVAL_EXPERIMENTS
 from isli.tracking import SHIPPED_ROOT, run_index
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 
-EXPERIMENTS = ("generalization", "confidence_n19", "confidence_n19_fast", "disconnection", "control_rate_5hz",
-               "baselines")
+# the surface first: it is the longest and the one most worth having if the rest is stopped
+EXPERIMENTS = ("generalization",) + tuple(e for e in EVAL_EXPERIMENTS if e != "generalization")
 # --quick: the same experiments, shrunk (chosen: minutes on 2 CPU cores, every output file still written)
 QUICK = {
     "generalization": ["eval.num_agents=[6,8,15,19]", "eval.v_max=[0.23,0.3,0.5]", "eval.episodes=4"],

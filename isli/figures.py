@@ -37,8 +37,8 @@ __all__ = [
     "REGISTRY", "MissingInputs", "build_all", "main",
 ]
 
-PAPER_ACCURACY = {"confidence_n19": 0.758, "confidence_n19_fast": 0.707}  # paper, "Leader identification"
 # Where one recorded episode is wanted, eval experiments are searched in this order.
+CONFIDENCE_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast")  # one confidence-histogram figure each
 EPISODE_EXPERIMENTS = ("control_rate_5hz", "generalization", "confidence_n19", "confidence_n19_fast",
                        "baselines", "disconnection")
 RELIABILITY_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "baselines", "generalization")
@@ -213,6 +213,8 @@ def load_generalization(index: pd.DataFrame) -> Loaded:
 
 def load_confidence(index: pd.DataFrame, experiment: str) -> Loaded:
     """The learned prober's episodes in the latest completed eval of `experiment`."""
+    from isli.tracking import RunRecord
+
     run = latest_eval_run(index, experiment, "episodes.parquet")
     episodes = _read_parquet(run, "episodes.parquet")
     if "experiment" in episodes and (episodes["experiment"] == experiment).any():
@@ -221,7 +223,8 @@ def load_confidence(index: pd.DataFrame, experiment: str) -> Loaded:
     if episodes.empty:
         raise MissingInputs(f"eval run {run['run_id']} has no episodes of the learned prober — run `{eval_command(experiment)}`")
     return {"episodes": episodes, "experiment": experiment,
-            "paper_accuracy": PAPER_ACCURACY.get(experiment)}, run.to_frame().T
+            # the paper's figure lives once, in experiments/<name>.yaml, and each eval summary carries it
+            "paper_accuracy": RunRecord(run["path"]).read_summary().get("paper_accuracy")}, run.to_frame().T
 
 
 def _latest_with(index: pd.DataFrame, experiments, *files: str) -> list[pd.Series]:
@@ -334,7 +337,7 @@ REGISTRY: dict[str, FigureSpec] = {s.name: s for s in [
                eval_command("generalization")),
     *[FigureSpec(f"confidence_histograms_{exp.removeprefix('confidence_')}",
                  functools.partial(load_confidence, experiment=exp), fig_confidence_histograms,
-                 eval_command(exp)) for exp in PAPER_ACCURACY],
+                 eval_command(exp)) for exp in CONFIDENCE_EXPERIMENTS],
     FigureSpec("posterior_timeline", load_posterior_timeline, fig_posterior_timeline,
                eval_command("generalization")),
     FigureSpec("disconnection_timeline", load_disconnection, fig_disconnection_timeline,

@@ -33,10 +33,10 @@ from isli.figures import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_e
                           machine_of)
 from isli.job import FINAL_FRACTION, final_window
 from isli.plots.common import markdown_table
+from isli.eval_config import EVAL_EXPERIMENTS
 from isli.tracking import run_index
 
-EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "generalization", "disconnection", "control_rate_5hz",
-               "baselines")
+EXPERIMENTS = EVAL_EXPERIMENTS
 
 
 def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:

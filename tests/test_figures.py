@@ -277,7 +277,8 @@ def _run(root: Path, run_id: str, files: dict, **row) -> dict:
             np.savez(folder / name, **data)
         else:
             (folder / name).write_text(json.dumps(data))
-    (folder / "summary.json").write_text(json.dumps({"machine": "2-core CPU"}))
+    paper = {"paper_accuracy": row.pop("paper_accuracy")} if "paper_accuracy" in row else {}  # as eval summaries carry it
+    (folder / "summary.json").write_text(json.dumps({"machine": "2-core CPU", **paper}))
     base = {"run_id": run_id, "job_type": "eval", "sweep": None, "arch": "tgr", "status": "completed",
             "overrides": "", "env_steps": 1000, "wall_time_s": 1.0, "final_return": 1.0,
             "path": str(folder), "num_seeds": 2, "preset": "cpu", "experiment": None, "source_run": "t1",
@@ -303,7 +304,8 @@ def runs_root(tmp_path) -> tuple[Path, pd.DataFrame]:
                              "meta.json": {"experiment": "generalization", "num_agents": 15, "v_max": 0.3,
                                            "hide_time_s": None, "hidden_agents": []}},
              experiment="generalization"),
-        _run(root, "e-c19", {"episodes.parquet": make_episodes("confidence_n19")}, experiment="confidence_n19"),
+        _run(root, "e-c19", {"episodes.parquet": make_episodes("confidence_n19")}, experiment="confidence_n19",
+             paper_accuracy=0.758),
         _run(root, "e-c19f", {"episodes.parquet": make_episodes("confidence_n19_fast", v=0.5)},
              experiment="confidence_n19_fast"),
         _run(root, "e-disc", {"posterior.parquet": disc,
