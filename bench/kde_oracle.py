@@ -15,7 +15,7 @@ import jax
 import numpy as np
 
 from isli import env as isli_env
-from isli.evaluate import posterior_to_end
+from isli.estimator_batch import posterior_to_end
 from isli.identify import dataset_from_episodes, fit_likelihood
 from isli.rollout import evaluate_policy, scripted_policy
 

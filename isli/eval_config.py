@@ -23,6 +23,7 @@ REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound"
 ENV_SETTINGS = ("isli", "set_a", "isli_strong_leader", "obs_noise", "sensing_radius")
 
 
+EVALS_DIR = "evals"  # eval records land in <output_root>/evals/<id>
 EVAL_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "generalization", "disconnection", "control_rate_5hz",
                     "baselines")
 """The evaluation experiments (experiments/<name>.yaml with an `eval:` node), in the report's order."""

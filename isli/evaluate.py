@@ -32,118 +32,29 @@ Definitions (paper, policy.tex "Final leader identification task"; sim_results.t
 """
 from __future__ import annotations
 
-import contextlib
 import hashlib
 import json
 import math
 import os
 import sys
 import time
-from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
 import numpy as np
 import pandas as pd
 
-from isli.eval_config import (EvalConfigError, action_repeats, grid_num_agents, grid_v_max, register_eval_configs,
+from isli.eval_config import (EVALS_DIR, action_repeats, grid_num_agents, grid_v_max, register_eval_configs,
                               validate_eval)
 from isli.cli import hydra_exit, mark_task_started, outcome
+from isli.estimator_batch import fit_temperature_ragged, posterior_to_end, recovery_times, tie_breaker
+from isli.eval_merge import merge_parts
+from isli.eval_source import EvalError, Source, load_source, resolve_run
+from isli.eval_tables import conditions_summary, headline, primary_episodes, write_outputs
 from isli.exit_codes import ExitCode
 from isli.lifecycle import run_lifecycle
-from isli.tracking import RunRecord, machine_description, run_index
+from isli.tracking import RunRecord, machine_description
 
 SPLIT_TEST, SPLIT_FIT = 0, 1  # disjoint key streams: test episodes never serve the fit
-EVALS_DIR = "evals"
-
-
-class EvalError(ValueError):
-    """A run or a setting the evaluation cannot use; the message names the bad value and what is allowed."""
-
-
-# ------------------------------------------------------------------------------------------- the source run
-@dataclass
-class Source:
-    """The trained run being evaluated: its record, config, network and parameters (leading seed axis)."""
-
-    record: RunRecord
-    run_id: str
-    cfg: Any
-    container: dict
-    net: Any
-    params: Any
-    seeds: list
-    arch: str
-    preset: str
-    train_num_agents: int
-    train_v_max: float
-
-
-def resolve_run(run: str, output_root: str | Path) -> RunRecord:
-    """The run record that `run` names: a folder holding summary.json, or a run id in the index."""
-    if run is None or str(run).strip() == "" or str(run) == "???":
-        raise EvalError("no run given: add run=RUN_ID or run=PATH/TO/outputs/runs/RUN_ID "
-                        "(`python -m isli.runs --job-type train` lists them)")
-    path = Path(str(run))
-    if (path / "summary.json").exists() or (path / "config.yaml").exists():
-        return RunRecord(path)
-    index = run_index(output_root)
-    hits = index[index["run_id"] == str(run)] if len(index) else index
-    if len(hits):
-        return RunRecord(hits.iloc[-1]["path"])
-    train = index[index["job_type"] == "train"]["run_id"].tolist() if len(index) else []
-    known = ", ".join(train[-8:]) if train else "none"
-    if path.is_absolute() or os.sep in str(run):
-        raise EvalError(f"run={run!r}: no run folder there (it needs config.yaml and checkpoints/); "
-                        f"train runs under {output_root!r}: {known}")
-    raise EvalError(f"run={run!r} is neither a run folder nor a run id in the index under "
-                    f"output_root={str(output_root)!r}; train runs there: {known}")
-
-
-def load_source(record: RunRecord, seeds=None) -> Source:
-    """Restore the checkpoint of a trained run: the network and its parameters for the chosen seeds."""
-    if not record.config_path.exists():
-        raise EvalError(f"run folder {record.path} has no config.yaml: it is not a run record")
-    ckpt_dir = record.checkpoint_dir
-    steps = [p for p in ckpt_dir.iterdir() if p.is_dir() and p.name.isdigit()] if ckpt_dir.is_dir() else []
-    if not steps:
-        raise EvalError(f"run {record.path.name} has no checkpoints under {ckpt_dir}: train it first "
-                        f"(python -m isli.train ...), or pick a run whose checkpoints/ holds a saved step")
-    import jax
-
-    from isli.checkpoint import Checkpoints
-    from isli.job import typed
-    from isli.ppo import make_train, seed_keys
-
-    container = record.read_config()
-    cfg = typed(container)
-    if cfg.arch is None:
-        raise EvalError(f"run {record.path.name} has no arch in its config.yaml")
-    setup, init, _ = make_train(cfg)
-    like = jax.eval_shape(init, seed_keys(cfg.seed, cfg.num_seeds))
-    ckpt = Checkpoints(ckpt_dir)
-    try:
-        runner = ckpt.restore(like)
-    except Exception as err:  # a checkpoint of another code version or config
-        raise EvalError(f"run {record.path.name}: its checkpoint does not restore into the network its "
-                        f"config.yaml describes ({type(err).__name__}: {str(err)[:300]})") from None
-    finally:
-        ckpt.close()
-    params = runner.train_state.params
-    num_seeds = int(jax.tree_util.tree_leaves(params)[0].shape[0])
-    chosen = list(range(num_seeds)) if seeds is None else [int(s) for s in seeds]
-    bad = [s for s in chosen if not 0 <= s < num_seeds]
-    if not chosen or bad:
-        raise EvalError(f"eval.seeds = {list(seeds) if seeds is not None else None}: the checkpoint holds "
-                        f"seeds 0..{num_seeds - 1}")
-    if chosen != list(range(num_seeds)):
-        idx = np.asarray(chosen)
-        params = jax.tree_util.tree_map(lambda x: x[idx], params)
-    summary = record.read_summary()
-    return Source(record=record, run_id=summary.get("run_id", record.path.name), cfg=cfg, container=container,
-                  net=setup.net, params=params, seeds=chosen, arch=cfg.arch.name,
-                  preset=summary.get("preset", container.get("preset_name")),
-                  train_num_agents=int(cfg.env.num_agents), train_v_max=float(cfg.env.v_max))
 
 
 # ------------------------------------------------------------------------------------------- identity
@@ -157,173 +68,6 @@ def eval_identity(source_run: str, ev: dict, drop=()) -> str:
 def episode_uid(num_agents: int, v_max: float, seed: int, episode: int) -> int:
     """A readable id, unique per (N, v_max, seed, episode): NN VVV SS EEEEE (v in mm/s)."""
     return ((int(num_agents) * 1000 + int(round(v_max * 1000))) * 100 + int(seed)) * 100_000 + int(episode)
-
-
-# ------------------------------------------------------------------------------------------- scoring helpers
-def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0, chunk=64):
-    """Recursive posterior (E, K, N) over each episode's own steps; after its end, its final row is held.
-
-    A step at which the prober sees no agent holds the last belief it had (isli.identify gives such a
-    row zeros); before it has seen anyone, the belief is uniform over all N (chance).
-    """
-    from isli.identify import posterior_batch
-
-    E, K, N = proportions.shape
-    out = np.empty(proportions.shape, np.float64)
-    for s in range(0, E, chunk):
-        out[s:s + chunk] = posterior_batch(likelihood, proportions[s:s + chunk], visible[s:s + chunk],
-                                           temperature=temperature)
-    seen = out.sum(-1) > 0  # (E, K)
-    if not seen.all():
-        last = np.maximum.accumulate(np.where(seen, np.arange(K)[None, :], -1), axis=1)
-        out = np.take_along_axis(out, np.maximum(last, 0)[..., None], axis=1)
-        out = np.where((last < 0)[..., None], 1.0 / N, out)
-    lengths = np.clip(np.asarray(lengths).astype(int), 1, K)
-    rows = np.arange(K)[None, :, None]
-    final = out[np.arange(E), lengths - 1][:, None, :]
-    return np.where(rows >= lengths[:, None, None], final, out)
-
-
-def fit_temperature_ragged(likelihood, proportions, masks, leaders, bounds=(1e-3, 10.0)) -> float:
-    """The evidence temperature minimising the mean -log final posterior of the true leader.
-
-    Like isli.identify.fit_temperature, for episodes of different lengths (lists of (K_e, N)): each
-    episode's evidence is summed over its own steps only. Fit it on episodes not used for the KDE.
-    """
-    from scipy import special
-    from scipy.optimize import minimize_scalar
-
-    from isli.identify import step_evidence
-
-    ev = np.stack([step_evidence(likelihood, p, m).sum(0) for p, m in zip(proportions, masks)])  # (E, N)
-    final_vis = np.stack([np.asarray(m, bool)[-1] for m in masks])
-    rows, lead = np.arange(len(leaders)), np.asarray(leaders, int)
-    keep = final_vis[rows, lead]
-    if not keep.any():
-        return 1.0
-    ev, final_vis, lead = ev[keep], final_vis[keep], lead[keep]
-    rows = np.arange(len(lead))
-
-    def nll(log_t):
-        a = np.where(final_vis, np.exp(log_t) * ev, -np.inf)
-        return float(np.mean(special.logsumexp(a, axis=-1) - a[rows, lead]))
-
-    res = minimize_scalar(nll, bounds=(np.log(bounds[0]), np.log(bounds[1])), method="bounded")
-    return float(np.exp(res.x))
-
-
-def tie_breaker(*parts) -> np.random.Generator:
-    """The generator that splits tied posteriors, fixed by (prober, setting, rate, N, seed): reruns agree."""
-    return np.random.default_rng(int(hashlib.sha256("/".join(map(str, parts)).encode()).hexdigest()[:15], 16))
-
-
-def recovery_times(p_true, lengths, hide_row, dt, cap=0.9):
-    """Disconnection metrics per episode (see the module docstring); NaN where the episode ended first."""
-    E, K = p_true.shape
-    before = np.full(E, np.nan)
-    low = np.full(E, np.nan)
-    rec = np.full(E, np.nan)
-    if hide_row is None or hide_row < 1:
-        return before, low, rec
-    for e in range(E):
-        n = int(lengths[e])
-        if n <= hide_row:
-            continue
-        pb = p_true[e, hide_row - 1]
-        after = p_true[e, hide_row:n]
-        thr = min(pb, cap)
-        before[e], low[e] = pb, after.min()
-        if after.min() >= thr:
-            rec[e] = 0.0
-            continue
-        r_min = int(np.argmin(after))
-        back = np.flatnonzero(after[r_min:] >= thr)
-        # row hide_row + i is env step hide_row + i + 1, i.e. i * dt after the hiding (env step hide_row + 1)
-        rec[e] = (r_min + back[0]) * dt if back.size else np.inf
-    return before, low, rec
-
-
-def headline(episodes: pd.DataFrame, n_bins: int = 10) -> dict:
-    """Accuracy + Wilson 95% CI, ECE, Brier, confidences and times of a set of episode rows."""
-    from isli.identify import accuracy, expected_calibration_error
-
-    if episodes.empty:
-        return {}
-    acc = accuracy(episodes["prediction"].to_numpy(), episodes["leader"].to_numpy())
-    conf = episodes["confidence"].to_numpy(float)
-    corr = episodes["correct"].to_numpy(bool)
-    found = episodes["identified"].to_numpy(bool)
-    tti = episodes["time_to_id_s"].to_numpy(float)
-    out = {
-        "episodes": int(acc.n), "accuracy": acc.accuracy, "accuracy_ci": [acc.low, acc.high],
-        "ece": expected_calibration_error(conf, corr, n_bins), "brier": float(episodes["brier"].mean()),
-        "mean_confidence": float(conf.mean()),
-        "mean_confidence_correct": float(conf[corr].mean()) if corr.any() else None,
-        "mean_confidence_wrong": float(conf[~corr].mean()) if (~corr).any() else None,
-        "identified_fraction": float(found.mean()),
-        "median_time_to_id_s": float(np.median(tti[found])) if found.any() else None,
-        "chance": float((1.0 / episodes["num_agents"]).mean()),
-        "mean_return": float(episodes["episode_return"].mean()),
-        # estimator-free: the most-touched agent is the leader (ties split), and the leader's share of contacts
-        "argmax_accuracy": float(episodes["argmax_correct"].mean()) if "argmax_correct" in episodes else None,
-        "mean_leader_share": float(episodes["leader_share"].mean()) if "leader_share" in episodes else None,
-    }
-    if "recovery_time_s" in episodes and episodes["recovery_time_s"].notna().any():
-        r = episodes["recovery_time_s"].dropna().to_numpy(float)
-        out.update(disconnected_episodes=int(r.size), recovered_fraction=float(np.isfinite(r).mean()),
-                   median_recovery_time_s=float(np.median(r[np.isfinite(r)])) if np.isfinite(r).any() else None,
-                   mean_leader_posterior_before_hide=float(episodes["leader_posterior_before_hide"].mean()),
-                   mean_leader_posterior_min_after_hide=float(episodes["leader_posterior_min_after_hide"].mean()))
-    return out
-
-
-GROUP = ["prober", "env_setting", "action_repeat", "num_agents", "v_max"]
-
-
-def surface_table(episodes: pd.DataFrame, train_n: int, train_v: float) -> pd.DataFrame:
-    """One row per (prober, setting, action repeat, N, v_max, seed): the generalization surface columns."""
-    def agg(g):
-        found = g["identified"].to_numpy(bool)
-        return pd.Series({
-            "episodes": len(g), "mean_return": g["episode_return"].mean(), "accuracy": g["correct"].mean(),
-            "mean_confidence": g["confidence"].mean(),
-            "mean_time_to_id_s": g.loc[found, "time_to_id_s"].mean() if found.any() else np.nan,
-            "identified_fraction": found.mean(), "mean_episode_length_s": g["episode_length_s"].mean(),
-        })
-
-    s = episodes.groupby(GROUP + ["seed"], sort=False).apply(agg, include_groups=False).reset_index()
-    s["episodes"] = s["episodes"].astype(int)
-    s["is_training_point"] = (s["num_agents"] == train_n) & np.isclose(s["v_max"], train_v, atol=1e-6)
-    first = ["num_agents", "v_max", "seed", "episodes", "mean_return", "accuracy", "mean_confidence",
-             "mean_time_to_id_s", "is_training_point"]
-    return s[first + [c for c in s.columns if c not in first]]
-
-
-def accuracy_table(episodes: pd.DataFrame) -> pd.DataFrame:
-    """Accuracy per (prober, setting, action repeat, N, v_max) pooled over seeds, with Wilson 95% CIs."""
-    from isli.identify import wilson_interval
-
-    rows = []
-    for key, g in episodes.groupby(GROUP, sort=False):
-        c, n = int(g["correct"].sum()), len(g)
-        lo, hi = wilson_interval(c, n)
-        rows.append(dict(zip(GROUP, key), episodes=n, correct=c, accuracy=c / n, ci_low=lo, ci_high=hi,
-                         chance=1.0 / float(key[3]), mean_confidence=g["confidence"].mean()))
-    return pd.DataFrame(rows)
-
-
-def reliability(episodes: pd.DataFrame, n_bins: int) -> pd.DataFrame:
-    """The reliability table of each (prober, setting, action repeat), with its ECE."""
-    from isli.identify import expected_calibration_error, reliability_table
-
-    frames = []
-    for key, g in episodes.groupby(GROUP[:3], sort=False):
-        t = reliability_table(g["confidence"], g["correct"], n_bins)
-        t["ece"] = expected_calibration_error(g["confidence"], g["correct"], n_bins)
-        for name, value in zip(GROUP[:3], key):
-            t[name] = value
-        frames.append(t)
-    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
 
 
 # ------------------------------------------------------------------------------------------- the evaluation
@@ -711,88 +455,6 @@ class Evaluation:
                          zip(episodes["num_agents"], episodes["v_max"], episodes["seed"], episodes["episode"])])
         self.write_trajectory()
         return episodes
-
-
-# ------------------------------------------------------------------------------------------- records
-def write_outputs(record: RunRecord, ev, episodes: pd.DataFrame, posterior: pd.DataFrame | None, train_n, train_v):
-    """Every table of an eval record from its episode rows (also used to build merged records)."""
-    record.write_table("episodes.parquet", episodes)
-    record.write_table("surface.parquet", surface_table(episodes, train_n, train_v))
-    record.write_table("accuracy.parquet", accuracy_table(episodes))
-    record.write_table("reliability.parquet", reliability(episodes, ev["estimator"]["calibration_bins"]))
-    if posterior is not None and len(posterior):
-        record.write_table("posterior.parquet", posterior)
-
-
-def conditions_summary(episodes: pd.DataFrame, n_bins: int) -> list:
-    out = []
-    for key, g in episodes.groupby(GROUP[:3], sort=False):
-        out.append({**dict(zip(GROUP[:3], [key[0], key[1], int(key[2])])), **headline(g, n_bins)})
-    return out
-
-
-def primary_episodes(episodes: pd.DataFrame, ev: dict) -> pd.DataFrame:
-    reps = ev["action_repeat"] if isinstance(ev["action_repeat"], list) else [ev["action_repeat"]]
-    return episodes[(episodes["prober"] == ev["probers"][0]) & (episodes["env_setting"] == ev["env_settings"][0])
-                    & (episodes["action_repeat"] == int(reps[0]))]
-
-
-def _lock(path: Path):
-    import fcntl
-
-    path.parent.mkdir(parents=True, exist_ok=True)
-    handle = open(path, "w")
-    fcntl.flock(handle, fcntl.LOCK_EX)
-    return handle
-
-
-def merge_parts(output_root: Path, summary: dict, ev: dict, log=print) -> Path | None:
-    """Refresh the merged record of every completed part sharing this part's merge group; None if alone."""
-    group = summary["merge_group"]
-    evals = Path(output_root) / EVALS_DIR
-    merged = RunRecord(evals / f"{summary['experiment']}-{group}")
-    with contextlib.closing(_lock(evals / f".{merged.path.name}.lock")):
-        parts = []
-        for path in sorted(evals.glob("*/summary.json")):
-            s = json.loads(path.read_text())
-            if s.get("merge_group") == group and s.get("status") == "completed" and not s.get("merged_from"):
-                parts.append((s, RunRecord(path.parent)))
-        if len(parts) < 2:
-            return None
-        parts.sort(key=lambda p: p[0].get("created", 0))
-        episodes = pd.concat([r.read_table("episodes.parquet") for _, r in parts], ignore_index=True)
-        episodes = episodes.drop_duplicates(subset=["prober", "env_setting", "action_repeat", "num_agents", "v_max",
-                                                    "seed", "episode"], keep="last")
-        posts = [r.read_table("posterior.parquet") for _, r in parts]
-        posts = [p for p in posts if p is not None]
-        posterior = pd.concat(posts, ignore_index=True).drop_duplicates(["episode", "step", "agent"], keep="last") \
-            if posts else None
-        merged_ev = dict(ev, num_agents=sorted(int(n) for n in episodes["num_agents"].unique()))
-        write_outputs(merged, merged_ev, episodes, posterior, summary["train_num_agents"], summary["train_v_max"])
-        metas = [(json.loads((r.path / "meta.json").read_text()), r) for _, r in parts
-                 if (r.path / "meta.json").exists()]
-        prefer = ev["record"]["posterior_num_agents"]
-        metas.sort(key=lambda m: (m[0]["num_agents"] not in prefer, m[0]["num_agents"]))
-        if metas:
-            meta, src = metas[0]
-            (merged.path / "meta.json").write_text(json.dumps(meta, indent=2))
-            if (src.path / "trajectory.npz").exists():
-                tmp = merged.path / ".trajectory.npz.tmp"
-                tmp.write_bytes((src.path / "trajectory.npz").read_bytes())
-                os.replace(tmp, merged.path / "trajectory.npz")
-        merged.write_config({"source_run": summary["source_run"], "eval": merged_ev})
-        prim = primary_episodes(episodes, ev)
-        keys = ("experiment", "source_run", "source_path", "arch", "preset", "train_num_agents", "train_v_max",
-                "paper_accuracy", "machine")
-        fields = {k: summary[k] for k in keys if k in summary}
-        merged.update_summary(run_id=merged.path.name, job_type="eval", status="completed", error=None,
-                              created=time.time(), merged_from=[s["run_id"] for s, _ in parts],
-                              num_agents=merged_ev["num_agents"], merge_group=None, part_of=group,
-                              wall_time_s=float(sum(s.get("wall_time_s") or 0 for s, _ in parts)),
-                              **fields, **headline(prim, ev["estimator"]["calibration_bins"]),
-                              conditions=conditions_summary(episodes, ev["estimator"]["calibration_bins"]))
-        log(f"[eval] merged {len(parts)} parts ({', '.join(s['run_id'] for s, _ in parts)}) into {merged.path}")
-        return merged.path
 
 
 def run_evaluation(cfg, overrides: str = "", log=print) -> dict:

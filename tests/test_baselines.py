@@ -26,7 +26,8 @@ SMALL = (f"eval.env.max_steps={EPISODE_STEPS}", "eval.num_agents=[6]", "eval.v_m
 
 
 def test_every_baseline_runs_through_the_same_estimator(trained):
-    from isli.evaluate import SPLIT_TEST, Evaluation, load_source, resolve_run, run_evaluation
+    from isli.eval_source import load_source, resolve_run
+    from isli.evaluate import SPLIT_TEST, Evaluation, run_evaluation
     from isli.tracking import RunRecord
 
     root, run_path = trained
@@ -71,7 +72,7 @@ def test_every_baseline_runs_through_the_same_estimator(trained):
 
 
 def test_passive_prober_never_interacts_and_scores_chance(trained):
-    from isli.evaluate import posterior_to_end
+    from isli.estimator_batch import posterior_to_end
     from isli.identify import KDELikelihood, identify
 
     params = isli_env.make_params({"num_agents": N, "max_steps": EPISODE_STEPS})

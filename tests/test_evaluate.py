@@ -100,7 +100,7 @@ def test_action_repeat_holds_each_action_and_disconnection_hides_the_chosen_agen
 
 
 def test_disconnection_recovery_time_definition():
-    from isli.evaluate import recovery_times
+    from isli.estimator_batch import recovery_times
 
     # the agents vanish from row 3 on (env step 4); row 2 holds the posterior just before
     p = np.array([[0.2, 0.93, 0.95, 0.40, 0.60, 0.95, 0.97],   # dips at the hiding, back above 0.9 two rows later
@@ -259,7 +259,7 @@ def test_misspelt_eval_key_fails_at_composition():
 
 
 def test_posterior_is_cut_at_each_episode_end():
-    from isli.evaluate import posterior_to_end
+    from isli.estimator_batch import posterior_to_end
     from isli.identify import first_stay_above
     from isli.identify import KDELikelihood
 
@@ -281,7 +281,7 @@ def test_posterior_is_cut_at_each_episode_end():
 
 
 def test_temperature_fit_on_ragged_episodes_tempers_misleading_evidence():
-    from isli.evaluate import fit_temperature_ragged
+    from isli.estimator_batch import fit_temperature_ragged
     from isli.identify import KDELikelihood
 
     lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)

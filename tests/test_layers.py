@@ -29,3 +29,15 @@ def test_the_layers_are_kept_and_an_upward_import_breaks_them(tmp_path):
     broken = _lint(tree)
     assert broken.returncode != 0 and "0 kept, 1 broken" in broken.stdout
     assert "isli.env.params -> isli.evaluate" in broken.stdout
+
+
+def test_every_module_of_the_package_has_a_layer():
+    """A module missing from the contract would be checked by nothing: each top-level module has a layer."""
+    import tomllib
+
+    layers = tomllib.loads((ROOT / "pyproject.toml").read_text())["tool"]["importlinter"]["contracts"][0]["layers"]
+    listed = {name.strip() for layer in layers for name in layer.split("|")}
+    package = ROOT / "isli"
+    modules = {f"isli.{p.stem}" for p in package.glob("*.py") if p.stem != "__init__"}
+    modules |= {f"isli.{p.parent.name}" for p in package.glob("*/__init__.py")}
+    assert modules - listed == set() and listed - modules == set()

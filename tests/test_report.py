@@ -8,7 +8,7 @@ import pandas as pd
 import pytest
 
 from isli import report
-from isli.evaluate import accuracy_table, conditions_summary, headline, surface_table
+from isli.eval_tables import accuracy_table, conditions_summary, headline, surface_table
 from isli.tracking import RunRecord
 
 
