@@ -27,7 +27,8 @@ SMALL = (f"eval.env.max_steps={EPISODE_STEPS}", "eval.num_agents=[6]", "eval.v_m
 
 def test_every_baseline_runs_through_the_same_estimator(trained):
     from isli.eval_source import load_source, resolve_run
-    from isli.evaluate import SPLIT_TEST, Evaluation, run_evaluation
+    from isli.evaluate import run_evaluation
+    from isli.evaluation import SPLIT_TEST, Evaluation
     from isli.tracking import RunRecord
 
     root, run_path = trained
