@@ -80,7 +80,7 @@ def time_rollout(preset, seeds, n, steps, batch, calls):
 def time_scoring(out, envp, repeats=2):
     """Seconds per episode of the estimator (posterior over every step) and the episode rows."""
     from isli.estimator_batch import posterior_to_end
-    from isli.identify import first_stay_above
+    from isli.metrics import first_stay_above
     from isli.identify import dataset_from_episodes, fit_likelihood, identify
 
     counts = np.asarray(out.counts[0]).astype(np.float64)  # (B, K, N)

@@ -10,7 +10,7 @@ from isli.tracking import RunRecord
 
 def headline(episodes: pd.DataFrame, n_bins: int = 10) -> dict:
     """Accuracy + Wilson 95% CI, ECE, Brier, confidences and times of a set of episode rows."""
-    from isli.identify import accuracy, expected_calibration_error
+    from isli.metrics import accuracy, expected_calibration_error
 
     if episodes.empty:
         return {}
@@ -66,7 +66,7 @@ def surface_table(episodes: pd.DataFrame, train_n: int, train_v: float) -> pd.Da
 
 def accuracy_table(episodes: pd.DataFrame) -> pd.DataFrame:
     """Accuracy per (prober, setting, action repeat, N, v_max) pooled over seeds, with Wilson 95% CIs."""
-    from isli.identify import wilson_interval
+    from isli.metrics import wilson_interval
 
     rows = []
     for key, g in episodes.groupby(GROUP, sort=False):
@@ -79,7 +79,7 @@ def accuracy_table(episodes: pd.DataFrame) -> pd.DataFrame:
 
 def reliability(episodes: pd.DataFrame, n_bins: int) -> pd.DataFrame:
     """The reliability table of each (prober, setting, action repeat), with its ECE."""
-    from isli.identify import expected_calibration_error, reliability_table
+    from isli.metrics import expected_calibration_error, reliability_table
 
     frames = []
     for key, g in episodes.groupby(GROUP[:3], sort=False):

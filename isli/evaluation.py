@@ -252,7 +252,8 @@ class Evaluation:
 
     def score_estimator(self, name, setting, ar, n, ro, liks, primary):
         """Episode rows of a prober scored by its KDE estimator; records posteriors of the primary condition."""
-        from isli.identify import brier_per_episode, first_stay_above, identify
+        from isli.identify import identify
+        from isli.metrics import brier_per_episode, first_stay_above
 
         est = self.ev.estimator
         V, E = ro.v_max.size, ro.episode.size
@@ -289,7 +290,7 @@ class Evaluation:
 
     def score_motion(self, setting, ar, n, ro):
         """Episode rows of the motion classifier on held-out (test) episodes."""
-        from isli.identify import brier_per_episode
+        from isli.metrics import brier_per_episode
 
         mc = self.motion_classifier(setting, ar)
         f, ok = self._motion(ro)

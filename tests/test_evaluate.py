@@ -260,7 +260,7 @@ def test_misspelt_eval_key_fails_at_composition():
 
 def test_posterior_is_cut_at_each_episode_end():
     from isli.estimator_batch import posterior_to_end
-    from isli.identify import first_stay_above
+    from isli.metrics import first_stay_above
     from isli.identify import KDELikelihood
 
     lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)

@@ -13,7 +13,7 @@ from matplotlib.colors import to_rgba
 from PIL import Image
 
 from isli import figures
-from isli.identify import expected_calibration_error, wilson_interval
+from isli.metrics import expected_calibration_error, wilson_interval
 from isli.plots.common import bootstrap_mean_ci
 from isli.plots.episode import _views, disconnection_event, pick_small_swarm_episode
 from isli.plots.training import final_returns

@@ -4,6 +4,7 @@ import pandas as pd
 import pytest
 
 from isli import identify as idf
+from isli import metrics
 
 # --------------------------------------------------------------------------------------------------
 # Synthetic episodes: at each step the prober interacts (prob p_int) with one agent drawn with weight
@@ -113,7 +114,7 @@ def test_informative_posterior_converges_to_true_leader(informative):
     R, L = synth(rng, 100, 200, 6, 3.0)  # held out, and a swarm size not in training
     post = idf.posterior_batch(informative, R)
     ident = idf.identify(post)
-    acc = idf.accuracy(ident.prediction, L)
+    acc = metrics.accuracy(ident.prediction, L)
     assert acc.accuracy >= 0.9, acc
     assert ident.confidence[ident.prediction == L].mean() > 0.9
     p_true = idf.true_leader_posterior(post, L)
@@ -134,7 +135,7 @@ def test_uninformative_is_chance_and_temperature_calibrates(uninformative):
     R, L = synth(rng, 200, 200, N, 1.0)
     post1 = idf.posterior_batch(uninformative, R)
     ident1 = idf.identify(post1)
-    acc = idf.accuracy(ident1.prediction, L)
+    acc = metrics.accuracy(ident1.prediction, L)
     assert abs(acc.accuracy - 1 / N) < 0.1, acc
     # the literal recursion turns KDE noise into confidence; a temperature fitted on separate
     # episodes brings the confidence back to about 1/N
@@ -143,8 +144,8 @@ def test_uninformative_is_chance_and_temperature_calibrates(uninformative):
     ident = idf.identify(idf.posterior_batch(uninformative, R, temperature=tau))
     assert ident.confidence.mean() < 1 / N + 0.1
     correct = ident.prediction == L
-    assert (idf.expected_calibration_error(ident.confidence, correct)
-            < idf.expected_calibration_error(ident1.confidence, ident1.prediction == L))
+    assert (metrics.expected_calibration_error(ident.confidence, correct)
+            < metrics.expected_calibration_error(ident1.confidence, ident1.prediction == L))
 
 
 def test_snapshot_mode_is_accurate_and_calibrated_without_temperature(informative, uninformative):
@@ -154,7 +155,7 @@ def test_snapshot_mode_is_accurate_and_calibrated_without_temperature(informativ
     ident_r = idf.identify(idf.posterior_batch(informative, R))
     assert (ident_s.prediction == L).mean() >= (ident_r.prediction == L).mean() - 0.02
     assert (ident_s.prediction == L).mean() >= 0.9
-    assert idf.expected_calibration_error(ident_s.confidence, ident_s.prediction == L) < 0.1
+    assert metrics.expected_calibration_error(ident_s.confidence, ident_s.prediction == L) < 0.1
     R0, L0 = synth(rng, 150, 200, 6, 1.0)
     ident0 = idf.identify(idf.posterior_batch(uninformative, R0, mode="snapshot"))
     assert ident0.confidence.mean() < 1 / 6 + 0.1  # stays near 1/N with no temperature
@@ -323,45 +324,45 @@ def test_tied_posteriors_are_split_uniformly_not_toward_agent_zero():
 
 def test_time_to_identification_hand():
     p = [0.5, 0.95, 0.8, 0.92, 0.95, 0.97]
-    r = idf.time_to_identification(p, threshold=0.9, dt=0.05)
+    r = metrics.time_to_identification(p, threshold=0.9, dt=0.05)
     assert r.step == 3 and r.found and r.seconds == pytest.approx(0.15)
-    never = idf.time_to_identification([0.95, 0.97, 0.5], threshold=0.9)
+    never = metrics.time_to_identification([0.95, 0.97, 0.5], threshold=0.9)
     assert never.step == 3 and not never.found and never.seconds == pytest.approx(0.15)
-    assert idf.time_to_identification([0.91, 0.92], 0.9).step == 0
-    assert not idf.time_to_identification([0.95, 0.9], 0.9).found  # "above" is strict
-    b = idf.time_to_identification_batch(np.array([p, [0.1] * 6, [0.99] * 6]), 0.9, dt=0.5)
+    assert metrics.time_to_identification([0.91, 0.92], 0.9).step == 0
+    assert not metrics.time_to_identification([0.95, 0.9], 0.9).found  # "above" is strict
+    b = metrics.time_to_identification_batch(np.array([p, [0.1] * 6, [0.99] * 6]), 0.9, dt=0.5)
     np.testing.assert_array_equal(b.step, [3, 6, 0])
     np.testing.assert_array_equal(b.found, [True, False, True])
     np.testing.assert_allclose(b.seconds, [1.5, 3.0, 0.0])
 
 
 def test_accuracy_wilson_brier_hand():
-    lo, hi = idf.wilson_interval(8, 10)
+    lo, hi = metrics.wilson_interval(8, 10)
     assert (lo, hi) == (pytest.approx(0.4902, abs=1e-4), pytest.approx(0.9433, abs=1e-4))
-    assert idf.wilson_interval(0, 5)[0] == 0.0 and idf.wilson_interval(5, 5)[1] == 1.0
-    acc = idf.accuracy([0, 1, 2, 2, 1, 0, 0, 0, 1, 1], [0, 1, 2, 2, 1, 0, 0, 0, 2, 2])
+    assert metrics.wilson_interval(0, 5)[0] == 0.0 and metrics.wilson_interval(5, 5)[1] == 1.0
+    acc = metrics.accuracy([0, 1, 2, 2, 1, 0, 0, 0, 1, 1], [0, 1, 2, 2, 1, 0, 0, 0, 2, 2])
     assert acc.accuracy == 0.8 and acc.correct == 8 and acc.n == 10 and acc.low == pytest.approx(lo)
     # (0.3^2 + 0.2^2 + 0.1^2) = 0.14 and (0.5^2 + 0.5^2 + 1) = 1.5 -> mean 0.82
     final = np.array([[0.7, 0.2, 0.1], [0.5, 0.5, 0.0]])
-    assert idf.brier_score(final, [0, 2]) == pytest.approx(0.82)
-    assert idf.brier_score(final[:, None, :], [0, 2]) == pytest.approx(0.82)  # (E, K, N): last step
+    assert metrics.brier_score(final, [0, 2]) == pytest.approx(0.82)
+    assert metrics.brier_score(final[:, None, :], [0, 2]) == pytest.approx(0.82)  # (E, K, N): last step
 
 
 def test_ece_and_reliability_hand():
     # perfectly calibrated: 0.75-confidence bin 3/4 right, 0.5-confidence bin 1/2 right
     conf = [0.75, 0.75, 0.75, 0.75, 0.5, 0.5]
     corr = [1, 1, 1, 0, 1, 0]
-    assert idf.expected_calibration_error(conf, corr) == pytest.approx(0.0, abs=1e-12)
+    assert metrics.expected_calibration_error(conf, corr) == pytest.approx(0.0, abs=1e-12)
     # miscalibrated: bin 9 (conf .95, acc .5) weight 4/6, bin 6 (conf .65, acc .5) weight 2/6
     conf = [0.95, 0.95, 0.95, 0.95, 0.65, 0.65]
     corr = [1, 1, 0, 0, 1, 0]
-    assert idf.expected_calibration_error(conf, corr) == pytest.approx(4 / 6 * 0.45 + 2 / 6 * 0.15)
-    t = idf.reliability_table(conf, corr, n_bins=10)
+    assert metrics.expected_calibration_error(conf, corr) == pytest.approx(4 / 6 * 0.45 + 2 / 6 * 0.15)
+    t = metrics.reliability_table(conf, corr, n_bins=10)
     assert isinstance(t, pd.DataFrame) and len(t) == 10
     assert list(t.columns[:6]) == ["bin", "lower", "upper", "mean_confidence", "accuracy", "count"]
     assert t["count"].tolist() == [0, 0, 0, 0, 0, 0, 2, 0, 0, 4]
     assert t.loc[9, "mean_confidence"] == pytest.approx(0.95) and t.loc[9, "accuracy"] == 0.5
-    assert idf.reliability_table([1.0], [1]).loc[9, "count"] == 1  # 1.0 lands in the last bin
+    assert metrics.reliability_table([1.0], [1]).loc[9, "count"] == 1  # 1.0 lands in the last bin
 
 
 def test_summarize_keys(informative):
@@ -402,15 +403,15 @@ def _ds(is_leader):
     (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), mode="online"), "'online'"),
     (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [0], time_scale="log"), "'log'"),
     (lambda: idf.fit_temperature(hand_table(), np.zeros((2, 4, 3)), [0]), "leaders has 1"),
-    (lambda: idf.time_to_identification([0.5, 0.9], threshold=1.0), "1.0"),
-    (lambda: idf.time_to_identification([0.5, 0.9], threshold=0.0), "0.0"),
-    (lambda: idf.time_to_identification([], threshold=0.9), "K = 0"),
-    (lambda: idf.accuracy([0, 1], [0]), "leaders has 1"),
-    (lambda: idf.accuracy([], []), "empty"),
-    (lambda: idf.wilson_interval(3, 0), "n must be > 0, got 0"),
-    (lambda: idf.brier_score(np.ones((2, 3)) / 3, [0, 3]), r"\[0, 3\)"),
-    (lambda: idf.expected_calibration_error([0.5, 1.2], [1, 0]), r"\[0, 1\]"),
-    (lambda: idf.expected_calibration_error([0.5], [1, 0]), "1 entries"),
+    (lambda: metrics.time_to_identification([0.5, 0.9], threshold=1.0), "1.0"),
+    (lambda: metrics.time_to_identification([0.5, 0.9], threshold=0.0), "0.0"),
+    (lambda: metrics.time_to_identification([], threshold=0.9), "K = 0"),
+    (lambda: metrics.accuracy([0, 1], [0]), "leaders has 1"),
+    (lambda: metrics.accuracy([], []), "empty"),
+    (lambda: metrics.wilson_interval(3, 0), "n must be > 0, got 0"),
+    (lambda: metrics.brier_score(np.ones((2, 3)) / 3, [0, 3]), r"\[0, 3\)"),
+    (lambda: metrics.expected_calibration_error([0.5, 1.2], [1, 0]), r"\[0, 1\]"),
+    (lambda: metrics.expected_calibration_error([0.5], [1, 0]), "1 entries"),
 ])
 def test_bad_inputs_raise(call, match):
     with pytest.raises(ValueError, match=match):
@@ -420,5 +421,5 @@ def test_bad_inputs_raise(call, match):
 def test_brier_per_episode_by_hand():
     p = np.array([[0.5, 0.25, 0.25], [0.0, 1.0, 0.0]])
     # episode 0, leader 0: 0.25 + 0.0625 + 0.0625; episode 1, leader 2: 0 + 1 + 1
-    assert idf.brier_per_episode(p, [0, 2]).tolist() == [0.375, 2.0]
-    assert idf.brier_score(p, [0, 2]) == pytest.approx(1.1875)
+    assert metrics.brier_per_episode(p, [0, 2]).tolist() == [0.375, 2.0]
+    assert metrics.brier_score(p, [0, 2]) == pytest.approx(1.1875)

@@ -8,7 +8,7 @@ import pandas as pd
 import seaborn as sns
 
 from isli.eval_config import PROBERS
-from isli.identify import expected_calibration_error, reliability_table, wilson_interval
+from isli.metrics import expected_calibration_error, reliability_table, wilson_interval
 from isli.plots.common import Written, new_figure, save_figure, style
 
 TRAINING_POINT = (15, 0.3)  # the paper's training environment: N = 15, v_max = 0.3 m/s
