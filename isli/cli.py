@@ -2,6 +2,7 @@
 (isli.exit_codes). Tracebacks go to the run's log (isli.lifecycle), never to the terminal."""
 from __future__ import annotations
 
+import logging
 import os
 import sys
 import tempfile
@@ -52,6 +53,18 @@ def outcome(call: Callable[[], object]) -> ExitCode:
             where = ""
         error_line(f"{one_line(err)}{where}")
         return ExitCode.RUN_FAILED
+
+
+def leave(code: int) -> None:
+    """Exit with `code`. After a failure or an interrupt the run's record, log and wandb run are already
+    closed, so the interpreter's teardown is skipped: background threads of a checkpoint save cut short by
+    Ctrl-C otherwise print hundreds of "Event loop is closed" tracebacks after the one line."""
+    if code in (ExitCode.RUN_FAILED, ExitCode.INTERRUPTED):
+        sys.stdout.flush()
+        sys.stderr.flush()
+        logging.shutdown()
+        os._exit(int(code))
+    sys.exit(code)
 
 
 def unwritable_output_root(argv: list[str]) -> str | None:

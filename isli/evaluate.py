@@ -42,7 +42,7 @@ from pathlib import Path
 import pandas as pd
 
 from isli.eval_config import EVALS_DIR, register_eval_configs, validate_eval
-from isli.cli import hydra_exit, mark_task_started, outcome
+from isli.cli import hydra_exit, leave, mark_task_started, outcome
 from isli.eval_merge import merge_parts
 from isli.eval_source import load_source, resolve_run
 from isli.eval_tables import conditions_summary, headline, primary_episodes, write_outputs
@@ -220,7 +220,7 @@ def _hydra_main():
         else:
             code = outcome(lambda: run_evaluation(cfg, overrides=overrides))
         if code:
-            sys.exit(code)
+            leave(code)
 
     return main
 
@@ -230,5 +230,5 @@ if __name__ == "__main__":
 
     logging.getLogger("absl").setLevel(logging.WARNING)
     if len(sys.argv) >= 3 and sys.argv[1] == "--job":
-        sys.exit(run_job_file(sys.argv[2], " ".join(sys.argv[3:])))
+        leave(run_job_file(sys.argv[2], " ".join(sys.argv[3:])))
     sys.exit(hydra_exit(_hydra_main()))

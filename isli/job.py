@@ -17,7 +17,7 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from isli.config import IsliConfig, to_container
-from isli.cli import outcome
+from isli.cli import leave, outcome
 from isli.exit_codes import ExitCode
 from isli.lifecycle import Lifecycle, run_lifecycle
 from isli.progress import Progress
@@ -218,4 +218,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    leave(main(sys.argv[1:]))

@@ -17,7 +17,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig, OmegaConf
 
-from isli.cli import hydra_exit, mark_task_started, outcome
+from isli.cli import hydra_exit, leave, mark_task_started, outcome
 from isli.config import ARCH_CHOICES, register_configs, to_container
 from isli.tracking import run_id_for
 
@@ -98,7 +98,7 @@ def main(cfg: DictConfig) -> None:
 
     code = outcome(lambda: run_training(cfg, overrides=overrides, hydra_dir=str(job_dir)))
     if code:
-        sys.exit(code)
+        leave(code)
 
 
 if __name__ == "__main__":
