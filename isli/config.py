@@ -37,6 +37,7 @@ class PPOConfig:
     bootstrap_lost: bool = True
     leader_coef: float = 0.0  # beyond the paper: weight of the auxiliary leader-position loss (needs model.leader_head)
     imitation_coef: float = 0.0  # beyond the paper: weight of the cross-entropy to the station-keeping oracle's action
+    stagger_starts: bool = False  # beyond the paper: cut each env's first episode at a random step (envs out of phase)
 
 
 @dataclass

@@ -317,11 +317,21 @@ def update_metrics(traj: Transition, stats) -> dict:
 # ----------------------------------------------------------------------------- the train function
 
 
+def staggered_steps(key, num_envs: int, max_steps: int):
+    """Step counters (num_envs,) int32, uniform in [0, max_steps): each env's first episode is truncated at a
+    random point, so that the envs reset out of phase. Without it all envs start and (mostly) end together and
+    every update sees one phase of the episode (beyond the paper; ppo.stagger_starts)."""
+    return jax.random.randint(key, (num_envs,), 0, max_steps, dtype=jnp.int32)
+
+
 def init_runner(setup: Setup, key) -> RunnerState:
     """Fresh envs, network parameters and optimizer state for one seed."""
     key, k_net, k_env = jax.random.split(key, 3)
     reset = jax.vmap(isli_env.reset, in_axes=(0, None))
     obs, env_state = reset(jax.random.split(k_env, setup.ppo.num_envs), setup.env_params)
+    if setup.ppo.stagger_starts:
+        key, k_start = jax.random.split(key)
+        env_state = env_state.replace(k=staggered_steps(k_start, setup.ppo.num_envs, setup.env_params.max_steps))
     carry = setup.net.initialize_carry(setup.ppo.num_envs)
     seq = jax.tree_util.tree_map(lambda x: x[None], obs)
     starts = jnp.ones((1, setup.ppo.num_envs), dtype=bool)

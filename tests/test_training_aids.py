@@ -90,3 +90,21 @@ def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
     assert np.all(losses[0.0] == 0.0)  # the paper's PPO skips the term (nothing is computed)
     loss = losses[1.0]
     assert np.all(np.isfinite(loss)) and loss[-1] < loss[0] - 0.05  # the policy moves toward the teacher
+
+
+def test_staggered_starts_put_the_envs_out_of_phase():
+    from isli.ppo import init_runner, make_train, seed_keys, staggered_steps
+
+    k = np.asarray(staggered_steps(jax.random.PRNGKey(0), 256, 40))
+    assert k.dtype == np.int32 and k.min() >= 0 and k.max() < 40 and len(np.unique(k)) > 30
+    base = ["+arch=ds", "preset=smoke", "env.max_steps=40"]
+    setup = make_setup(compose_train(base))
+    assert np.all(np.asarray(init_runner(setup, jax.random.PRNGKey(1)).env_state.k) == 0)  # the paper: all at 0
+    cfg = compose_train([*base, "ppo.stagger_starts=true"])
+    setup, init, chunk = make_train(cfg)
+    runner = init(seed_keys(0, 1))
+    k0 = np.asarray(runner.env_state.k[0])
+    assert len(np.unique(k0)) > 1 and k0.max() < 40
+    runner, _ = chunk(runner, 1)
+    # each env's first episode ends after 40 - k0 steps (or earlier), so the counters no longer agree
+    assert len(np.unique(np.asarray(runner.env_state.k[0]))) > 1
