@@ -7,6 +7,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from behaviour_pin import check_pinned
 from conftest import compose_eval
 from eval_fixtures import EPISODE_STEPS
 from isli import env as isli_env
@@ -57,6 +58,11 @@ def test_every_baseline_runs_through_the_same_estimator(trained):
     assert set(table["prober"]) == set(probers) and {"ci_low", "ci_high", "chance"} <= set(table.columns)
     assert [c["prober"] for c in summary["conditions"]][:len(probers)] == probers
     assert list(record.path.glob("likelihood-random-isli-ar1-seed0.npz"))
+    keys = ["prober", "env_setting", "seed", "episode"]
+    pinned = episodes.sort_values(keys)
+    check_pinned("smoke_baselines", {  # every prober's episodes and table as before the package move
+        **{f"episodes.{c}": pinned[c] for c in ("leader", "prediction", "confidence", "leader_share", "episode_return")},
+        **{f"accuracy.{c}": table.sort_values(["prober", "env_setting"])[c] for c in ("accuracy", "ci_low", "ci_high")}})
     assert list(record.path.glob("likelihood-scripted_sweep-sensing_radius-ar1-seed0.npz"))
 
     # the motion classifier was trained on calibration episodes, never on the test episodes

@@ -15,6 +15,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
+from behaviour_pin import check_pinned, evaluation_fingerprint
 from conftest import compose_eval, run_cli
 from eval_fixtures import EPISODE_STEPS
 from isli import env as isli_env
@@ -161,6 +162,7 @@ def test_generalization_cli_end_to_end(trained, jax_cache):
                 "wall_time_s", "accuracy", "accuracy_ci", "ece", "brier"):
         assert key in summary, key
     assert summary["job_type"] == "eval" and summary["arch"] == "tgr" and summary["preset"] == "smoke"
+    check_pinned("smoke_eval", evaluation_fingerprint(surface, episodes, summary))  # as before the package move
 
     again = cli(*args, root=root, cache=jax_cache)  # the same evaluation: found and skipped
     assert again.returncode == 0 and "already completed" in again.stdout

@@ -14,6 +14,7 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from behaviour_pin import check_pinned
 from conftest import SMOKE, compose_train, run_cli
 from isli.job import NonFiniteLoss, check_finite, run_training
 from isli.lifecycle import RunFailed
@@ -68,6 +69,7 @@ def test_same_seed_same_metrics_and_seeds_differ(smoke_cfg):
     for name in ("loss_total", "reward", "entropy"):
         np.testing.assert_array_equal(a[name], b[name])
     assert not np.allclose(a["reward"][0], a["reward"][1])  # the two vmapped seeds are independent
+    check_pinned("smoke_train", a)  # and the same numbers as before the package move (tests/behaviour_pin.py)
 
 
 def test_vmapped_seed_equals_the_same_seed_alone(smoke_cfg):
