@@ -40,19 +40,19 @@ sweep-arch: install  ## ds, gat_ds, gat_ds_rn, tgr with 5 vmapped seeds each
 	$(PY) -m isli.train -m +sweep=arch_comparison $(ARGS)
 
 evaluate: install  ## every evaluation experiment on the best TGR run in the index
-	$(PY) -m isli.evaluate_all $(ARGS)
+	$(PY) -m isli.evaluate.every $(ARGS)
 
 generalize: install  ## the zero-shot N x v_max surface on the best TGR run
-	$(PY) -m isli.evaluate_all --only generalization $(ARGS)
+	$(PY) -m isli.evaluate.every --only generalization $(ARGS)
 
 figures: install  ## every figure from the tracked runs into figures/
-	$(PY) -m isli.figures $(ARGS)
+	$(PY) -m isli.report.figures $(ARGS)
 
 paper-cpu: install  ## the whole pipeline at the cpu preset (arch comparison, evaluation, grid search, figures), timed
 	bash results/paper_cpu.sh
 
 report: install  ## the result tables (CSV + results/RESULTS.md) from the tracked runs
-	$(PY) -m isli.report $(ARGS)
+	$(PY) -m isli.report.tables $(ARGS)
 
 runs: install  ## the run index as a table
 	$(PY) -m isli.runs $(ARGS)

@@ -4,11 +4,11 @@ paper's full generalization surface (14 N x 12 speeds x 1000 episodes x 5 seeds)
     python bench/eval_speed.py [--quick] [--preset cpu|smoke|paper] [--seeds 5] [--append bench/RESULTS.md]
 
 What is timed (after one warm-up call, so compiles are counted separately):
-* the jitted rollout of isli.rollout at a static N: `batch` envs per call (speeds and episodes
+* the jitted rollout of isli.evaluate.rollout at a static N: `batch` envs per call (speeds and episodes
   flattened, as `python -m isli.evaluate` runs them), episodes of --steps sim steps (default 2000 =
   100 s, the env's max_steps; a fixed-length scan, so early-ending episodes cost the same), with
   the trained seeds vmapped (--seeds; the paper: 5);
-* the host-side estimator (isli.identify posterior over every step) and scoring per episode;
+* the host-side estimator (isli.estimator posterior over every step) and scoring per episode;
 * the compile of one rollout program (paid once per N).
 The network has the preset's widths and its initial parameters: the cost does not depend on the
 weights. The extrapolation interpolates the measured per-episode cost linearly in N between the
@@ -38,9 +38,9 @@ def build(preset: str, seeds: int, n: int, steps: int):
 
     from isli import env as isli_env
     from isli.config import register_configs, to_container
-    from isli.job import typed
-    from isli.ppo import make_setup
-    from isli.rollout import learned_policy
+    from isli.config import typed
+    from isli.train.setup import make_setup
+    from isli.probers.policy import learned_policy
 
     register_configs()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):
@@ -61,7 +61,7 @@ def time_rollout(preset, seeds, n, steps, batch, calls):
     import jax
     import jax.numpy as jnp
 
-    from isli.rollout import compiled_rollout, episode_keys
+    from isli.evaluate.rollout import compiled_rollout, episode_keys
 
     policy, params, envp, _ = build(preset, seeds, n, steps)
     fn = compiled_rollout(policy, steps, 1, 0, True, False)
@@ -79,9 +79,11 @@ def time_rollout(preset, seeds, n, steps, batch, calls):
 
 def time_scoring(out, envp, repeats=2):
     """Seconds per episode of the estimator (posterior over every step) and the episode rows."""
-    from isli.estimator_batch import posterior_to_end
-    from isli.metrics import first_stay_above
-    from isli.identify import dataset_from_episodes, fit_likelihood, identify
+    from isli.estimator.batch import posterior_to_end
+    from isli.estimator.metrics import first_stay_above
+    from isli.estimator.features import dataset_from_episodes
+    from isli.estimator.kde import fit_likelihood
+    from isli.estimator.posterior import identify
 
     counts = np.asarray(out.counts[0]).astype(np.float64)  # (B, K, N)
     total = counts.sum(-1, keepdims=True)
@@ -106,7 +108,7 @@ def main(argv=None) -> int:
     parser.add_argument("--quick", action="store_true", help="N = 15 only, 200-step episodes, one timed call")
     parser.add_argument("--preset", default="cpu", help="network widths of this preset (default cpu)")
     parser.add_argument("--seeds", type=int, default=5, help="trained seeds vmapped per call (paper: 5)")
-    parser.add_argument("--batch", type=int, default=64, help="envs per call (isli.evaluate's eval.batch_size)")
+    parser.add_argument("--batch", type=int, default=64, help="envs per call (isli.evaluate.cli's eval.batch_size)")
     parser.add_argument("--steps", type=int, default=None, help="sim steps per episode (default 2000; quick 200)")
     parser.add_argument("--append", help="append the results as a markdown section to this file")
     args = parser.parse_args(argv)

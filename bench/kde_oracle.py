@@ -15,9 +15,11 @@ import jax
 import numpy as np
 
 from isli import env as isli_env
-from isli.estimator_batch import posterior_to_end
-from isli.identify import dataset_from_episodes, fit_likelihood
-from isli.rollout import evaluate_policy, scripted_policy
+from isli.estimator.batch import posterior_to_end
+from isli.estimator.features import dataset_from_episodes
+from isli.estimator.kde import fit_likelihood
+from isli.evaluate.rollout import evaluate_policy
+from isli.probers.policy import scripted_policy
 
 
 def main() -> None:

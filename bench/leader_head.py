@@ -7,7 +7,7 @@ nothing about the leader, the flock centroid:
   * mean squared error of the offset (m^2), head vs centroid;
   * "nearest agent to the guess is the leader" per step, head vs centroid, against chance 1/N.
 Printed per time window, so an identification that builds up over the episode shows. Then the same
-rollout closed-loop with the head driving: the station-keeping oracle's controller (isli.privileged.
+rollout closed-loop with the head driving: the station-keeping oracle's controller (isli.train.privileged.
 teacher_action) aimed at the head's guess instead of the true leader, and for comparison the actor as
 trained. Per episode: the leader share of interactions and the estimator-free argmax-q accuracy.
 
@@ -25,9 +25,9 @@ import numpy as np
 
 from isli import env as isli_env
 from isli.env.geometry import rotate
-from isli.eval_source import load_source
-from isli.privileged import teacher_action
-from isli.tracking import RunRecord
+from isli.evaluate.source import load_source
+from isli.train.privileged import teacher_action
+from isli.runs.record import RunRecord
 
 WINDOWS_S = ((0, 10), (10, 30), (30, 60), (60, 100))
 

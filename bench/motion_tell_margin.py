@@ -15,7 +15,8 @@ import jax
 import numpy as np
 
 from isli import env as isli_env
-from isli.rollout import evaluate_policy, scripted_policy
+from isli.evaluate.rollout import evaluate_policy
+from isli.probers.policy import scripted_policy
 
 
 def main() -> None:

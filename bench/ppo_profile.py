@@ -2,7 +2,7 @@
 
     .venv/bin/python bench/ppo_profile.py [--arch tgr] [--repeats 3]
 
-Each piece of `isli.ppo.update_step` is jitted alone (one seed, no vmap) and timed after a compile,
+Each piece of `isli.train.ppo.update_step` is jitted alone (one seed, no vmap) and timed after a compile,
 best of `repeats`, in one run so the shares are comparable: the env alone (random actions), the
 rollout as PPO runs it (policy forward + env + the bootstrap critic forward), the rollout without
 bootstrapping, GAE, and the PPO epochs (forward + backward over every minibatch).
@@ -27,7 +27,7 @@ from hydra import compose, initialize_config_dir  # noqa: E402
 from isli import env as isli_env  # noqa: E402
 from machine import machine  # noqa: E402
 from isli.config import register_configs  # noqa: E402
-from isli.ppo import compute_gae, env_step, init_runner, make_setup, update_epoch, value_of  # noqa: E402
+from isli.train.ppo import compute_gae, env_step, init_runner, make_setup, update_epoch, value_of  # noqa: E402
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 

@@ -20,17 +20,7 @@ progress: true          # a live bar on a terminal; elsewhere a line every train
 wait: false             # a run folder held by another process: false refuses (exit 4), true waits (--wait)
 preset_name: cpu        # set by the preset file; recorded in every run record and figure
 
-model:                  # widths of the prober network (the arch picks the encoder; presets set these)
-  d_model: 32           # S5 width H (paper grid: 128, 256)
-  n_layers: 2           # S5 layers (paper grid: 2, 4)
-  ssm_size: 32          # S5 state size P (even: conjugate symmetry keeps P/2 modes)
-  blocks: 1             # J blocks of the block-diagonal HiPPO-N initialisation
-  hidden: 32            # per-node width of GAT/DS/RN
-  gat_heads: 2          # GAT attention heads (hidden must divide by it)
-  t2v_dim: 8            # Time2Vec channels of the step k
-  head_hidden: 64       # actor and critic MLP width
-  head_layers: 2        # actor and critic MLP depth
-  leader_head: false    # beyond the paper: a head on y_k guessing the leader's offset, trained by ppo.leader_coef
+# model: the prober's widths (isli/models/config.py ModelConfig, the paper's sizes); every preset sets them
 
 train:
   updates_per_chunk: 10 # PPO updates per jitted chunk; progress, logging and checkpoints happen between chunks
@@ -47,12 +37,13 @@ hydra:
     dir: ${output_root}/hydra/multirun/${now:%Y-%m-%d_%H-%M-%S}_${isli_uid:}
     subdir: ${hydra.job.num}
   job:
+    name: train      # the command's name (the entry point is isli/train/__main__.py)
     chdir: false
   callbacks:
     sweep_summary:        # ends every multirun with a table of completed and failed jobs
-      _target_: isli.sweep_summary.SweepSummary
+      _target_: isli.runs.sweep_summary.SweepSummary
   help:                   # `python -m isli.train --help`
-    app_name: isli.train
+    app_name: isli.train.cli
     template: |-
       python -m isli.train +arch=NAME [KEY=VALUE ...] [--wait]
       python -m isli.train -m +sweep=NAME [KEY=VALUE ...]        (a multirun: one fresh process per job)

@@ -1,15 +1,15 @@
 # The composition root of `python -m isli.evaluate +experiment=NAME run=RUN`. The typed schema is
-# isli/eval_config.py (EvaluateConfig): a misspelt key or a wrong type fails at composition.
+# isli/evaluate/config.py (EvaluateConfig): a misspelt key or a wrong type fails at composition.
 # Eval experiments (experiments/*.yaml with an `eval:` node) override the `eval` values below.
 defaults:
-  - base_evaluate     # the typed schema (isli/eval_config.py)
+  - base_evaluate     # the typed schema (isli/evaluate/config.py)
   - _self_
 
 run: ???                # the trained run: its folder (outputs/runs/<id>) or its run id in the index under output_root
 output_root: outputs    # where the index is searched and where eval records land (<output_root>/evals/<id>)
 progress: true          # one log line per fit and per swarm size
 wait: false             # an eval record held by another process: false refuses (exit 4), true waits (--wait)
-compilation_cache: true # JAX's persistent cache (isli/jax_cache.py; ISLI_JAX_CACHE moves or disables it): each eval
+compilation_cache: true # JAX's persistent cache (isli/runs/jax_cache.py; ISLI_JAX_CACHE moves or disables it): each eval
                         # runs in its own process, and one rollout program per N costs 20-40 s to compile on 2 CPU cores
 
 eval:
@@ -20,13 +20,13 @@ eval:
   num_speeds: 12        # chosen: 12 speeds over v_range when v_max is null
   episodes: 16          # test episodes per (N, v_max) point and trained seed (paper: 1000; chosen: CPU-sized)
   seeds: null           # trained seeds to evaluate (indices into the checkpoint's seed axis); null: all of them
-  probers: [learned, oracle_station, motion_classifier]  # learned | random | passive | motion_classifier | scripted_sweep | motion_chaser | oracle_pursuit | oracle_station (isli/scripted.py); the first is the headline, the oracle (upper bound) and the passive classifier stand beside it
+  probers: [learned, oracle_station, motion_classifier]  # learned | random | passive | motion_classifier | scripted_sweep | motion_chaser | oracle_pursuit | oracle_station (isli/probers/scripted.py); the first is the headline, the oracle (upper bound) and the passive classifier stand beside it
   env_settings: [isli]  # env settings (names of `settings` below, or isli = the trained env); the first is the headline
   settings:             # env overrides per setting, applied on top of the trained run's env (DESIGN.md, last section)
     isli: {}            # the env the prober was trained in (set C, or whatever the run used)
     set_a:              # the paper's literal contact model (DESIGN.md set A): the unbounded 1/d push
       r_p: 0.3          # DESIGN.md set A: r_p 0.3 m
-      push_cap: null    # the paper's eq. force_model, no cap
+      push_cap: null    # the paper's eq. (force_model), no cap
     isli_strong_leader: # set B of DESIGN.md: a push on the leader moves the flock clearly
       w_L: 25.0         # DESIGN.md set B: w_L 25
       K_La: 0.0         # DESIGN.md set B: K_La 0
@@ -42,14 +42,14 @@ eval:
   seed: 0               # base PRNG seed of the test and calibration episodes (disjoint key streams)
   paper_accuracy: null  # the paper's accuracy for this experiment, stored next to ours in the summary
   merge_parts: false    # true: every completed part of a multirun over eval.num_agents refreshes one merged record
-  estimator:            # the Bayesian KDE leader estimator (isli/identify.py; paper policy.tex)
+  estimator:            # the Bayesian KDE leader estimator (isli/estimator/; paper policy.tex)
     fit_num_agents: [6, 10, 15, 19]  # paper: the KDE data come from "varying swarm sizes"; chosen sizes spanning 6..19
     fit_v_max: null     # speeds of the calibration episodes; null: the trained run's v_max (paper: sizes vary, speed not stated)
     fit_episodes: 32    # calibration episodes per (N, v_max) and trained seed (chosen: CPU-sized)
     fit_action_repeat: 1  # the likelihood is fitted at the 20 Hz training rate (zero-shot at other rates); null: the tested rate
-    feature: scaled     # isli.identify: N_vis x interaction share (one likelihood for every N)
-    time_scale: sqrt    # isli.identify: the time axis of the likelihood
-    time_bins: 24       # isli.identify.fit_likelihood defaults
+    feature: scaled     # isli.estimator.features: N_vis x interaction share (one likelihood for every N)
+    time_scale: sqrt    # isli.estimator.features: the time axis of the likelihood
+    time_bins: 24       # isli.estimator.kde.fit_likelihood defaults
     grid_size: 96
     max_points: 4000    # KDE rows kept per class
     bandwidth: null     # null: Scott's rule
@@ -59,7 +59,7 @@ eval:
     fit_temperature: false  # true: fit the temperature on half of the calibration episodes (the KDE on the other half)
     threshold: 0.9      # time to identification: the true leader's posterior stays above this (brief: 0.9)
     calibration_bins: 10  # equal-width confidence bins of the reliability table and the ECE
-  baselines:            # isli/baselines.py
+  baselines:            # isli/probers/ (registry.py builds each prober from these)
     greedy: false       # learned prober: false samples the trained stochastic policy (as in training), true takes the argmax
     passive_follow: true  # passive ghost follows the visible centroid (true) or stands still (false)
     passive_standoff: 1.0 # m, the passive ghost's distance to the visible centroid
@@ -81,12 +81,13 @@ hydra:
     dir: ${output_root}/hydra/eval-multirun/${now:%Y-%m-%d_%H-%M-%S}_${isli_uid:}
     subdir: ${hydra.job.num}
   job:
+    name: evaluate      # the command's name (the entry point is isli/evaluate/__main__.py)
     chdir: false
   callbacks:
     sweep_summary:      # ends every multirun with a table of completed and failed jobs (reads run.json in each job folder)
-      _target_: isli.sweep_summary.SweepSummary
+      _target_: isli.runs.sweep_summary.SweepSummary
   help:                 # `python -m isli.evaluate --help`
-    app_name: isli.evaluate
+    app_name: isli.evaluate.cli
     template: |-
       python -m isli.evaluate run=RUN [+experiment=NAME] [KEY=VALUE ...] [--wait]
 
@@ -104,7 +105,7 @@ hydra:
         eval.probers=[learned,oracle_station,motion_classifier,...]  eval.env_settings=[isli,set_a,...]
         progress=false  output_root=DIR
         --wait                           wait for an eval record another process holds, instead of exiting 4
-      python -m isli.evaluate_all (make evaluate) runs every experiment on the best TGR run.
+      python -m isli.evaluate.every (make evaluate) runs every experiment on the best TGR run.
 
       Exit codes: 0 done, 1 the evaluation failed (its record says why), 2 bad command line or config
       (nothing written), 3 a multirun in which some jobs failed, 4 the record is busy, 130 interrupted.

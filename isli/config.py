@@ -3,6 +3,7 @@ fails at composition, before any JAX work. The YAML files under conf/ fill these
 from __future__ import annotations
 
 import uuid
+from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
@@ -11,6 +12,8 @@ from omegaconf import OmegaConf
 
 from isli.env.config import EnvConfig
 from isli.models.config import ENCODER_NAMES, ArchConfig, ModelConfig
+
+CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")  # the Hydra configs of every command
 
 ARCH_CHOICES = ENCODER_NAMES  # the encoders of isli.models.encoders, by their one list
 
@@ -42,7 +45,7 @@ class PPOConfig:
 
 @dataclass
 class CurriculumConfig:
-    """Training aids the evaluation never sees (isli.ppo.curriculum_params): start values of env fields
+    """Training aids the evaluation never sees (isli.train.ppo.curriculum_params): start values of env fields
     that fade linearly into the trained env's values over the first fade_fraction of the updates.
     null: no aid for that field. Comments live in conf/curriculum/*.yaml."""
 
@@ -116,3 +119,8 @@ def to_container(cfg: Any) -> dict:
     container = OmegaConf.to_container(cfg, resolve=True) if OmegaConf.is_config(cfg) else dict(cfg)
     container.pop("hydra", None)
     return container
+
+
+def typed(container: dict):
+    """Re-apply the schema to a plain config dict (a run's config.yaml; the fresh-process path skips Hydra)."""
+    return OmegaConf.merge(OmegaConf.structured(IsliConfig), container)

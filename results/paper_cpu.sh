@@ -28,13 +28,13 @@ timed() {  # timed NAME CMD...: run CMD, append its wall time and exit status to
 
 timed arch_comparison $PY -m isli.train -m +sweep=arch_comparison preset=cpu_n6 hydra/launcher=parallel \
   ppo.total_timesteps=$ARCH_STEPS num_seeds=$ARCH_SEEDS
-timed evaluate_generalization $PY -m isli.evaluate_all --only generalization -- eval.episodes=$SURFACE_EPISODES
-timed evaluate $PY -m isli.evaluate_all --keep-going \
+timed evaluate_generalization $PY -m isli.evaluate.every --only generalization -- eval.episodes=$SURFACE_EPISODES
+timed evaluate $PY -m isli.evaluate.every --keep-going \
   --only confidence_n19 confidence_n19_fast disconnection control_rate_5hz baselines
 timed grid_search $PY -m isli.train -m +sweep=grid_search preset=cpu_n6 hydra/launcher=parallel ppo.total_timesteps=$GRID_STEPS
-timed figures $PY -m isli.figures
+timed figures $PY -m isli.report.figures
 timed report $PY -m isli.report
 # the README's gallery: the PNGs (and the GIF) of this pipeline, committed under docs/figures
 mkdir -p docs/figures && cp figures/*.png figures/*.gif docs/figures/ 2>/dev/null || true
 cp figures/grid_search.md figures/grid_search.csv results/ 2>/dev/null || true
-timed identifiability $PY -m isli.diagnose --episodes 64 --out results/identifiability.csv
+timed identifiability $PY -m isli.evaluate.diagnose --episodes 64 --out results/identifiability.csv

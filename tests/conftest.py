@@ -10,7 +10,7 @@ import pytest
 from hydra import compose, initialize_config_dir
 
 from isli.config import register_configs
-from isli.eval_config import register_eval_configs
+from isli.evaluate.config import register_eval_configs
 
 ROOT = Path(__file__).resolve().parents[1]
 # one compilation cache for the whole session (and for every CLI child): identical programs compile once
@@ -18,19 +18,19 @@ os.environ.setdefault("ISLI_JAX_CACHE", str(Path.home() / ".cache" / "isli" / "j
 CONF = ROOT / "conf"
 register_configs()
 register_eval_configs()
-from isli.jax_cache import enable_compilation_cache  # noqa: E402
+from isli.runs.jax_cache import enable_compilation_cache  # noqa: E402
 
 enable_compilation_cache()
 
 
 def compose_train(overrides=(), return_hydra_config=False):
-    """The composed `isli.train` config for these overrides."""
+    """The composed `isli.train.cli` config for these overrides."""
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         return compose("config", overrides=list(overrides), return_hydra_config=return_hydra_config)
 
 
 def compose_eval(overrides=(), return_hydra_config=False):
-    """The composed `isli.evaluate` config for these overrides."""
+    """The composed `isli.evaluate.cli` config for these overrides."""
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         return compose("evaluate", overrides=list(overrides), return_hydra_config=return_hydra_config)
 

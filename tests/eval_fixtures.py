@@ -1,6 +1,6 @@
 """Helpers for the evaluation tests: a run record with a checkpoint, made without training.
 
-`make_checkpoint_run` writes what `isli.train` leaves behind (config.yaml, summary.json with status
+`make_checkpoint_run` writes what `isli.train.cli` leaves behind (config.yaml, summary.json with status
 completed, an orbax checkpoint of the whole vmapped RunnerState) with the network's initial
 parameters (and zeros for the env and optimizer state, which an evaluation never reads): the
 evaluation code cannot tell it from a trained run, and it takes seconds instead of the minutes a
@@ -27,10 +27,11 @@ def make_checkpoint_run(output_root: Path, overrides=(), final_return: float = -
     import jax
     import jax.numpy as jnp
 
-    from isli.checkpoint import Checkpoints
-    from isli.job import typed
-    from isli.ppo import init_runner, make_setup, seed_keys
-    from isli.tracking import RunRecord, machine_description, run_id_for
+    from isli.runs.checkpoint import Checkpoints
+    from isli.config import typed
+    from isli.train.ppo import init_runner
+    from isli.train.setup import make_setup, seed_keys
+    from isli.runs.record import RunRecord, machine_description, run_id_for
 
     register_configs()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):

@@ -11,10 +11,12 @@ from behaviour_pin import check_pinned
 from conftest import compose_eval
 from eval_fixtures import EPISODE_STEPS
 from isli import env as isli_env
-from isli.baselines import MotionClassifier, make_policy, motion_features, rollout_prober
-from isli.eval_config import register_eval_configs
+from isli.probers.motion import MotionClassifier, motion_features
+from isli.probers.registry import make_policy, rollout_prober
+from isli.evaluate.config import register_eval_configs
 from isli.env.types import Graph
-from isli.rollout import evaluate_policy, scripted_policy
+from isli.evaluate.rollout import evaluate_policy
+from isli.probers.policy import scripted_policy
 
 register_eval_configs()
 
@@ -27,10 +29,10 @@ SMALL = (f"eval.env.max_steps={EPISODE_STEPS}", "eval.num_agents=[6]", "eval.v_m
 
 
 def test_every_baseline_runs_through_the_same_estimator(trained):
-    from isli.eval_source import load_source, resolve_run
-    from isli.evaluate import run_evaluation
-    from isli.evaluation import SPLIT_TEST, Evaluation
-    from isli.tracking import RunRecord
+    from isli.evaluate.source import load_source, resolve_run
+    from isli.evaluate.cli import run_evaluation
+    from isli.evaluate.loop import SPLIT_TEST, Evaluation
+    from isli.runs.record import RunRecord
 
     root, run_path = trained
     cfg = compose_eval(["+experiment=baselines", f"run={run_path.name}", f"output_root={root}", *SMALL,
@@ -79,8 +81,9 @@ def test_every_baseline_runs_through_the_same_estimator(trained):
 
 
 def test_passive_prober_never_interacts_and_scores_chance(trained):
-    from isli.estimator_batch import posterior_to_end
-    from isli.identify import KDELikelihood, identify
+    from isli.estimator.batch import posterior_to_end
+    from isli.estimator.kde import KDELikelihood
+    from isli.estimator.posterior import identify
 
     params = isli_env.make_params({"num_agents": N, "max_steps": EPISODE_STEPS})
     policy = make_policy("passive", params)
@@ -200,3 +203,13 @@ def test_unknown_prober_is_refused_with_the_choices():
     with pytest.raises(ValueError, match="oracle.*allowed.*scripted_sweep"):
         make_policy("oracle", params)
     assert rollout_prober("motion_classifier") == "passive"
+
+
+def test_every_prober_name_is_a_registered_kind_or_watches_one():
+    """names.py lists what an eval config may name without importing JAX; it must match the registry."""
+    from isli.probers.names import PROBERS, WATCHES
+    from isli.probers.policy import KINDS
+
+    assert set(PROBERS) == set(KINDS) | set(WATCHES)
+    assert all(watched in KINDS and watcher not in KINDS for watcher, watched in WATCHES.items())
+    assert [k for k, kind in KINDS.items() if kind.seeded] == ["learned"]  # the one prober with trained seeds

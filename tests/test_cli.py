@@ -1,4 +1,4 @@
-"""One exit-code convention for the whole CLI (isli.exit_codes, README "Exit codes"), help that describes
+"""One exit-code convention for the whole CLI (isli.runs.exit_codes, README "Exit codes"), help that describes
 the program, and the slurm path run here through submitit's local executor."""
 from __future__ import annotations
 
@@ -7,8 +7,8 @@ import json
 import pytest
 
 from conftest import SMOKE, run_cli
-from isli.exit_codes import ExitCode
-from isli.tracking import run_index
+from isli.runs.exit_codes import ExitCode
+from isli.runs.record import run_index
 
 
 @pytest.mark.parametrize("module,needles", [
@@ -32,7 +32,7 @@ def test_help_describes_the_program(tmp_path, module, needles):
     ("isli.evaluate", ["+experiment=no_such_experiment", "run=x"], ExitCode.USAGE),
     ("isli.evaluate", ["run=no_such_run"], ExitCode.USAGE),
     ("isli.runs", ["--status", "bogus"], ExitCode.USAGE),
-    ("isli.job", [], ExitCode.USAGE),
+    ("isli.train.job", [], ExitCode.USAGE),
     ("isli.train", ["+arch=ds", *SMOKE, "output_root=a_file/runs"], ExitCode.USAGE),
     ("isli.evaluate", ["run=x", "output_root=a_file/runs"], ExitCode.USAGE),
 ])

@@ -19,9 +19,10 @@ from behaviour_pin import check_pinned, evaluation_fingerprint
 from conftest import compose_eval, run_cli
 from eval_fixtures import EPISODE_STEPS
 from isli import env as isli_env
-from isli.eval_config import register_eval_configs
-from isli.rollout import episode_keys, episode_streams, evaluate_policy, scripted_policy
-from isli.tracking import RunRecord, run_index
+from isli.evaluate.config import register_eval_configs
+from isli.evaluate.rollout import episode_keys, episode_streams, evaluate_policy
+from isli.probers.policy import scripted_policy
+from isli.runs.record import RunRecord, run_index
 
 register_eval_configs()
 
@@ -101,7 +102,7 @@ def test_action_repeat_holds_each_action_and_disconnection_hides_the_chosen_agen
 
 
 def test_disconnection_recovery_time_definition():
-    from isli.estimator_batch import recovery_times
+    from isli.estimator.batch import recovery_times
 
     # the agents vanish from row 3 on (env step 4); row 2 holds the posterior just before
     p = np.array([[0.2, 0.93, 0.95, 0.40, 0.60, 0.95, 0.97],   # dips at the hiding, back above 0.9 two rows later
@@ -235,7 +236,7 @@ def test_run_without_checkpoints_is_refused(bare_run, tmp_path):
 def test_every_eval_experiment_composes_with_its_name():
     from pathlib import Path
 
-    from isli.eval_config import validate_eval
+    from isli.evaluate.config import validate_eval
 
     names = ["generalization", "confidence_n19", "confidence_n19_fast", "disconnection", "control_rate_5hz",
              "baselines"]
@@ -261,9 +262,9 @@ def test_misspelt_eval_key_fails_at_composition():
 
 
 def test_posterior_is_cut_at_each_episode_end():
-    from isli.estimator_batch import posterior_to_end
-    from isli.metrics import first_stay_above
-    from isli.identify import KDELikelihood
+    from isli.estimator.batch import posterior_to_end
+    from isli.estimator.metrics import first_stay_above
+    from isli.estimator.kde import KDELikelihood
 
     lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
     prop = np.zeros((1, 10, 3))
@@ -283,8 +284,8 @@ def test_posterior_is_cut_at_each_episode_end():
 
 
 def test_temperature_fit_on_ragged_episodes_tempers_misleading_evidence():
-    from isli.estimator_batch import fit_temperature_ragged
-    from isli.identify import KDELikelihood
+    from isli.estimator.batch import fit_temperature_ragged
+    from isli.estimator.kde import KDELikelihood
 
     lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
     props = [np.tile([1.0, 0.0, 0.0], (k, 1)) for k in (4, 7, 10, 5)]  # agent 0 always holds the interactions
@@ -295,8 +296,8 @@ def test_temperature_fit_on_ragged_episodes_tempers_misleading_evidence():
 
 
 def test_best_tgr_run_is_the_best_of_the_longest_trained(tmp_path):
-    from isli.evaluate_all import best_tgr_run
-    from isli.tracking import RunRecord
+    from isli.evaluate.every import best_tgr_run
+    from isli.runs.record import RunRecord
 
     for run_id, arch, steps, ret, status in (("long-a", "tgr", 1000, 5.0, "completed"),
                                              ("long-b", "tgr", 1000, 7.0, "completed"),
@@ -309,7 +310,7 @@ def test_best_tgr_run_is_the_best_of_the_longest_trained(tmp_path):
 
 
 def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
-    from isli.evaluate_all import EXPERIMENTS, QUICK, SelectionError, best_tgr_run, choose_run, main
+    from isli.evaluate.every import EXPERIMENTS, QUICK, SelectionError, best_tgr_run, choose_run, main
 
     root, run_path = trained
     assert best_tgr_run(root)["run_id"] == run_path.name
@@ -325,7 +326,7 @@ def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
 
 
 def test_every_learned_number_is_printed_beside_chance_its_oracle_bound_the_classifier_and_the_paper():
-    from isli.evaluate import print_headline
+    from isli.evaluate.cli import print_headline
 
     confidence = compose_eval(["+experiment=confidence_n19", "run=x"]).eval
     assert list(confidence.probers) == ["learned", "oracle_station", "motion_classifier"]
@@ -347,8 +348,8 @@ def test_every_learned_number_is_printed_beside_chance_its_oracle_bound_the_clas
 
 
 def test_the_best_tgr_run_is_the_one_that_targets_the_leader(tmp_path):
-    from isli.evaluate_all import best_tgr_run
-    from isli.tracking import RunRecord
+    from isli.evaluate.every import best_tgr_run
+    from isli.runs.record import RunRecord
 
     for run_id, ret, share in (("tgr-high-return", -100.0, 0.006), ("tgr-targets", -230.0, 0.041),
                                ("tgr-shorter", 50.0, 0.9)):

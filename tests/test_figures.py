@@ -12,11 +12,12 @@ import pytest
 from matplotlib.colors import to_rgba
 from PIL import Image
 
-from isli import figures
-from isli.metrics import expected_calibration_error, wilson_interval
-from isli.plots.common import bootstrap_mean_ci
-from isli.plots.episode import _views, disconnection_event, pick_small_swarm_episode
-from isli.plots.training import final_returns
+from isli.report import figures, loaders
+from isli.estimator.metrics import expected_calibration_error, wilson_interval
+
+from isli.report.plots.episode import _views
+from isli.report.frames import bootstrap_mean_ci, disconnection_event, final_returns, pick_small_swarm_episode
+
 
 DPI = 30
 RNG = np.random.default_rng(0)
@@ -326,15 +327,15 @@ def test_every_loader_feeds_its_figure(runs_root):
         kwargs, runs = spec.load(index)
         inspect.signature(spec.draw).bind(**kwargs, out_dir=".", footer="", dpi=DPI)  # a mismatch raises
         assert len(runs) >= 1 and runs["job_type"].nunique() == 1, name
-    kwargs, _ = figures.load_posterior_timeline(index)
+    kwargs, _ = loaders.load_posterior_timeline(index)
     assert set(kwargs["posterior"]["experiment"]) == {"generalization"}
-    kwargs, _ = figures.load_disconnection(index)
+    kwargs, _ = loaders.load_disconnection(index)
     assert kwargs["meta"]["hidden_agents"] == [1, 6]
-    kwargs, _ = figures.load_trajectory(index)
+    kwargs, _ = loaders.load_trajectory(index)
     assert kwargs["traj"]["positions"].shape == (30, 7, 2)
-    kwargs, runs = figures.load_grid_search(index)
+    kwargs, runs = loaders.load_grid_search(index)
     assert list(runs["run_id"]) == ["g0", "g1"] and set(kwargs["metrics"]["run_id"]) == {"g0"}
-    kwargs, _ = figures.load_targeting_curves(index)
+    kwargs, _ = loaders.load_targeting_curves(index)
     labels = set(kwargs["metrics"]["label"])
     assert "a-tgr (tgr, curriculum, leader head, imitation)" in labels and "g0 (tgr, no curriculum)" in labels
 
@@ -366,15 +367,15 @@ def test_build_all_writes_files_and_index(runs_root, tmp_path):
 
 def test_footer_names_preset_machine_and_run(runs_root):
     _, index = runs_root
-    kwargs, runs = figures.load_confidence(index, "confidence_n19")
-    assert figures.provenance(runs) == "cpu preset · 2-core CPU · run e-c19"
-    assert figures.provenance(pd.DataFrame()) == "preset ?"
+    kwargs, runs = loaders.load_confidence(index, "confidence_n19")
+    assert loaders.provenance(runs) == "cpu preset · 2-core CPU · run e-c19"
+    assert loaders.provenance(pd.DataFrame()) == "preset ?"
     assert set(kwargs["episodes"]["prober"]) == {"learned"} and kwargs["paper_accuracy"] == 0.758
 
 
 def test_return_curves_fall_back_to_all_train_runs(runs_root):
     _, index = runs_root
-    kwargs, runs = figures.load_return_curves(index[index["sweep"] != "arch_comparison"])
+    kwargs, runs = loaders.load_return_curves(index[index["sweep"] != "arch_comparison"])
     assert kwargs["source"].startswith("all train runs") and list(runs["run_id"]) == ["g0"]
 
 
@@ -384,11 +385,11 @@ def test_latest_eval_run_by_folder_mtime_and_file(runs_root):
                  experiment="confidence_n19")
     newer = pd.concat([index, pd.DataFrame([extra])], ignore_index=True)
     os.utime(root / "e-c19", (1_000, 1_000))
-    assert figures.latest_eval_run(newer, "confidence_n19", "episodes.parquet")["run_id"] == "e-c19-new"
+    assert loaders.latest_eval_run(newer, "confidence_n19", "episodes.parquet")["run_id"] == "e-c19-new"
     os.utime(root / "e-c19-new", (500, 500))  # now the older one
-    assert figures.latest_eval_run(newer, "confidence_n19", "episodes.parquet")["run_id"] == "e-c19"
+    assert loaders.latest_eval_run(newer, "confidence_n19", "episodes.parquet")["run_id"] == "e-c19"
     with pytest.raises(figures.MissingInputs, match="has no surface.parquet"):
-        figures.latest_eval_run(newer, "confidence_n19", "surface.parquet")
+        loaders.latest_eval_run(newer, "confidence_n19", "surface.parquet")
 
 
 def test_missing_inputs_are_skipped_with_the_command(tmp_path, capsys):

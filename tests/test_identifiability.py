@@ -1,4 +1,4 @@
-"""Oracle probers, the identifiability measures (isli.identifiability) and what set C allows.
+"""Oracle probers, the identifiability measures (isli.evaluate.identifiability) and what set C allows.
 
 The bounds below are the issue's: at set C (N = 19, v = 0.3) an oracle's leader share >= 0.8 and its
 argmax-q accuracy >= 95%; under the paper's push (set A) its share <= 0.5. 32 episodes each (100 s).
@@ -11,8 +11,10 @@ import numpy as np
 import pytest
 
 from isli import env as isli_env
-from isli.identifiability import argmax_correct, cohens_d, contact_fraction, final_counts, leader_share
-from isli.rollout import evaluate_policy, scripted_policy
+from isli.estimator.metrics import argmax_correct, leader_share
+from isli.evaluate.identifiability import cohens_d, contact_fraction, final_counts
+from isli.evaluate.rollout import evaluate_policy
+from isli.probers.policy import scripted_policy
 from test_baselines import _obs
 
 SET_A = {"r_p": 0.3, "push_cap": None}

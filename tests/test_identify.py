@@ -1,10 +1,12 @@
-"""Tests for isli.identify: the KDE likelihood, the recursive Bayes posterior and the metrics."""
+"""Tests for isli.estimator: the KDE likelihood, the recursive Bayes posterior and the metrics."""
 import numpy as np
 import pandas as pd
 import pytest
 
-from isli import identify as idf
-from isli import metrics
+from isli.estimator import features
+from isli.estimator import kde
+from isli.estimator import posterior
+from isli.estimator import metrics
 
 # --------------------------------------------------------------------------------------------------
 # Synthetic episodes: at each step the prober interacts (prob p_int) with one agent drawn with weight
@@ -35,8 +37,8 @@ def fit_synthetic(leader_weight, seed):
         R, L = synth(rng, 40, 200, N, leader_weight)
         eps += list(R)
         leaders += list(L)
-    ds = idf.dataset_from_episodes(eps, np.array(leaders), step_stride=2)
-    return idf.fit_likelihood(ds, time_bins=16, grid_size=48, max_points=2000, seed=seed)
+    ds = features.dataset_from_episodes(eps, np.array(leaders), step_stride=2)
+    return kde.fit_likelihood(ds, time_bins=16, grid_size=48, max_points=2000, seed=seed)
 
 
 @pytest.fixture(scope="module")
@@ -51,7 +53,7 @@ def uninformative():
 
 def hand_table():
     """log ratio 0.5, 1, 3 at features 0, 1, 2, constant in time."""
-    return idf.KDELikelihood.from_table([0.0, 1.0], [0.0, 1.0, 2.0],
+    return kde.KDELikelihood.from_table([0.0, 1.0], [0.0, 1.0, 2.0],
                                         np.log([[0.5, 1.0, 3.0], [0.5, 1.0, 3.0]]), horizon=10,
                                         feature_name="scaled")
 
@@ -62,14 +64,14 @@ def hand_table():
 def test_feature_scaled_raw_and_edge_cases():
     R = np.array([[0.0, 0.0, 0.0], [0.5, 0.25, 0.25], [0.5, 0.25, 0.25]])
     mask = np.array([[1, 1, 1], [1, 1, 1], [0, 1, 1]], bool)
-    x = idf.interaction_feature(R, mask, "scaled")
+    x = features.interaction_feature(R, mask, "scaled")
     # no interaction yet: everybody average; hidden agent: 0; renormalised over the visible
     np.testing.assert_allclose(x, [[1, 1, 1], [1.5, 0.75, 0.75], [0, 1, 1]])
-    raw = idf.interaction_feature(R, mask, "raw")
+    raw = features.interaction_feature(R, mask, "raw")
     np.testing.assert_allclose(raw, [[1 / 3] * 3, [0.5, 0.25, 0.25], [0, 0.5, 0.5]])
     # counts give the same feature as shares
-    np.testing.assert_allclose(idf.interaction_feature(R * 40, mask, "scaled"), x)
-    np.testing.assert_allclose(idf.interaction_feature(R, mask), raw)  # raw is the default
+    np.testing.assert_allclose(features.interaction_feature(R * 40, mask, "scaled"), x)
+    np.testing.assert_allclose(features.interaction_feature(R, mask), raw)  # raw is the default
 
 
 def test_dataset_mixed_sizes_masks_and_padding():
@@ -78,7 +80,7 @@ def test_dataset_mixed_sizes_masks_and_padding():
     R7, _ = synth(rng, 1, 30, 7, 2.0)
     m7 = np.ones((30, 7), bool)
     m7[10:, 6] = False  # agent 6 disconnects at step 10
-    ds = idf.dataset_from_episodes([R5[0], R7[0]], [4, 2], masks=[np.ones((20, 5), bool), m7],
+    ds = features.dataset_from_episodes([R5[0], R7[0]], [4, 2], masks=[np.ones((20, 5), bool), m7],
                                    feature="scaled", time_scale="linear")
     assert len(ds) == 20 * 5 + 30 * 7 - 20
     assert ds.horizon == 30 and ds.feature_name == "scaled"
@@ -92,15 +94,15 @@ def test_dataset_mixed_sizes_masks_and_padding():
     # padding: the 5-agent episode padded to 7 with num_agents gives the same rows
     pad = np.zeros((20, 7))
     pad[:, :5] = R5[0]
-    dsp = idf.dataset_from_episodes(pad[None], [4], num_agents=[5], horizon=30, feature="scaled")
+    dsp = features.dataset_from_episodes(pad[None], [4], num_agents=[5], horizon=30, feature="scaled")
     ds0 = df[df.episode == 0]
     np.testing.assert_allclose(dsp.feature, ds0.feature)
     np.testing.assert_array_equal(dsp.is_leader, ds0.is_leader)
     # stride keeps every other step
-    assert len(idf.dataset_from_episodes(R5, [0], step_stride=2)) == 10 * 5
+    assert len(features.dataset_from_episodes(R5, [0], step_stride=2)) == 10 * 5
     # defaults: the raw share (sums to 1 over the visible once there is an interaction), sqrt time
-    dr = idf.dataset_from_episodes([R7[0]], [2], masks=[m7]).to_frame()
-    assert idf.dataset_from_episodes([R7[0]], [2]).feature_name == "raw"
+    dr = features.dataset_from_episodes([R7[0]], [2], masks=[m7]).to_frame()
+    assert features.dataset_from_episodes([R7[0]], [2]).feature_name == "raw"
     sums = dr.groupby("step")["feature"].sum()
     np.testing.assert_allclose(sums[R7[0].sum(-1) > 0], 1.0)
     np.testing.assert_allclose(dr.time, np.sqrt(dr.step / 29))
@@ -112,12 +114,12 @@ def test_dataset_mixed_sizes_masks_and_padding():
 def test_informative_posterior_converges_to_true_leader(informative):
     rng = np.random.default_rng(10)
     R, L = synth(rng, 100, 200, 6, 3.0)  # held out, and a swarm size not in training
-    post = idf.posterior_batch(informative, R)
-    ident = idf.identify(post)
+    post = posterior.posterior_batch(informative, R)
+    ident = posterior.identify(post)
     acc = metrics.accuracy(ident.prediction, L)
     assert acc.accuracy >= 0.9, acc
     assert ident.confidence[ident.prediction == L].mean() > 0.9
-    p_true = idf.true_leader_posterior(post, L)
+    p_true = posterior.true_leader_posterior(post, L)
     assert p_true[:, -1].mean() > p_true[:, 20].mean() > 1 / 6
     quiet = R[:, 0].sum(-1) == 0  # no interaction at step 0 -> the prior
     np.testing.assert_allclose(p_true[quiet, 0], 1 / 6)
@@ -133,15 +135,15 @@ def test_uninformative_is_chance_and_temperature_calibrates(uninformative):
     N = 6
     R_cal, L_cal = synth(rng, 150, 200, N, 1.0)
     R, L = synth(rng, 200, 200, N, 1.0)
-    post1 = idf.posterior_batch(uninformative, R)
-    ident1 = idf.identify(post1)
+    post1 = posterior.posterior_batch(uninformative, R)
+    ident1 = posterior.identify(post1)
     acc = metrics.accuracy(ident1.prediction, L)
     assert abs(acc.accuracy - 1 / N) < 0.1, acc
     # the literal recursion turns KDE noise into confidence; a temperature fitted on separate
     # episodes brings the confidence back to about 1/N
-    tau = idf.fit_temperature(uninformative, R_cal, L_cal)
+    tau = posterior.fit_temperature(uninformative, R_cal, L_cal)
     assert tau < 0.1
-    ident = idf.identify(idf.posterior_batch(uninformative, R, temperature=tau))
+    ident = posterior.identify(posterior.posterior_batch(uninformative, R, temperature=tau))
     assert ident.confidence.mean() < 1 / N + 0.1
     correct = ident.prediction == L
     assert (metrics.expected_calibration_error(ident.confidence, correct)
@@ -151,15 +153,15 @@ def test_uninformative_is_chance_and_temperature_calibrates(uninformative):
 def test_snapshot_mode_is_accurate_and_calibrated_without_temperature(informative, uninformative):
     rng = np.random.default_rng(12)
     R, L = synth(rng, 150, 200, 6, 3.0)
-    ident_s = idf.identify(idf.posterior_batch(informative, R, mode="snapshot"))
-    ident_r = idf.identify(idf.posterior_batch(informative, R))
+    ident_s = posterior.identify(posterior.posterior_batch(informative, R, mode="snapshot"))
+    ident_r = posterior.identify(posterior.posterior_batch(informative, R))
     assert (ident_s.prediction == L).mean() >= (ident_r.prediction == L).mean() - 0.02
     assert (ident_s.prediction == L).mean() >= 0.9
     assert metrics.expected_calibration_error(ident_s.confidence, ident_s.prediction == L) < 0.1
     R0, L0 = synth(rng, 150, 200, 6, 1.0)
-    ident0 = idf.identify(idf.posterior_batch(uninformative, R0, mode="snapshot"))
+    ident0 = posterior.identify(posterior.posterior_batch(uninformative, R0, mode="snapshot"))
     assert ident0.confidence.mean() < 1 / 6 + 0.1  # stays near 1/N with no temperature
-    tau = idf.fit_temperature(uninformative, R0, L0, mode="snapshot")
+    tau = posterior.fit_temperature(uninformative, R0, L0, mode="snapshot")
     assert np.isfinite(tau) and tau > 0
 
 
@@ -181,7 +183,7 @@ def test_table_shape_sign_floor_and_lookup(informative, tmp_path):
     np.testing.assert_allclose(np.trapezoid(dens, lk.feature_grid, axis=1), 1.0, rtol=1e-6)
     # npz round trip
     lk.save(tmp_path / "lk.npz")
-    lk2 = idf.KDELikelihood.load(tmp_path / "lk.npz")
+    lk2 = kde.KDELikelihood.load(tmp_path / "lk.npz")
     np.testing.assert_array_equal(lk2.log_ratio_table, lk.log_ratio_table)
     assert (lk2.horizon, lk2.feature_name, lk2.epsilon) == (lk.horizon, lk.feature_name, lk.epsilon)
     np.testing.assert_array_equal(lk2.log_ratio([0.3, 0.9], [1.2, 3.4]), lk.log_ratio([0.3, 0.9], [1.2, 3.4]))
@@ -190,7 +192,7 @@ def test_table_shape_sign_floor_and_lookup(informative, tmp_path):
 def test_unsupported_cells_take_the_nearest_supported_ratio(informative):
     table = np.array([[1.0, 2.0, 3.0, 4.0, 5.0]])
     sup = np.array([[False, True, False, True, False]])
-    np.testing.assert_array_equal(idf._fill_unsupported(table, sup), [[2.0, 2.0, 2.0, 4.0, 4.0]])
+    np.testing.assert_array_equal(kde._fill_unsupported(table, sup), [[2.0, 2.0, 2.0, 4.0, 4.0]])
     lk = informative
     diff = lk.log_leader - lk.log_follower
     assert lk.supported.all(axis=1).sum() < lk.supported.shape[0]  # some late rows lack support
@@ -209,10 +211,10 @@ def test_feature_boundary_at_zero_is_reflected(time_bins):
     # the density in the middle; a plain Gaussian KDE would lose about half of it across the boundary
     rng = np.random.default_rng(8)
     n = 3000
-    ds = idf.InteractionDataset(step=np.arange(n), time=rng.random(n), proportion=np.zeros(n),
+    ds = features.InteractionDataset(step=np.arange(n), time=rng.random(n), proportion=np.zeros(n),
                                 feature=rng.random(n), is_leader=np.arange(n) % 3 == 0,
                                 episode=np.zeros(n, int), num_visible=np.full(n, 3), horizon=n)
-    lk = idf.fit_likelihood(ds, time_bins=time_bins, grid_size=41, max_points=2000)
+    lk = kde.fit_likelihood(ds, time_bins=time_bins, grid_size=41, max_points=2000)
     f = np.exp(lk.log_follower)
     assert np.all(f[:, 0] / f[:, 20] > 0.65)  # about 0.5 without reflection
     inner = np.abs(lk.log_ratio_table[:, 5:36])  # same distribution: log ratio ~ 0, up to KDE noise
@@ -222,7 +224,7 @@ def test_feature_boundary_at_zero_is_reflected(time_bins):
 def test_time_bins_one_is_unconditioned():
     rng = np.random.default_rng(4)
     R, L = synth(rng, 20, 100, 5, 3.0)
-    lk = idf.fit_likelihood(idf.dataset_from_episodes(R, L), time_bins=1, grid_size=32, max_points=1000)
+    lk = kde.fit_likelihood(features.dataset_from_episodes(R, L), time_bins=1, grid_size=32, max_points=1000)
     assert lk.log_ratio_table.shape == (1, 32)
     np.testing.assert_array_equal(lk.log_ratio(0.0, [0.5, 2.0]), lk.log_ratio(1.0, [0.5, 2.0]))
 
@@ -234,19 +236,19 @@ def test_two_step_bayes_update_by_hand():
     lk = hand_table()
     R = np.array([[2 / 3, 1 / 3, 0.0],   # x = [2, 1, 0] -> ratios [3, 1, 0.5]
                   [1 / 3, 2 / 3, 0.0]])  # x = [1, 2, 0] -> ratios [1, 3, 0.5]
-    p = idf.posterior(lk, R)
+    p = posterior.posterior(lk, R)
     # step 0: 1/3 * [3, 1, 0.5] normalised = [2/3, 2/9, 1/9]
     # step 1: [2/3 * 1, 2/9 * 3, 1/9 * 0.5] = [12, 12, 1] / 18 -> [12, 12, 1] / 25
     np.testing.assert_allclose(p, [[2 / 3, 2 / 9, 1 / 9], [12 / 25, 12 / 25, 1 / 25]], rtol=1e-12)
     # temperature 0.5 takes the square root of every ratio
-    p_half = idf.posterior(lk, R, temperature=0.5)
+    p_half = posterior.posterior(lk, R, temperature=0.5)
     u = np.sqrt([3.0, 1.0, 0.5]) * np.sqrt([1.0, 3.0, 0.5])
     np.testing.assert_allclose(p_half[1], u / u.sum(), rtol=1e-12)
     # snapshot: the fixed prior times the current step's ratio only
-    p_snap = idf.posterior(lk, R, mode="snapshot")
+    p_snap = posterior.posterior(lk, R, mode="snapshot")
     np.testing.assert_allclose(p_snap, [[2 / 3, 2 / 9, 1 / 9], [2 / 9, 2 / 3, 1 / 9]], rtol=1e-12)
     # a prior replaces the uniform start
-    p_pr = idf.posterior(lk, R[:1], prior=[0.2, 0.4, 0.4])
+    p_pr = posterior.posterior(lk, R[:1], prior=[0.2, 0.4, 0.4])
     u = np.array([0.2 * 3, 0.4 * 1, 0.4 * 0.5])
     np.testing.assert_allclose(p_pr[0], u / u.sum(), rtol=1e-12)
 
@@ -258,17 +260,17 @@ def test_hidden_agent_drops_out_and_rest_renormalise_by_hand():
                   [0.4, 0.6, 0.0],        # still hidden: visible [1, 0] -> x = [2, 0] -> [3, 0.5]
                   [1 / 3, 1 / 3, 1 / 3]])  # agent 0 back, x = [1, 1, 1]: no evidence
     mask = np.array([[1, 1, 1], [0, 1, 1], [0, 1, 1], [1, 1, 1]], bool)
-    p = idf.posterior(lk, R, mask)
+    p = posterior.posterior(lk, R, mask)
     expected = np.array([[2 / 3, 2 / 9, 1 / 9],
                          [0.0, 2 / 3, 1 / 3],          # [2/9, 1/9] renormalised
                          [0.0, 12 / 13, 1 / 13],       # [2/3 * 3, 1/3 * 0.5] = [2, 1/6]
                          [12 / 25, 12 / 25, 1 / 25]])  # frozen belief of agent 0 (1/3 * 3) returns
     np.testing.assert_allclose(p, expected, rtol=1e-12, atol=1e-15)
     # hidden from the start: the prior is 1/N_visible
-    p0 = idf.posterior(lk, np.zeros((1, 3)), np.array([[1, 1, 0]], bool))
+    p0 = posterior.posterior(lk, np.zeros((1, 3)), np.array([[1, 1, 0]], bool))
     np.testing.assert_allclose(p0, [[0.5, 0.5, 0.0]])
     # nobody visible: a row of zeros, not NaN
-    pz = idf.posterior(lk, R[:2], np.array([[1, 1, 1], [0, 0, 0]], bool))
+    pz = posterior.posterior(lk, R[:2], np.array([[1, 1, 1], [0, 0, 0]], bool))
     np.testing.assert_array_equal(pz[1], 0.0)
 
 
@@ -280,12 +282,12 @@ def test_rows_sum_to_one_over_visible_and_batch_equals_loop(informative):
         a, s, d = rng.integers(6), rng.integers(120), rng.integers(1, 120)
         masks[e, s:s + d, a] = False
     prior = rng.random((7, 6)) + 0.1
-    post = idf.posterior_batch(informative, R, masks, prior=prior, temperature=0.7, chunk_size=3)
+    post = posterior.posterior_batch(informative, R, masks, prior=prior, temperature=0.7, chunk_size=3)
     assert np.all(np.isfinite(post))
     np.testing.assert_allclose(post.sum(-1), 1.0, rtol=1e-12)
     assert np.all(post[~masks] == 0.0)
     for e in range(7):
-        np.testing.assert_allclose(post[e], idf.posterior(informative, R[e], masks[e], prior[e], 0.7),
+        np.testing.assert_allclose(post[e], posterior.posterior(informative, R[e], masks[e], prior[e], 0.7),
                                    rtol=1e-12, atol=1e-300)
 
 
@@ -293,7 +295,7 @@ def test_extreme_inputs_stay_finite(informative):
     # huge shares, a single agent with all interactions, and a long episode: no NaN, no overflow
     R = np.zeros((3000, 4))
     R[1:, 0] = 1.0
-    p = idf.posterior(informative, R * 1e6)
+    p = posterior.posterior(informative, R * 1e6)
     assert np.all(np.isfinite(p)) and np.allclose(p.sum(-1), 1.0)
 
 
@@ -303,23 +305,23 @@ def test_extreme_inputs_stay_finite(informative):
 def test_identify_hand():
     post = np.array([[[0.2, 0.5, 0.3], [0.1, 0.3, 0.6]],
                      [[0.5, 0.5, 0.0], [0.0, 0.0, 0.0]]])  # second: nobody visible at the end
-    ident = idf.identify(post)
+    ident = posterior.identify(post)
     np.testing.assert_array_equal(ident.prediction, [2, -1])
     np.testing.assert_allclose(ident.confidence, [0.6, 0.0])
-    single = idf.identify(post[0])
+    single = posterior.identify(post[0])
     assert int(single.prediction) == 2 and float(single.confidence) == pytest.approx(0.6)
 
 
 def test_tied_posteriors_are_split_uniformly_not_toward_agent_zero():
     uniform = np.full((4000, 1, 4), 0.25)  # a prober that touched nobody: every agent tied
-    pred = idf.identify(uniform, rng=1).prediction
+    pred = posterior.identify(uniform, rng=1).prediction
     counts = np.bincount(pred, minlength=4)
     assert counts.min() > 900 and counts.max() < 1100  # about 1000 each; argmax alone gives [4000, 0, 0, 0]
     two = np.tile(np.array([[[0.1, 0.45, 0.45]]]), (2000, 1, 1))  # agents 1 and 2 tied, agent 0 behind
-    pred = idf.identify(two, rng=2).prediction
+    pred = posterior.identify(two, rng=2).prediction
     assert set(pred.tolist()) == {1, 2} and 900 < (pred == 1).sum() < 1100
-    np.testing.assert_array_equal(idf.identify(uniform, rng=1).prediction, idf.identify(uniform, rng=1).prediction)
-    np.testing.assert_allclose(idf.identify(two, rng=2).confidence, 0.45)
+    np.testing.assert_array_equal(posterior.identify(uniform, rng=1).prediction, posterior.identify(uniform, rng=1).prediction)
+    np.testing.assert_allclose(posterior.identify(two, rng=2).confidence, 0.45)
 
 
 def test_time_to_identification_hand():
@@ -368,7 +370,7 @@ def test_ece_and_reliability_hand():
 def test_summarize_keys(informative):
     rng = np.random.default_rng(6)
     R, L = synth(rng, 10, 100, 5, 3.0)
-    s = idf.summarize(idf.posterior_batch(informative, R), L)
+    s = posterior.summarize(posterior.posterior_batch(informative, R), L)
     assert 0 <= s["accuracy_low"] <= s["accuracy"] <= s["accuracy_high"] <= 1
     assert np.isfinite(s["brier"]) and 0 <= s["ece"] <= 1
 
@@ -378,31 +380,31 @@ def test_summarize_keys(informative):
 # --------------------------------------------------------------------------------------------------
 def _ds(is_leader):
     n = len(is_leader)
-    return idf.InteractionDataset(step=np.arange(n), time=np.linspace(0, 1, n), proportion=np.full(n, .5),
+    return features.InteractionDataset(step=np.arange(n), time=np.linspace(0, 1, n), proportion=np.full(n, .5),
                                   feature=np.linspace(0, 2, n), is_leader=np.array(is_leader, bool),
                                   episode=np.zeros(n, int), num_visible=np.full(n, 2), horizon=n)
 
 
 @pytest.mark.parametrize("call, match", [
-    (lambda: idf.fit_likelihood(_ds([])), "empty"),
-    (lambda: idf.fit_likelihood(_ds([False] * 5)), "no leader rows"),
-    (lambda: idf.fit_likelihood(_ds([True] * 5)), "no follower rows"),
-    (lambda: idf.dataset_from_episodes([], []), "no episodes"),
-    (lambda: idf.dataset_from_episodes(np.zeros((2, 5, 3)), [0]), "leaders has 1"),
-    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [3]), r"leaders\[0\] = 3"),
-    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.ones((1, 5, 2))), "masks"),
-    (lambda: idf.dataset_from_episodes(np.zeros((1, 0, 3)), [0]), "K = 0"),
-    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.zeros((1, 5, 3))), "empty"),
-    (lambda: idf.dataset_from_episodes(np.full((1, 5, 3), np.nan), [0]), "finite"),
-    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [0], feature="log"), "'log'"),
-    (lambda: idf.posterior(hand_table(), np.zeros((0, 3))), "K = 0"),
-    (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), np.ones((4, 2))), r"mask has shape \(4, 2\)"),
-    (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), prior=[0.5, 0.5]), "prior has 2"),
-    (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), temperature=-1.0), "-1.0"),
-    (lambda: idf.posterior_batch(hand_table(), np.zeros((4, 3))), "3 dims"),
-    (lambda: idf.posterior(hand_table(), np.zeros((4, 3)), mode="online"), "'online'"),
-    (lambda: idf.dataset_from_episodes(np.zeros((1, 5, 3)), [0], time_scale="log"), "'log'"),
-    (lambda: idf.fit_temperature(hand_table(), np.zeros((2, 4, 3)), [0]), "leaders has 1"),
+    (lambda: kde.fit_likelihood(_ds([])), "empty"),
+    (lambda: kde.fit_likelihood(_ds([False] * 5)), "no leader rows"),
+    (lambda: kde.fit_likelihood(_ds([True] * 5)), "no follower rows"),
+    (lambda: features.dataset_from_episodes([], []), "no episodes"),
+    (lambda: features.dataset_from_episodes(np.zeros((2, 5, 3)), [0]), "leaders has 1"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [3]), r"leaders\[0\] = 3"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.ones((1, 5, 2))), "masks"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 0, 3)), [0]), "K = 0"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.zeros((1, 5, 3))), "empty"),
+    (lambda: features.dataset_from_episodes(np.full((1, 5, 3), np.nan), [0]), "finite"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], feature="log"), "'log'"),
+    (lambda: posterior.posterior(hand_table(), np.zeros((0, 3))), "K = 0"),
+    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), np.ones((4, 2))), r"mask has shape \(4, 2\)"),
+    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), prior=[0.5, 0.5]), "prior has 2"),
+    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), temperature=-1.0), "-1.0"),
+    (lambda: posterior.posterior_batch(hand_table(), np.zeros((4, 3))), "3 dims"),
+    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), mode="online"), "'online'"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], time_scale="log"), "'log'"),
+    (lambda: posterior.fit_temperature(hand_table(), np.zeros((2, 4, 3)), [0]), "leaders has 1"),
     (lambda: metrics.time_to_identification([0.5, 0.9], threshold=1.0), "1.0"),
     (lambda: metrics.time_to_identification([0.5, 0.9], threshold=0.0), "0.0"),
     (lambda: metrics.time_to_identification([], threshold=0.9), "K = 0"),

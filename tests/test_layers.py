@@ -25,10 +25,10 @@ def test_the_layers_are_kept_and_an_upward_import_breaks_them(tmp_path):
     kept = _lint(tree)
     assert kept.returncode == 0 and "1 kept, 0 broken" in kept.stdout, kept.stdout[-3000:]
     params = tree / "isli" / "env" / "params.py"
-    params.write_text(params.read_text() + "\n\ndef _upward():\n    import isli.evaluate  # the env reaching up\n")
+    params.write_text(params.read_text() + "\n\ndef _upward():\n    import isli.evaluate.cli  # the env reaching up\n")
     broken = _lint(tree)
     assert broken.returncode != 0 and "0 kept, 1 broken" in broken.stdout
-    assert "isli.env.params -> isli.evaluate" in broken.stdout
+    assert "isli.env.params -> isli.evaluate.cli" in broken.stdout
 
 
 def test_every_module_of_the_package_has_a_layer():

@@ -14,7 +14,8 @@ import pytest
 
 from conftest import compose_train
 from isli import env as isli_env
-from isli.ppo import make_train, policy_step, seed_keys
+from isli.train.ppo import make_train, policy_step
+from isli.train.setup import seed_keys
 
 MARGIN = 0.03  # per-step reward the trained prober must gain over random
 EVAL_EPISODES = 32

@@ -16,16 +16,16 @@ import pytest
 
 from conftest import ROOT, SMOKE, compose_train, run_cli
 from isli.config import to_container
-from isli.job import run_training
-from isli.lifecycle import LOG_NAME, RunFailed
-from isli.run_lock import RunLock
-from isli.tracking import RunRecord, run_id_for, run_index
+from isli.train.job import run_training
+from isli.runs.lifecycle import LOG_NAME, RunFailed
+from isli.runs.lock import RunLock
+from isli.runs.record import RunRecord, run_id_for, run_index
 
 DISK_FULL = "OSError(28, 'No space left on device', str(self.metrics_path))"
 # a run whose metrics writer fails on the second chunk, as a full disk or a folder turned read-only would
 FAILING_RUN = f"""
 import runpy, sys
-import isli.tracking as tracking
+import isli.runs.record as tracking
 calls = []
 original = tracking.RunRecord.append_metrics
 def append_then_fail(self, rows):
@@ -72,7 +72,7 @@ def test_a_write_failure_mid_run_ends_in_one_line_a_failed_record_and_no_debris(
 
 
 def test_an_exception_in_process_is_recorded_and_raised_as_one_line(tmp_path, monkeypatch):
-    import isli.tracking as tracking
+    import isli.runs.record as tracking
 
     def disk_full(self, rows):
         raise OSError(28, "No space left on device", str(self.metrics_path))
@@ -101,7 +101,7 @@ def test_a_killed_run_reads_interrupted_and_the_next_launch_takes_it_over(tmp_pa
         child.wait(timeout=30)
     listed = run_cli("isli.runs", "--root", str(tmp_path), cwd=tmp_path, timeout=120)
     assert listed.returncode == 0 and "interrupted" in listed.stdout and " running" not in listed.stdout
-    from isli.lifecycle import run_lifecycle
+    from isli.runs.lifecycle import run_lifecycle
 
     said = []
     with run_lifecycle(record, log=said.append):
@@ -127,7 +127,7 @@ def test_two_launches_of_one_config_at_once_one_trains_and_the_other_refuses(tmp
 
 def test_a_launch_with_wait_trains_once_the_holder_lets_go(tmp_path):
     record = _record(tmp_path)
-    holder = f"from isli.run_lock import RunLock; RunLock({str(record.path)!r}).acquire(); print('held', flush=True); " \
+    holder = f"from isli.runs.lock import RunLock; RunLock({str(record.path)!r}).acquire(); print('held', flush=True); " \
              "input()"  # holds the run folder until told to go
     child = subprocess.Popen([sys.executable, "-c", holder], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
                              env=_env())
@@ -150,7 +150,7 @@ def test_a_launch_with_wait_trains_once_the_holder_lets_go(tmp_path):
 
 
 def test_a_refused_evaluation_leaves_no_folder(tmp_path):
-    from isli.lifecycle import run_lifecycle
+    from isli.runs.lifecycle import run_lifecycle
 
     record = RunRecord(tmp_path / "evals" / "custom-0123456789")
     with pytest.raises(ValueError):
@@ -160,7 +160,7 @@ def test_a_refused_evaluation_leaves_no_folder(tmp_path):
 
 
 def test_a_stale_record_of_another_host_reads_interrupted_once_its_heartbeat_is_old(tmp_path):
-    from isli.tracking import STALE_AFTER_S
+    from isli.runs.record import STALE_AFTER_S
 
     for name, age in (("fresh", 10.0), ("stale", STALE_AFTER_S + 60)):
         RunRecord(tmp_path / "runs" / name).update_summary(

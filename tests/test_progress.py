@@ -3,7 +3,7 @@ from __future__ import annotations
 
 import io
 
-from isli.progress import Progress, SteadyRate, clock_text
+from isli.runs.progress import Progress, SteadyRate, clock_text
 
 
 class FakeClock:

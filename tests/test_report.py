@@ -1,4 +1,4 @@
-"""`python -m isli.report`: result tables from run records, checked against numbers worked out by hand."""
+"""`python -m isli.report.tables`: result tables from run records, checked against numbers worked out by hand."""
 from __future__ import annotations
 
 import math
@@ -7,9 +7,9 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from isli import report
-from isli.eval_tables import accuracy_table, conditions_summary, headline, surface_table
-from isli.tracking import RunRecord
+from isli.report import tables as report
+from isli.evaluate.tables import accuracy_table, conditions_summary, headline, surface_table
+from isli.runs.record import RunRecord
 
 
 def _train_run(root, arch, returns_per_seed):
@@ -93,7 +93,7 @@ def test_report_on_an_empty_root_names_what_to_run(tmp_path, capsys):
 
 
 def test_the_identifiability_table_has_a_row_per_setting_with_every_measure():
-    from isli.diagnose import main, table
+    from isli.evaluate.diagnose import main, table
 
     # the prober spawns 1 m ahead of a small flock that comes toward it, 10 s episodes
     frame = table(4, ((4, 0.3, 0.3),), log=lambda *_: None,

@@ -10,9 +10,9 @@ import time
 import pytest
 
 from conftest import compose_train
-from isli.job import run_training
-from isli.run_lock import RunBusy, RunLock, is_held
-from isli.tracking import RunRecord, run_id_for, run_index
+from isli.train.job import run_training
+from isli.runs.lock import RunBusy, RunLock, is_held
+from isli.runs.record import RunRecord, run_id_for, run_index
 from isli.config import to_container
 
 
@@ -34,7 +34,7 @@ def test_a_second_launch_of_a_held_run_is_refused_in_one_line_and_writes_nothing
 def test_the_lock_is_free_again_after_its_holder_is_killed(tmp_path):
     cfg, record = _record(tmp_path)
     record.update_summary(run_id=record.path.name, job_type="train", status="running")
-    code = f"from isli.run_lock import RunLock; RunLock({str(record.path)!r}).acquire(); print('held', flush=True); " \
+    code = f"from isli.runs.lock import RunLock; RunLock({str(record.path)!r}).acquire(); print('held', flush=True); " \
            "import time; time.sleep(60)"
     child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
     assert child.stdout.readline().strip() == "held"

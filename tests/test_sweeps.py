@@ -10,8 +10,8 @@ import pandas as pd
 import pytest
 
 from conftest import SMOKE, run_cli
-from isli.runs import main as runs_main
-from isli.tracking import RunRecord, run_index
+from isli.runs.listing import main as runs_main
+from isli.runs.record import RunRecord, run_index
 from test_train import wait_for
 
 TINY = (*SMOKE, "ppo.total_timesteps=256")  # 2 updates per job

@@ -2,7 +2,6 @@
 from __future__ import annotations
 
 import logging
-import json
 import signal
 import subprocess
 import sys
@@ -15,11 +14,12 @@ import pandas as pd
 import pytest
 
 from behaviour_pin import check_pinned
-from conftest import SMOKE, compose_train, run_cli
-from isli.job import NonFiniteLoss, check_finite, run_training
-from isli.lifecycle import RunFailed
-from isli.ppo import compute_gae, make_train, seed_keys, Setup, Transition
-from isli.tracking import RunRecord, run_index
+from conftest import SMOKE, run_cli
+from isli.train.job import NonFiniteLoss, check_finite, run_training
+from isli.runs.lifecycle import RunFailed
+from isli.train.ppo import compute_gae, make_train
+from isli.train.setup import seed_keys, Setup, Transition
+from isli.runs.record import RunRecord, run_index
 
 
 def only_run(root: Path) -> RunRecord:
@@ -105,7 +105,7 @@ def test_non_finite_loss_fails_loudly():
 
 
 def test_failed_run_is_recorded_with_its_error(smoke_cfg, monkeypatch):
-    import isli.job as job
+    import isli.train.job as job
 
     def broken(*_):
         raise NonFiniteLoss("non-finite loss at update 0, seed 0")
@@ -182,7 +182,7 @@ def test_two_runs_in_the_same_second_do_not_collide(tmp_path):
 
 
 def test_final_metrics_skip_updates_in_which_no_episode_ended():
-    from isli.job import final_metrics
+    from isli.train.job import final_metrics
 
     # 10 updates, 2 seeds; the window is the last 10% = update 9. Update 9 ended no episode (NaN),
     # so each seed falls back to its last update that did: seed 0 -> 8.0, seed 1 -> 18.0.
@@ -205,7 +205,7 @@ def test_orbax_save_wait_warning_is_silenced_and_other_warnings_pass(tmp_path, m
     import jax.numpy as jnp
     import orbax.checkpoint.checkpoint_manager as manager
 
-    from isli.checkpoint import SAVE_WAIT_WARNING, Checkpoints
+    from isli.runs.checkpoint import SAVE_WAIT_WARNING, Checkpoints
 
     monkeypatch.setattr(manager, "_WAIT_FOR_PREV_SAVE_WARNING_THRESHOLD_SECS", -1.0)  # warn on every save
     checkpoints = Checkpoints(tmp_path / "ckpt", keep=2)

@@ -8,8 +8,9 @@ import pytest
 
 from conftest import compose_train
 from isli import env as isli_env
-from isli.curriculum import curriculum_params, validate_curriculum
-from isli.ppo import leader_loss, leader_offset, make_setup
+from isli.train.curriculum import curriculum_params, validate_curriculum
+from isli.train.privileged import leader_loss, leader_offset
+from isli.train.setup import make_setup
 
 
 def test_the_curriculum_fades_linearly_into_the_evaluated_env():
@@ -55,7 +56,8 @@ def test_the_leader_loss_needs_its_head_and_trains_it():
         make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.leader_coef=1.0"]))
     with pytest.raises(ValueError, match="ppo.leader_coef=-1.0 must be >= 0"):
         make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.leader_coef=-1.0"]))
-    from isli.ppo import make_train, seed_keys
+    from isli.train.ppo import make_train
+    from isli.train.setup import seed_keys
 
     cfg = compose_train(["+arch=ds", "preset=smoke", "model.leader_head=true", "ppo.leader_coef=1.0"])
     setup, init, chunk = make_train(cfg)
@@ -66,7 +68,7 @@ def test_the_leader_loss_needs_its_head_and_trains_it():
 
 
 def test_the_teacher_is_the_station_keeping_oracle_by_hand():
-    from isli.ppo import teacher_action
+    from isli.train.privileged import teacher_action
 
     params = isli_env.make_params({"num_agents": 3})  # r_p 0.15: the station point is 0.09 m short of the leader
     act = lambda x, y: teacher_action(params, jnp.array([x, y])).tolist()  # noqa: E731
@@ -79,7 +81,8 @@ def test_the_teacher_is_the_station_keeping_oracle_by_hand():
 def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
     with pytest.raises(ValueError, match="ppo.imitation_coef=-1.0 must be >= 0"):
         make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.imitation_coef=-1.0"]))
-    from isli.ppo import make_train, seed_keys
+    from isli.train.ppo import make_train
+    from isli.train.setup import seed_keys
 
     losses = {}
     for coef in (0.0, 1.0):
@@ -93,7 +96,8 @@ def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
 
 
 def test_staggered_starts_put_the_envs_out_of_phase():
-    from isli.ppo import init_runner, make_train, seed_keys, staggered_steps
+    from isli.train.ppo import init_runner, make_train, staggered_steps
+    from isli.train.setup import seed_keys
 
     k = np.asarray(staggered_steps(jax.random.PRNGKey(0), 256, 40))
     assert k.dtype == np.int32 and k.min() >= 0 and k.max() < 40 and len(np.unique(k)) > 30

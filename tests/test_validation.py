@@ -4,7 +4,7 @@ from __future__ import annotations
 import pytest
 
 from conftest import compose_train
-from isli.job import run_training
+from isli.train.job import run_training
 
 
 @pytest.mark.parametrize("override,needle", [

@@ -23,7 +23,7 @@ bootstrap_lost: true    # chosen (beyond the paper): also bootstrap when the pro
 leader_coef: 0.0        # beyond the paper: weight of the auxiliary loss that trains model.leader_head to guess the
                         # leader's offset (m^2); privileged labels while training only; 0 = the paper's PPO
 imitation_coef: 0.0     # beyond the paper: weight of the cross-entropy between the policy and the action of the
-                        # station-keeping oracle (isli/scripted.py) at every visited state, a privileged teacher
+                        # station-keeping oracle (isli/probers/scripted.py) at every visited state, a privileged teacher
                         # while training only (the evaluated prober acts on its observation); 0 = the paper's PPO
 stagger_starts: false   # beyond the paper: each env's first episode ends at a random step, so that the envs run out of
                         # phase; without it every env resets at the same update and each batch holds one phase of the episode

@@ -1,4 +1,4 @@
-"""The prober's contact with the swarm: the push it gives (paper eq. force_model), its recoil, the count.
+"""The prober's contact with the swarm: the push it gives (paper eq. (force_model)), its recoil, the count.
 
 The paper's push (p_i - p_p) / ||p_i - p_p||^2 is unbounded: at r_p = 0.3 m it moves an agent at
 3.3 m/s and the prober back at the same speed, against a 0.3 m/s prober, so contact lasts a few
@@ -15,14 +15,21 @@ from isli.env.params import EnvParams
 _TINY = 1e-12
 
 
+def prober_neighbourhood(d2, r_p):
+    """paper eq. prober_neigh: The prober's neighbourhood N_p = {i | 0 < d_ip <= r_p} as a mask (N,) from squared distances d2 (N,).
+
+    "0 <" is d2 > _TINY, so an agent on top of the prober (no direction to push it in) is not in it."""
+    return (d2 > _TINY) & (d2 <= r_p * r_p)
+
+
 def interaction_force(x, y, p_p, r_p):
-    """f_pi = 1[0 < d_ip <= r_p] (p_i - p_p) / ||p_i - p_p||^2 as (fx, fy), each (N,).
+    """paper eq. force_model: f_pi = 1[i in N_p] (p_i - p_p) / ||p_i - p_p||^2 as (fx, fy), each (N,).
 
     paper eq. (force_model); acts on every agent, the leader included; 0 at d = 0.
     """
     rx, ry = x - p_p[0], y - p_p[1]
     d2 = rx * rx + ry * ry
-    near = (d2 > _TINY) & (d2 <= r_p * r_p)
+    near = prober_neighbourhood(d2, r_p)
     inv = jnp.where(near, 1.0 / jnp.where(near, d2, 1.0), 0.0)
     return rx * inv, ry * inv
 
@@ -58,6 +65,6 @@ def push_forces(x, y, p_p, params: EnvParams):
 
 
 def count_interactions(x, y, p_p, r_p):
-    """q^i[k] = 1 if ||p_p - p_i|| <= r_p else 0; paper eq. (counting). (N,) int32."""
+    """paper eq. counting: q^i[k] = 1 if ||p_p - p_i|| <= r_p else 0 (N,) int32."""
     rx, ry = x - p_p[0], y - p_p[1]
     return (rx * rx + ry * ry <= r_p * r_p).astype(jnp.int32)

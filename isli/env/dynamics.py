@@ -61,7 +61,7 @@ def goal_steering(v_leader, params: EnvParams):
 
 # --------------------------------------------------------------------------- integration
 def swarm_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params: EnvParams, dt):
-    """One explicit-Euler substep of paper eq. (flock_dynamics) for the swarm and the prober.
+    """paper eq. flock_dynamics: one explicit-Euler substep of the flock dynamics for the swarm and the prober.
 
     dp_i/dt = -dE/dp_i + v_max n_i + f_pi ; dtheta_i/dt = -dE/dtheta_i ;
     dp_p/dt = v_p - sum_i f_pi (both capped by `contact.push_forces`). x, y, theta: (N,); p_p, integ, v_prober (world frame), goal: (2,).

@@ -14,7 +14,7 @@ from isli.env.geometry import (_well, leader_position, pair_gather, pair_weights
 from isli.env.params import EnvParams
 
 def align_pair_energy(dist, n_dot, params: EnvParams):
-    """Alignment energy of a pair at distance dist with n_i . n_j = n_dot (broadcasts).
+    """paper eq. align_energy: Alignment energy of a pair at distance dist with n_i . n_j = n_dot (broadcasts).
 
     paper eq. (align_energy): w_al/alpha (1 - d/d_al)^alpha (1 - n_i.n_j)^2 if d < d_al, else 0.
     """
@@ -22,7 +22,7 @@ def align_pair_energy(dist, n_dot, params: EnvParams):
 
 
 def separate_pair_energy(dist, params: EnvParams):
-    """Separation energy of a pair at distance dist (broadcasts).
+    """paper eq. avoid_energy: Separation energy of a pair at distance dist (broadcasts).
 
     paper eq. (avoid_energy): w_sep/alpha (1 - d/d_sep)^alpha if d < d_sep, else 0.
     """
@@ -30,7 +30,7 @@ def separate_pair_energy(dist, params: EnvParams):
 
 
 def cohesion_displacement(x, y, dx, dy, dist, is_leader, params: EnvParams):
-    """Each agent's cohesion target Delta p_i as (tx, ty), each (N,), pointing TOWARD the group.
+    """paper eq. com_disp: Each agent's cohesion target Delta p_i as (tx, ty), each (N,), pointing TOWARD the group.
 
     paper eq. (com_disp) with the sign of DESIGN.md ("Cohesion's sign"):
     Delta p_i = (w_F sum_{j in N_i} (p_j - p_i) + w_L (p_L - p_i)) / (w_F |N_i| + w_L),
@@ -53,7 +53,7 @@ def cohesion_displacement(x, y, dx, dy, dist, is_leader, params: EnvParams):
 
 
 def cohere_agent_energy(u_dot_n, params: EnvParams):
-    """Per-agent cohesion energy for u_dot_n = (Delta p_i / |Delta p_i|) . n_i (broadcasts).
+    """paper eq. cohesion_energy: Per-agent cohesion energy for u_dot_n = (Delta p_i / |Delta p_i|) . n_i (broadcasts).
 
     paper eq. (cohesion_energy): 0.5 w_coh (1 - u . n_i)^2.
     """

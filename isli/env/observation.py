@@ -47,7 +47,7 @@ def normalized_relative_positions(p_obs, p_p, theta_p, visible, params: EnvParam
 
 
 def interaction_edge_features(q, visible):
-    """IO edge features 1 + q_i / sum_visible q (N,); paper eq. (quantified_interactions).
+    """paper eq. quantified_interactions: IO edge features 1 + q_i / sum_visible q (N,)
 
     With no visible interactions every ratio is 0, so every edge feature is 1 (never 0/0).
     """

@@ -43,7 +43,7 @@ class EnvParams:
     w_L: float = 12.0  # leader's weight in every follower's cohesion target
     w_F: float = 1.0  # follower neighbours' weight in the cohesion target (paper: w_F < w_L)
 
-    # --- leader controller (paper eq. leader law; DESIGN "What worked better")
+    # --- leader controller (paper eq. (leader) law; DESIGN "What worked better")
     K_p: float = 0.5  # 1/s
     K_i: float = 0.1  # 1/s^2
     K_La: float = 0.75  # 1/s, pull toward the followers' mean
@@ -68,11 +68,11 @@ class EnvParams:
     prober_dist_max: float = 5.0  # m
     prober_bearing_spread: float = 0.7853981633974483  # rad, prober spawn bearing = goal bearing +- this
 
-    # --- reward (paper eq. reward_total)
+    # --- reward (paper eq. (reward_total))
     w_mli: float = 2.0
     w_ld: float = 0.05
     w_as: float = 0.05
-    mask_factor: float = 0.25  # 1_d when the leader distance grew (paper eq. mli_rew)
+    mask_factor: float = 0.25  # 1_d when the leader distance grew (paper eq. (mli_rew))
 
     # --- observation options beyond the paper (defaults reproduce the paper)
     obs_noise_std: float = 0.0  # m, Gaussian noise on observed positions

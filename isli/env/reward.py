@@ -12,7 +12,7 @@ from isli.env.params import EnvParams
 
 
 def interaction_ratio(q, visible):
-    """R_i = q_i / sum_j q_j over visible agents (N,); paper eq. (ratio).
+    """paper eq. ratio: R_i = q_i / sum_j q_j over visible agents (N,)
 
     With no interactions R is uniform, 1/N_visible; hidden agents get 0.
     """
@@ -24,7 +24,7 @@ def interaction_ratio(q, visible):
 
 
 def interaction_softmax(q, visible):
-    """S_i = exp(q_i) / sum_j exp(q_j) over visible agents (N,); paper eq. (softmax).
+    """paper eq. softmax: S_i = exp(q_i) / sum_j exp(q_j) over visible agents (N,)
 
     Computed as exp(q_i - max q) so counts in the thousands do not overflow; hidden agents get 0.
     """
@@ -36,7 +36,7 @@ def interaction_softmax(q, visible):
 
 
 def interaction_mixture(q, visible):
-    """Q_i = (R_i + S_i) / 2 (N,); paper eq. (mixture)."""
+    """paper eq. mixture: Q_i = (R_i + S_i) / 2 (N,)"""
     return 0.5 * (interaction_ratio(q, visible) + interaction_softmax(q, visible))
 
 
@@ -46,7 +46,7 @@ def distance_mask(d_leader, d_leader_prev, params: EnvParams):
 
 
 def mli_reward(q, visible, leader, d_leader, d_leader_prev, params: EnvParams):
-    """r_MLI = 1_d (N_vis Q_L - 1); paper eq. (mli_rew). In [-1, N_vis - 1] before the mask.
+    """paper eq. mli_rew: r_MLI = 1_d (N_vis Q_L - 1), in [-1, N_vis - 1] before the mask.
 
     A hidden leader has Q_L = 0, so r_MLI = -1_d.
     """
@@ -56,15 +56,15 @@ def mli_reward(q, visible, leader, d_leader, d_leader_prev, params: EnvParams):
 
 
 def leader_distance_penalty(p_p, p_leader):
-    """r_LD = ||p_p - p_L||; paper eq. (ld_rew)."""
+    """paper eq. ld_rew: r_LD = ||p_p - p_L||"""
     return safe_norm(p_p - p_leader)
 
 
 def action_smoothing_penalty(v_cmd_prev, v_cmd):
-    """r_AS = ||v_p[k-1] - v_p[k]|| on the commanded local-frame velocities; paper eq. (as_rew)."""
+    """paper eq. as_rew: r_AS = ||v_p[k-1] - v_p[k]|| on the commanded local-frame velocities"""
     return safe_norm(v_cmd_prev - v_cmd)
 
 
 def total_reward(r_mli, r_ld, r_as, params: EnvParams):
-    """r_total = 2 r_MLI - 0.05 r_LD - 0.05 r_AS (weights from params); paper eq. (reward_total)."""
+    """paper eq. reward_total: r_total = 2 r_MLI - 0.05 r_LD - 0.05 r_AS (weights from params)"""
     return params.w_mli * r_mli - params.w_ld * r_ld - params.w_as * r_as

@@ -20,7 +20,7 @@ class Graph:
                           NRP = (p_i - p_p) rotated by -theta_p, divided by the env's term_dist.
     node_mask: (N+1,)     True where the prober sees the node; the prober's own row is always True.
     edges:     (N+1, N+1) edges[s, r] is the feature of the edge s -> r. Swarm-swarm: 1.
-                          Swarm-to-prober (r = N): 1 + q_s / sum q (eq. quantified_interactions).
+                          Swarm-to-prober (r = N): 1 + q_s / sum q (eq. (quantified_interactions)).
                           Prober-to-swarm: 0 (no edge). Self edges: 1. Rows/cols of hidden nodes: 0.
     globals:   (8,)       the eight graph-level features, in this order (isli.env.observation):
                           mean speed, speed variance, swarm direction (angle in the prober frame / pi),

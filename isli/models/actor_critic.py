@@ -46,7 +46,7 @@ class ActorCritic(nn.Module):
     """g_k = encoder(o_k); y_k = S5Stack(g_k); logits_k = actor(y_k) (2, 13); v_k = critic(y_k).
 
     With leader_head (beyond the paper), y_k also feeds a guess of the leader's offset (2,) m, sown into
-    the "intermediates" collection for PPO's auxiliary loss (isli.ppo.leader_loss).
+    the "intermediates" collection for PPO's auxiliary loss (isli.train.ppo.leader_loss).
 
     carry: tuple of n_layers (B, ssm_size/2) complex64; obs: Graph with leaves (T, B, ...);
     resets: (T, B) bool, True where step t starts an episode (the state is zeroed before it)

@@ -1,0 +1,255 @@
+"""Typed Hydra schema of `python -m isli.evaluate` (conf/evaluate.yaml + experiments/<eval>.yaml).
+
+Registered in Hydra's ConfigStore by `register_eval_configs()`, so a misspelt key or a wrong type
+fails at composition. Values are documented where they are set: conf/evaluate.yaml (defaults) and
+each experiment file. `validate_eval` checks what types cannot (ranges, names, an empty grid) and
+raises EvalConfigError naming the bad value and what is allowed.
+"""
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import uuid
+from dataclasses import dataclass, field
+from typing import Any, Dict, List, Optional
+
+from hydra.core.config_store import ConfigStore
+from omegaconf import MISSING, OmegaConf
+
+from isli.probers.names import PROBERS  # the names eval.probers may hold
+REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound",
+              "motion_classifier": "passive classifier", "random": "random prober"}
+"""Probers printed beside the learned one, and what each stands for."""
+ENV_SETTINGS = ("isli", "set_a", "isli_strong_leader", "obs_noise", "sensing_radius")
+
+
+EVALS_DIR = "evals"  # eval records land in <output_root>/evals/<id>
+EVAL_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "generalization", "disconnection", "control_rate_5hz",
+                    "baselines")
+"""The evaluation experiments (experiments/<name>.yaml with an `eval:` node), in the report's order."""
+
+
+class EvalConfigError(ValueError):
+    """An evaluation config the program cannot run; the message names the bad value and what is allowed."""
+
+
+@dataclass
+class EstimatorConfig:
+    """The Bayesian KDE leader estimator (isli.estimator) and how its likelihood is fitted."""
+
+    fit_num_agents: List[int] = field(default_factory=lambda: [6, 10, 15, 19])
+    fit_v_max: Optional[List[float]] = None  # None: the trained run's v_max
+    fit_episodes: int = 32
+    fit_action_repeat: Optional[int] = 1  # None: the tested condition's own action repeat
+    feature: str = "scaled"
+    time_scale: str = "sqrt"
+    time_bins: int = 24
+    grid_size: int = 96
+    max_points: int = 4000
+    bandwidth: Optional[float] = None
+    step_stride: int = 10
+    epsilon: float = 1.0e-3
+    temperature: float = 1.0
+    fit_temperature: bool = False
+    threshold: float = 0.9
+    calibration_bins: int = 10
+
+
+@dataclass
+class BaselineConfig:
+    """Options of the scripted probers and of the passive motion classifier."""
+
+    greedy: bool = False  # learned prober: argmax actions instead of sampling
+    passive_follow: bool = True
+    passive_standoff: float = 1.0
+    sweep_dwell_s: float = 5.0
+    motion_stride: int = 10
+    motion_c: float = 1.0
+
+
+@dataclass
+class DisconnectConfig:
+    """Agents lost from the prober's view mid-episode (paper, real_experiments.tex)."""
+
+    hide_time_s: Optional[float] = None  # None: nobody is hidden
+    num_hidden: int = 2
+
+
+@dataclass
+class RecordConfig:
+    """Which episodes are kept whole (posterior.parquet, trajectory.npz)."""
+
+    posterior_num_agents: List[int] = field(default_factory=lambda: [8])
+    posterior_episodes: int = 2
+    trajectory: bool = True
+
+
+@dataclass
+class EvalConfig:
+    """One evaluation experiment; `name` is the experiment file's stem."""
+
+    name: str = "custom"
+    num_agents: Any = field(default_factory=lambda: [15])  # int or list of ints
+    v_max: Any = None  # float, list of floats, or None: num_speeds speeds spread over v_range
+    v_range: List[float] = field(default_factory=lambda: [0.23, 0.5])
+    num_speeds: int = 12
+    episodes: int = 16
+    seeds: Optional[List[int]] = None  # None: every trained seed
+    probers: List[str] = field(default_factory=lambda: ["learned"])
+    env_settings: List[str] = field(default_factory=lambda: ["isli"])
+    settings: Dict[str, Dict[str, Any]] = field(default_factory=dict)
+    env: Dict[str, Any] = field(default_factory=dict)
+    action_repeat: Any = 1  # int or list of ints
+    batch_size: int = 64
+    seed: int = 0
+    paper_accuracy: Optional[float] = None
+    merge_parts: bool = False
+    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
+    baselines: BaselineConfig = field(default_factory=BaselineConfig)
+    disconnect: DisconnectConfig = field(default_factory=DisconnectConfig)
+    record: RecordConfig = field(default_factory=RecordConfig)
+
+
+@dataclass
+class EvaluateConfig:
+    """The root of `python -m isli.evaluate`."""
+
+    run: str = MISSING
+    output_root: str = "outputs"
+    progress: bool = True
+    compilation_cache: bool = True
+    wait: bool = False
+    eval: EvalConfig = field(default_factory=EvalConfig)
+
+
+def register_eval_configs() -> None:
+    """Register the evaluate schema and the `${isli_uid:}` resolver of the hydra folders; idempotent.
+
+    Imports nothing of JAX, so that a bad command line fails in a second.
+    """
+    cs = ConfigStore.instance()
+    cs.store(name="base_evaluate", node=EvaluateConfig)
+    if not OmegaConf.has_resolver("isli_uid"):  # the same resolver as isli.config.register_configs
+        OmegaConf.register_new_resolver("isli_uid", lambda: uuid.uuid4().hex[:6], use_cache=True)
+
+
+# ------------------------------------------------------------------------------------------- validation
+def _int_list(value: Any, name: str) -> list[int]:
+    items = list(value) if isinstance(value, (list, tuple)) or OmegaConf.is_list(value) else [value]
+    out = []
+    for v in items:
+        if isinstance(v, bool) or not isinstance(v, int):
+            raise EvalConfigError(f"{name} = {value!r}: every entry must be an integer, got {v!r}")
+        out.append(int(v))
+    return out
+
+
+def _float_list(value: Any, name: str) -> list[float]:
+    items = list(value) if isinstance(value, (list, tuple)) or OmegaConf.is_list(value) else [value]
+    out = []
+    for v in items:
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise EvalConfigError(f"{name} = {value!r}: every entry must be a finite number, got {v!r}")
+        out.append(float(v))
+    return out
+
+
+def grid_num_agents(ev) -> list[int]:
+    """The swarm sizes of the grid, validated (each N >= 2, at least one)."""
+    ns = _int_list(ev.num_agents, "eval.num_agents")
+    if not ns:
+        raise EvalConfigError("eval.num_agents is empty: give at least one swarm size, e.g. eval.num_agents=[6,8]")
+    bad = [n for n in ns if n < 2]
+    if bad:
+        raise EvalConfigError(f"eval.num_agents = {ns} contains {bad}: the env and the checkpoint's encoders "
+                              "accept any swarm size N >= 2 (one leader and at least one follower)")
+    return sorted(dict.fromkeys(ns))
+
+
+def grid_v_max(ev) -> list[float]:
+    """The agent speeds of the grid: eval.v_max if given, else num_speeds speeds over v_range."""
+    if ev.v_max is not None:
+        vs = _float_list(ev.v_max, "eval.v_max")
+        if not vs:
+            raise EvalConfigError("eval.v_max is empty: give at least one speed, e.g. eval.v_max=[0.3], "
+                                  "or set eval.v_max=null to use eval.num_speeds over eval.v_range")
+    else:
+        lo, hi = _float_list(ev.v_range, "eval.v_range") if len(ev.v_range) == 2 else (None, None)
+        if lo is None:
+            raise EvalConfigError(f"eval.v_range = {list(ev.v_range)} must be [low, high] (m/s)")
+        if ev.num_speeds < 1:
+            raise EvalConfigError(f"eval.num_speeds = {ev.num_speeds}: the grid needs at least one speed")
+        if not 0 < lo <= hi:
+            raise EvalConfigError(f"eval.v_range = [{lo}, {hi}] must satisfy 0 < low <= high")
+        vs = [lo] if ev.num_speeds == 1 else [lo + (hi - lo) * i / (ev.num_speeds - 1) for i in range(ev.num_speeds)]
+    bad = [v for v in vs if v < 0]
+    if bad:
+        raise EvalConfigError(f"eval.v_max = {vs} contains {bad}: speeds must be >= 0 m/s")
+    return [round(v, 6) for v in sorted(dict.fromkeys(vs))]
+
+
+def action_repeats(ev) -> list[int]:
+    reps = _int_list(ev.action_repeat, "eval.action_repeat")
+    if not reps or any(r < 1 for r in reps):
+        raise EvalConfigError(f"eval.action_repeat = {reps}: each must be an integer >= 1 "
+                              "(1 = the 20 Hz training rate, 4 = 5 Hz)")
+    return list(dict.fromkeys(reps))
+
+
+def validate_eval(ev) -> None:
+    """Every check that types cannot do; raises EvalConfigError."""
+    grid_num_agents(ev)
+    grid_v_max(ev)
+    action_repeats(ev)
+    if not ev.probers:
+        raise EvalConfigError(f"eval.probers is empty; allowed: {', '.join(PROBERS)}")
+    unknown = [p for p in ev.probers if p not in PROBERS]
+    if unknown:
+        raise EvalConfigError(f"eval.probers has unknown prober(s) {unknown}; allowed: {', '.join(PROBERS)}")
+    if not ev.env_settings:
+        allowed = ", ".join(sorted(set(ENV_SETTINGS) | set(ev.settings)))
+        raise EvalConfigError(f"eval.env_settings is empty; allowed: {allowed}")
+    known = set(ev.settings) | {"isli"}
+    unknown = [s for s in ev.env_settings if s not in known]
+    if unknown:
+        raise EvalConfigError(f"eval.env_settings has unknown setting(s) {unknown}; defined in eval.settings: "
+                              f"{', '.join(sorted(known))}")
+    for name, minimum in (("episodes", 1), ("batch_size", 1)):
+        if getattr(ev, name) < minimum:
+            raise EvalConfigError(f"eval.{name} = {getattr(ev, name)} must be >= {minimum}")
+    est = ev.estimator
+    fit_ns = _int_list(est.fit_num_agents, "eval.estimator.fit_num_agents")
+    if not fit_ns or any(n < 2 for n in fit_ns):
+        raise EvalConfigError(f"eval.estimator.fit_num_agents = {fit_ns}: give at least one swarm size, each >= 2")
+    if est.fit_v_max is not None and not _float_list(est.fit_v_max, "eval.estimator.fit_v_max"):
+        raise EvalConfigError("eval.estimator.fit_v_max is empty: give speeds or null (the trained v_max)")
+    if est.fit_episodes < 2:
+        raise EvalConfigError(f"eval.estimator.fit_episodes = {est.fit_episodes} must be >= 2")
+    if est.fit_action_repeat is not None and est.fit_action_repeat < 1:
+        raise EvalConfigError(f"eval.estimator.fit_action_repeat = {est.fit_action_repeat} must be >= 1 or null")
+    if not 0 < est.threshold < 1:
+        raise EvalConfigError(f"eval.estimator.threshold = {est.threshold} must be in (0, 1)")
+    if est.step_stride < 1:
+        raise EvalConfigError(f"eval.estimator.step_stride = {est.step_stride} must be >= 1")
+    if est.temperature < 0:
+        raise EvalConfigError(f"eval.estimator.temperature = {est.temperature} must be >= 0")
+    d = ev.disconnect
+    if d.hide_time_s is not None and (d.hide_time_s < 0 or not math.isfinite(d.hide_time_s)):
+        raise EvalConfigError(f"eval.disconnect.hide_time_s = {d.hide_time_s} must be >= 0 s, or null")
+    if d.hide_time_s is not None:
+        small = [n for n in grid_num_agents(ev) if n - 1 < d.num_hidden]
+        if d.num_hidden < 1 or small:
+            raise EvalConfigError(f"eval.disconnect.num_hidden = {d.num_hidden} must be in 1..N-1 for every N "
+                                  f"of the grid (too large for N = {small})")
+    if ev.baselines.motion_stride < 1:
+        raise EvalConfigError(f"eval.baselines.motion_stride = {ev.baselines.motion_stride} must be >= 1")
+    if ev.record.posterior_episodes < 0:
+        raise EvalConfigError(f"eval.record.posterior_episodes = {ev.record.posterior_episodes} must be >= 0")
+
+
+def eval_identity(source_run: str, ev: dict, drop=()) -> str:
+    """10 hex of sha256(source run id + the resolved eval config, less `drop` keys)."""
+    body = {k: v for k, v in ev.items() if k not in drop}
+    text = json.dumps({"source_run": source_run, "eval": body}, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()[:10]

@@ -1,0 +1,65 @@
+"""What each env setting lets a prober find: the identifiability table (isli.evaluate.identifiability).
+
+    python -m isli.evaluate.diagnose [--episodes 64] [--out results/identifiability.csv] [--quick]
+
+Rows: contact model (set C = the default env, set A = the paper's 1/d push) x N x v_max x the
+prober's top speed. Columns: oracle contact / leader share / argmax-q accuracy (pursuit and
+station-keeping), the motion chaser's, the push-response effect size, and the passive motion
+classifier's accuracy, beside chance. Every row uses the env's full episodes (env.max_steps).
+"""
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import pandas as pd
+
+from isli import env as isli_env
+from isli.evaluate.identifiability import Probe, identifiability_row
+
+SETTINGS = {"C": {}, "A": {"r_p": 0.3, "push_cap": None}}
+"""Contact models: set C (the default env) and set A (DESIGN.md, the paper's unbounded push)."""
+
+# (N, v_max, prober_v_max): the paper's training point and its N = 6 and N = 19 tests, then v = 0.5
+# with the paper's 0.3 m/s prober and with a 0.6 m/s one (DESIGN.md: the flock outruns 0.3 m/s)
+CASES = ((6, 0.3, 0.3), (15, 0.3, 0.3), (19, 0.3, 0.3), (19, 0.5, 0.3), (19, 0.5, 0.6))
+QUICK_CASES = ((19, 0.3, 0.3),)
+
+
+def table(episodes: int, cases=CASES, log=print, env: dict | None = None) -> pd.DataFrame:
+    """The identifiability table, one row per (setting, case); env: overrides for every row (tests)."""
+    rows = []
+    for setting, contact in SETTINGS.items():
+        for n, v, prober_v in cases:
+            params = isli_env.make_params({"num_agents": n, "prober_v_max": prober_v, **contact, **(env or {})})
+            t0 = time.perf_counter()
+            row = {"setting": setting, "num_agents": n, "v_max": v, "prober_v_max": prober_v,
+                   "r_p": float(params.r_p), "push_cap": float(params.push_cap), "episodes": episodes,
+                   "episode_s": float(params.max_steps * params.dt),
+                   **identifiability_row(params, v, Probe(episodes=episodes))}
+            rows.append(row)
+            log(" ".join(f"{k}={v:.3g}" if isinstance(v, float) else f"{k}={v}" for k, v in row.items())
+                + f"  ({time.perf_counter() - t0:.0f} s)")
+    return pd.DataFrame(rows)
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m isli.evaluate.diagnose", description=__doc__.split("\n")[0])
+    parser.add_argument("--episodes", type=int, default=64, help="episodes per prober and row (default 64)")
+    parser.add_argument("--out", default="results/identifiability.csv", help="the CSV to write")
+    parser.add_argument("--quick", action="store_true", help="only N = 19, v_max = 0.3 (both settings)")
+    args = parser.parse_args(argv)
+    if args.episodes < 2:
+        parser.error(f"--episodes must be >= 2 (the passive classifier trains on half), got {args.episodes}")
+    frame = table(args.episodes, QUICK_CASES if args.quick else CASES)
+    out = Path(args.out)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    frame.to_csv(out, index=False)
+    print(f"[diagnose] wrote {out}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

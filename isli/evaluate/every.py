@@ -1,0 +1,168 @@
+"""`make evaluate`: every evaluation experiment on the best completed TGR training run.
+
+    python -m isli.evaluate.every [--run RUN] [--root outputs] [--quick] [--only NAME ...] [-- OVERRIDES]
+
+The best run is --run (a run id or folder), else the completed `train` run of arch tgr with the
+highest final_return among those trained for the most env steps in the run index under --root: a
+short grid-search run's return over a handful of episodes is no evidence against a long run's.
+Each experiment runs in its own process,
+`python -m isli.evaluate +experiment=NAME run=RUN output_root=ROOT`, one after the other, and the
+line it ends with says where its record landed. An experiment that is already completed is
+skipped by isli.evaluate.cli itself. --quick shrinks every experiment (few episodes, a coarse grid,
+short fits) to check the whole chain in minutes; its records are separate (another config hash).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+from isli.config import CONF_DIR
+from isli.evaluate.config import EVAL_EXPERIMENTS
+from isli.runs.record import SHIPPED_ROOT, best_train_run, run_index
+
+
+# the surface first: it is the longest and the one most worth having if the rest is stopped
+EXPERIMENTS = ("generalization",) + tuple(e for e in EVAL_EXPERIMENTS if e != "generalization")
+# --quick: the same experiments, shrunk (chosen: minutes on 2 CPU cores, every output file still written)
+QUICK = {
+    "generalization": ["eval.num_agents=[6,8,15,19]", "eval.v_max=[0.23,0.3,0.5]", "eval.episodes=4"],
+    "confidence_n19": ["eval.episodes=32"],
+    "confidence_n19_fast": ["eval.episodes=32"],
+    "disconnection": ["eval.episodes=8"],
+    "control_rate_5hz": ["eval.episodes=16"],
+    "baselines": ["eval.num_agents=[8,15]", "eval.v_max=[0.3]", "eval.episodes=8",
+                  "eval.estimator.fit_num_agents=[8,15]", "eval.estimator.fit_episodes=8"],
+}
+QUICK_ALL = ["eval.estimator.fit_episodes=8"]
+
+
+class SelectionError(ValueError):
+    """No run to evaluate, or an unknown experiment; the message says what exists."""
+
+
+def best_tgr_run(root: str | Path) -> dict:
+    """The completed TGR train run that best targets the leader among the longest-trained ones (an index row):
+    the highest final leader share of interactions (the identification's training-time proxy), then the
+    highest final_return."""
+    index = run_index(root)
+    if index.empty:
+        raise SelectionError(f"no runs under {str(root)!r}: train one first (make train)")
+    best = best_train_run(index, arch="tgr")
+    if best is None:
+        found = ", ".join(f"{r.run_id} ({r.arch}, {r.status})" for r in index.itertuples() if r.job_type == "train")
+        raise SelectionError(f"no completed TGR training run with a final_return under {str(root)!r}; "
+                             f"train runs there: {found or 'none'} (make train)")
+    return best.to_dict()
+
+
+def choose_run(root: str | Path, shipped_root: str | Path) -> tuple[str, str]:
+    """(run folder, what to tell the user): the best TGR run under root, else the shipped prober."""
+    try:
+        best, where = best_tgr_run(root), "best TGR run"
+    except SelectionError as err:
+        try:  # a fresh clone: the prober committed with the repository
+            best = best_tgr_run(shipped_root)
+        except SelectionError:
+            raise err from None
+        where = f"no trained TGR run under {str(root)!r}; using the shipped prober"
+    share = best.get("final_leader_share")
+    share_text = f"final leader share {share:.3f}, " if share is not None and share == share else ""
+    return str(best["path"]), (f"{where}: {best['run_id']} ({share_text}final_return {best['final_return']:.2f}, "
+                                f"preset {best.get('preset')}, {best['path']})")
+
+
+def record_path(overrides: list[str]) -> Path:
+    """The eval record folder `python -m isli.evaluate OVERRIDES` writes (composed here, not run)."""
+    from hydra import compose, initialize_config_dir
+
+    from isli.evaluate.config import register_eval_configs
+    from isli.evaluate.cli import record_path_for
+
+    register_eval_configs()
+    with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
+        cfg = compose("evaluate", overrides=overrides)
+    return record_path_for(cfg)
+
+
+def _arguments(argv: list[str]):
+    """(parsed arguments, the overrides after `--`)."""
+    extra = []
+    if "--" in argv:
+        cut = argv.index("--")
+        argv, extra = argv[:cut], argv[cut + 1:]
+    parser = argparse.ArgumentParser(prog="python -m isli.evaluate.every", description=__doc__,
+                                     formatter_class=argparse.RawDescriptionHelpFormatter)
+    parser.add_argument("--run", help="the run to evaluate (run id or folder); default: the best TGR run")
+    parser.add_argument("--root", default="outputs", help="output_root holding the runs (default: outputs)")
+    parser.add_argument("--shipped-root", default=str(SHIPPED_ROOT),
+                        help="where the runs committed with the repository are, used when --root has none "
+                             f"(default: {SHIPPED_ROOT})")
+    parser.add_argument("--quick", action="store_true", help="a reduced version of every experiment")
+    parser.add_argument("--only", nargs="+", metavar="NAME", help=f"only these experiments ({', '.join(EXPERIMENTS)})")
+    parser.add_argument("--keep-going", action="store_true", help="run the remaining experiments after a failure")
+    return parser.parse_args(argv), extra
+
+
+def _report(results: list, names: list) -> int:
+    """Print one line per experiment run and return the exit code."""
+    print("\n[evaluate_all] results:")
+    for name, code, wall, record in results:
+        summary = record / "summary.json" if record else None
+        status = json.loads(summary.read_text()).get("status") if summary and summary.exists() else None
+        mark = "ok  " if code == 0 else "FAIL"
+        print(f"  {mark} {name:<20} {wall:7.0f} s  {status or '-':<10} {record or '-'}")
+    failed = [r for r in results if r[1] != 0]
+    if failed:
+        print(f"[evaluate_all] {len(failed)} experiment(s) failed: {', '.join(r[0] for r in failed)}", file=sys.stderr)
+        return 1
+    if len(results) < len(names):
+        return 1
+    print("[evaluate_all] next: make figures", flush=True)
+    return 0
+
+
+def main(argv: list[str] | None = None) -> int:
+    args, extra = _arguments(list(sys.argv[1:] if argv is None else argv))
+    try:
+        names = list(args.only or EXPERIMENTS)
+        unknown = [n for n in names if n not in EXPERIMENTS]
+        if unknown:
+            raise SelectionError(f"unknown experiment(s) {unknown}; allowed: {', '.join(EXPERIMENTS)}")
+        if args.run:
+            run = args.run
+            print(f"[evaluate_all] evaluating run {run}", flush=True)
+        else:
+            run, message = choose_run(args.root, args.shipped_root)
+            print(f"[evaluate_all] {message}", flush=True)
+    except SelectionError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return 2
+    results = []
+    for name in names:
+        overrides = [f"+experiment={name}", f"run={run}", f"output_root={args.root}"]
+        overrides += (QUICK_ALL + QUICK.get(name, []) if args.quick else []) + extra
+        try:
+            record = record_path(overrides)
+        except Exception as err:  # a bad override or run: the child would fail the same way
+            print(f"error: {name}: {err}", file=sys.stderr)
+            results.append((name, 2, 0.0, None))
+            if not args.keep_going:
+                break
+            continue
+        print(f"\n[evaluate_all] python -m isli.evaluate {' '.join(overrides)}\n[evaluate_all]   -> {record}",
+              flush=True)
+        start = time.perf_counter()
+        code = subprocess.run([sys.executable, "-m", "isli.evaluate", *overrides], env=dict(os.environ)).returncode
+        results.append((name, code, time.perf_counter() - start, record))
+        if code != 0 and not args.keep_going:
+            break
+    return _report(results, names)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

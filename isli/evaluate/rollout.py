@@ -1,0 +1,310 @@
+"""Evaluation rollouts: E episodes of a prober (learned or scripted) at one static N, in one jitted program.
+
+    policy = learned_policy(net)                        # isli.probers.policy; or scripted_policy("random" | ...)
+    out = evaluate_policy(policy, params, env_params, v_max=[0.3, 0.5], num_episodes=8, key=key)
+    out.proportions                                     # (S, V, E, K, N) interaction shares R_k per step
+
+Axes: S trained seeds (the leading axis of a checkpoint's params; 1 for a scripted prober),
+V agent speeds v_max (a traced EnvParams field, so one compile serves every speed), E episodes,
+K sim steps, N agents (static: one compile per N). Inside the program the V x E episodes are one
+flat batch of `batch_size` envs, so the compiled shape depends on N and the batch size only.
+
+Episodes never auto-reset: each runs K = env.max_steps sim steps, and once it is done (terminated
+or truncated) its state is frozen and `alive` is False for the remaining steps. Row k of every
+per-step array is the state after sim step k + 1 (time (k + 1) * dt).
+
+* action_repeat k holds each action for k sim steps, and the policy (and its S5 state) sees only
+  every k-th observation: the 5 Hz control-rate test at a 20 Hz sim is k = 4. The observation's step
+  index still counts sim steps, so k * dt stays the time in seconds, as in training.
+* Disconnection: from sim step `hide_step` on, `hide_followers` agents drawn per episode among the
+  followers (never the leader) vanish from the prober's view (env hide_mask / hide_step); or the
+  env's own static `hide_agents`, when hide_followers is 0.
+* Common random numbers: episode e's swarm (spawn, goal, leader, observation noise) depends only on
+  (key, e), never on the prober or on the trained seed, so probers and seeds face the same episodes.
+"""
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Any, NamedTuple, Optional, Sequence
+
+import jax
+import jax.numpy as jnp
+import numpy as np
+
+from isli import env as isli_env
+from isli.env.params import EnvParams
+from isli.probers.policy import Policy
+
+
+# ------------------------------------------------------------------------------------------- the program
+class Batch(NamedTuple):
+    """One compiled call's outputs; leading axes (S, B) (S = 1 for a scripted prober).
+
+    counts (S, B, K, N) int32 cumulative interactions q; visible (S, B, K, N) bool; alive (S, B, K)
+    bool: step k happened; returns (S, B); length (S, B) int32; leader (S, B) int32; reached_goal,
+    prober_lost (S, B) bool; hidden (S, B, N) bool: the agents hidden from hide_step on; actions
+    (S, B, K, 2) int32: the action applied at each sim step.
+    trajectory: None or dict of batch element 0: positions (S, K, N, 2), headings (S, K, N),
+    prober (S, K, 2), goal (S, 2). observed: None or (S, B, K, N, 2) observed (noisy) world positions.
+    """
+
+    counts: Any
+    visible: Any
+    alive: Any
+    returns: Any
+    length: Any
+    leader: Any
+    reached_goal: Any
+    prober_lost: Any
+    hidden: Any
+    actions: Any
+    trajectory: Any
+    observed: Any
+
+
+def episode_streams(key):
+    """An episode's four independent key streams: (reset, hide, env steps, policy).
+
+    Sim step t uses fold_in(env, t) for step_env; policy step j uses fold_in(policy, j).
+    """
+    k = jax.random.split(key, 4)
+    return k[0], k[1], k[2], k[3]
+
+
+def _tree_where(cond, a, b):
+    """Per env: cond (B,) picks a's leaves over b's."""
+    def pick(x, y):
+        c = cond.reshape(cond.shape + (1,) * (x.ndim - cond.ndim))
+        return jnp.where(c, x, y)
+    return jax.tree_util.tree_map(pick, a, b)
+
+
+def _hide_followers(key, leader, n: int, count: int):
+    """(N,) bool: `count` agents drawn uniformly among the followers (never the leader)."""
+    score = jax.random.uniform(key, (n,))
+    score = jnp.where(jnp.arange(n) == leader, jnp.inf, score)
+    rank = jnp.argsort(jnp.argsort(score))
+    return rank < count
+
+
+def _episode_envs(policy: Policy, env_params: EnvParams, v_max, k_reset, k_hide, hide_followers: int, hide_step):
+    """Per-episode env params (speed; a ghost's r_p = 0; the followers it hides), first obs and state, and the
+    hidden-agent masks (B, N)."""
+    b, n = v_max.shape[0], env_params.num_agents
+
+    def with_speed(v):
+        p = env_params.replace(v_max=v)
+        return p.replace(r_p=jnp.zeros_like(p.r_p)) if policy.ghost else p
+
+    params_b = jax.vmap(with_speed)(v_max)
+    obs, state = jax.vmap(isli_env.reset)(k_reset, params_b)
+    if hide_followers > 0:
+        masks = jax.vmap(lambda k, lead: _hide_followers(k, lead, n, hide_followers))(k_hide, state.leader)
+        params_b = params_b.replace(hide_mask=masks, hide_step=jnp.full((b,), hide_step, jnp.int32))
+    elif env_params.hide_mask is not None:
+        masks = jnp.broadcast_to(env_params.hide_mask.astype(bool), (b, n))
+    else:
+        masks = jnp.zeros((b, n), bool)
+    return params_b, obs, state, masks
+
+
+def _sim_step(params_b, k_env, record_traj: bool, record_observed: bool, carry, t):
+    """One sim step of every episode; a finished episode's state is frozen and it counts as not alive."""
+    state, obs, done, ret, length, action = carry
+    step_keys = jax.vmap(jax.random.fold_in, in_axes=(0, None))(k_env, t)
+    obs_n, state_n, reward, done_n, info = jax.vmap(isli_env.step_env)(step_keys, state, action, params_b)
+    alive = ~done
+    state = _tree_where(done, state, state_n)
+    obs = _tree_where(done, obs, obs_n)
+    ret = ret + jnp.where(alive, reward, 0.0)
+    length = length + alive.astype(jnp.int32)
+    lost = info["prober_lost"] & alive
+    goal = info["reached_goal"] & alive
+    done = done | done_n
+    rec = {"counts": state.q, "visible": obs.node_mask[:, :-1], "alive": alive, "goal": goal, "lost": lost,
+           "actions": action}
+    if record_traj:
+        rec["traj"] = (state.p[0], state.theta[0], state.p_p[0])
+    if record_observed:
+        rec["observed"] = state.p_obs
+    return (state, obs, done, ret, length, action), rec
+
+
+def _policy_step(policy: Policy, policy_params, k_pol, action_repeat: int, sim_step, carry, j):
+    """One policy step: act on the latest observation, then hold the action for `action_repeat` sim steps."""
+    state, obs, done, ret, length, pcarry, first = carry
+    k_act = jax.vmap(jax.random.fold_in, in_axes=(0, None))(k_pol, j)
+    pcarry, action = policy.act(policy_params, pcarry, obs, first, k_act, state.leader)
+    ts = j * action_repeat + jnp.arange(action_repeat)
+    (state, obs, done, ret, length, _), rec = jax.lax.scan(sim_step, (state, obs, done, ret, length, action), ts)
+    return (state, obs, done, ret, length, pcarry, jnp.zeros_like(first)), rec
+
+
+def _rollout_one(policy: Policy, num_steps: int, action_repeat: int, hide_followers: int, record_traj: bool,
+                 record_observed: bool, policy_params, env_params: EnvParams, v_max, keys, hide_step):
+    """One seed's rollout of B episodes; see `Batch` (without the leading S axis)."""
+    b = v_max.shape[0]
+    k_reset, k_hide, k_env, k_pol = jax.vmap(episode_streams)(keys)
+    params_b, obs, state, hidden = _episode_envs(policy, env_params, v_max, k_reset, k_hide, hide_followers, hide_step)
+    sim_step = functools.partial(_sim_step, params_b, k_env, record_traj, record_observed)
+    init = (state, obs, jnp.zeros((b,), bool), jnp.zeros((b,), jnp.float32), jnp.zeros((b,), jnp.int32),
+            policy.init_carry(b, env_params.num_agents), jnp.ones((b,), bool))
+    final, rec = jax.lax.scan(functools.partial(_policy_step, policy, policy_params, k_pol, action_repeat, sim_step),
+                              init, jnp.arange(math.ceil(num_steps / action_repeat)))
+    # rec leaves: (P, action_repeat, ...) -> (K, ...)
+    rec = jax.tree_util.tree_map(lambda x: x.reshape((-1,) + x.shape[2:])[:num_steps], rec)
+    state, _, _, ret, length, _, _ = final
+    swap = lambda x: jnp.swapaxes(x, 0, 1)  # noqa: E731  (K, B, ...) -> (B, K, ...)
+    traj = None
+    if record_traj:
+        pos, head, prober = rec["traj"]
+        traj = {"positions": pos, "headings": head, "prober": prober, "goal": state.goal[0]}
+    return Batch(counts=swap(rec["counts"]), visible=swap(rec["visible"]), alive=swap(rec["alive"]), returns=ret,
+                 length=length, leader=state.leader, reached_goal=rec["goal"].any(axis=0),
+                 prober_lost=rec["lost"].any(axis=0), hidden=hidden, actions=swap(rec["actions"]), trajectory=traj,
+                 observed=swap(rec["observed"]) if record_observed else None)
+
+
+@functools.lru_cache(maxsize=64)
+def compiled_rollout(policy: Policy, num_steps: int, action_repeat: int = 1, hide_followers: int = 0,
+                     record_traj: bool = False, record_observed: bool = False):
+    """The jitted rollout `f(policy_params, env_params, v_max (B,), keys (B,), hide_step) -> Batch`.
+
+    Vmapped over the leading seed axis of policy_params when the policy is learned (a scripted
+    prober gets a dummy axis of 1). Cached: the same arguments reuse the compiled program.
+    """
+    if num_steps < 1:
+        raise ValueError(f"num_steps must be >= 1, got {num_steps}")
+    if action_repeat < 1:
+        raise ValueError(f"action_repeat must be >= 1, got {action_repeat}")
+    one = functools.partial(_rollout_one, policy, num_steps, action_repeat, hide_followers, record_traj,
+                            record_observed)
+    if policy.seeded:
+        f = jax.vmap(one, in_axes=(0, None, None, None, None))
+    else:
+        def f(policy_params, env_params, v_max, keys, hide_step):
+            out = one(policy_params, env_params, v_max, keys, hide_step)
+            return jax.tree_util.tree_map(lambda x: x[None], out)
+    return jax.jit(f)
+
+
+# ------------------------------------------------------------------------------------------- host driver
+@dataclass
+class Rollouts:
+    """Episodes of one prober at one N, on the host (numpy), axes (S, V, E, ...); see `Batch`.
+
+    v_max: (V,); episode: (E,) episode indices (the key index: disjoint key streams per split).
+    trajectory: None or a dict for episode 0 of speed 0: positions (S, K, N, 2), headings (S, K, N),
+    prober (S, K, 2), goal (S, 2) (the learned prober's seeds differ; the swarm's start is shared).
+    """
+
+    counts: np.ndarray
+    visible: np.ndarray
+    alive: np.ndarray
+    returns: np.ndarray
+    length: np.ndarray
+    leader: np.ndarray
+    reached_goal: np.ndarray
+    prober_lost: np.ndarray
+    hidden: np.ndarray
+    actions: np.ndarray
+    v_max: np.ndarray
+    episode: np.ndarray
+    num_agents: int
+    dt: float
+    action_repeat: int = 1
+    hide_step: int = -1
+    trajectory: Optional[dict] = None
+    observed: Optional[np.ndarray] = None
+
+    @property
+    def proportions(self) -> np.ndarray:
+        """R_k = q_k / sum_i q_k,i per step (S, V, E, K, N) float32; 0 before any interaction."""
+        q = self.counts.astype(np.float32)
+        total = q.sum(-1, keepdims=True)
+        return np.where(total > 0, q / np.where(total > 0, total, 1.0), 0.0).astype(np.float32)
+
+    @property
+    def num_steps(self) -> int:
+        return int(self.counts.shape[-2])
+
+
+def episode_keys(key, episodes: Sequence[int]):
+    """One key per episode index: fold_in(key, e), so a chunked run equals an unchunked one."""
+    return jax.vmap(lambda e: jax.random.fold_in(key, e))(jnp.asarray(np.asarray(episodes), jnp.uint32))
+
+
+def evaluate_policy(policy: Policy, policy_params, env_params: EnvParams, v_max: Sequence[float],
+                    num_episodes: int, key, *, first_episode: int = 0, num_steps: int | None = None,
+                    action_repeat: int = 1, hide_step: int = -1, hide_followers: int = 0,
+                    batch_size: int = 64, record_trajectory: bool = False,
+                    record_observed: bool = False) -> Rollouts:
+    """Run E episodes per speed (episode indices first_episode .. + E) and gather them on the host.
+
+    The V x E episodes are cut into batches of `batch_size` envs (the last is padded), so every
+    call at this N reuses one compiled program. num_steps: K, default env_params.max_steps.
+    """
+    v_max = np.asarray(v_max, np.float32).reshape(-1)
+    if v_max.size == 0:
+        raise ValueError("v_max is empty: give at least one agent speed")
+    if num_episodes < 1:
+        raise ValueError(f"num_episodes must be >= 1, got {num_episodes}")
+    if batch_size < 1:
+        raise ValueError(f"batch_size must be >= 1, got {batch_size}")
+    num_steps = int(env_params.max_steps if num_steps is None else num_steps)
+    if hide_followers < 0 or hide_followers >= env_params.num_agents:
+        raise ValueError(f"hide_followers={hide_followers} must be in 0..{env_params.num_agents - 1} "
+                         f"(N = {env_params.num_agents}; the leader is never hidden)")
+    episodes = np.arange(first_episode, first_episode + num_episodes)
+    flat_v = np.repeat(v_max, num_episodes)
+    flat_e = np.tile(episodes, v_max.size)
+    total = flat_v.size  # a batch larger than total wraps around (same program, duplicates dropped)
+    # the trajectory of batch element 0 rides along in every batch (cheap), so one program serves all
+    fn = compiled_rollout(policy, num_steps, int(action_repeat), int(hide_followers), True, bool(record_observed))
+    parts, traj = [], None
+    for start in range(0, total, batch_size):
+        idx = np.arange(start, start + batch_size) % total  # pad the last batch by wrapping around
+        keys = episode_keys(key, flat_e[idx])
+        out = jax.device_get(fn(policy_params, env_params, jnp.asarray(flat_v[idx]), keys, jnp.int32(hide_step)))
+        if start == 0 and record_trajectory:
+            traj = {k: np.asarray(v) for k, v in out.trajectory.items()}
+        keep = min(batch_size, total - start)  # padded duplicates are dropped
+        parts.append(jax.tree_util.tree_map(lambda x: np.asarray(x)[:, :keep], out._replace(trajectory=None)))
+    cat = {name: None if parts[0][i] is None else np.concatenate([p[i] for p in parts], axis=1)
+           for i, name in enumerate(Batch._fields) if name != "trajectory"}
+
+    def unflat(x):
+        return None if x is None else x.reshape((x.shape[0], v_max.size, num_episodes) + x.shape[2:])
+
+    return Rollouts(
+        counts=unflat(cat["counts"]), visible=unflat(cat["visible"]), alive=unflat(cat["alive"]),
+        returns=unflat(cat["returns"]), length=unflat(cat["length"]), leader=unflat(cat["leader"]),
+        reached_goal=unflat(cat["reached_goal"]), prober_lost=unflat(cat["prober_lost"]),
+        hidden=unflat(cat["hidden"]), actions=unflat(cat["actions"]), v_max=v_max, episode=episodes,
+        num_agents=int(env_params.num_agents),
+        dt=float(env_params.dt), action_repeat=int(action_repeat), hide_step=int(hide_step), trajectory=traj,
+        observed=unflat(cat["observed"]),
+    )
+
+
+def trajectory_of(policy: Policy, policy_params, env_params: EnvParams, v_max: float, episode: int, key, *,
+                  num_steps: int | None = None, action_repeat: int = 1, hide_step: int = -1,
+                  hide_followers: int = 0, batch_size: int = 64) -> dict:
+    """Replay one episode (same key, so the same episode) and return its trajectory, trimmed to its length.
+
+    Returns positions (S, L, N, 2), headings (S, L, N), prober (S, L, 2), goal (S, 2), leader (S,),
+    hidden (S, N), length (S,) with L the longest seed's length. Reuses the compiled program of
+    `evaluate_policy` at this batch size.
+    """
+    num_steps = int(env_params.max_steps if num_steps is None else num_steps)
+    fn = compiled_rollout(policy, num_steps, int(action_repeat), int(hide_followers), True, False)
+    keys = episode_keys(key, np.full(batch_size, episode))
+    out = jax.device_get(fn(policy_params, env_params, jnp.full((batch_size,), v_max, jnp.float32), keys,
+                            jnp.int32(hide_step)))
+    length = np.asarray(out.length)[:, 0]
+    top = int(length.max())
+    traj = {k: np.asarray(v)[:, :top] if k != "goal" else np.asarray(v) for k, v in out.trajectory.items()}
+    traj.update(leader=np.asarray(out.leader)[:, 0], hidden=np.asarray(out.hidden)[:, 0], length=length)
+    return traj

@@ -1,0 +1,133 @@
+"""The prober as the rollout sees it: a frozen, hashable `Policy` whose kind names a registry entry.
+
+    policy = learned_policy(net)                # the trained actor-critic
+    policy = scripted_policy("oracle_station")  # a behaviour of isli.probers.scripted
+    carry, action = policy.act(params, carry, obs, first, key, leader)
+
+Every kind, learned or scripted, is one `Kind` of `KINDS`: a batched act, a batched initial carry and
+what the kind may read. Adding a prober is one entry there (and its act in isli.probers.scripted).
+"""
+from __future__ import annotations
+
+import functools
+from dataclasses import dataclass
+from typing import Any, Callable, NamedTuple
+
+import jax
+import jax.numpy as jnp
+
+from isli.env.params import EnvParams
+from isli.env.types import Graph
+from isli.probers.scripted import BEHAVIOURS, STATION_FRACTION, STATION_GAIN
+
+
+@dataclass(frozen=True)
+class Policy:
+    """A prober: `act(params, carry, obs (B, ...), first (B,), key, leader (B,)) -> (carry, action (B, 2))`.
+
+    kind: a key of KINDS ("learned": the trained actor-critic `net`; otherwise a scripted behaviour of
+    `isli.probers.scripted`); the fields below are the behaviours' options. Frozen and hashable: one
+    compiled rollout per policy.
+    """
+
+    kind: str
+    net: Any = None  # isli.models.ActorCritic for kind "learned"
+    greedy: bool = False  # learned: argmax action instead of sampling the trained stochastic policy
+    term_dist: float = 10.0  # m, the NRP scale of the observation (env term_dist)
+    prober_v_max: float = 0.3  # m/s, the largest action component
+    r_p: float = 0.3  # m, interaction radius (scripted_sweep: "touched" = within 0.9 r_p)
+    standoff: float = 1.0  # m, passive follower's distance to the visible centroid
+    follow: bool = True  # passive: follow the swarm (True) or stand still (False)
+    dwell_steps: int = 100  # scripted_sweep: policy steps spent on one agent at most
+    switch_ratio: float = 1.0  # motion_chaser: switch when another agent's mean NN distance is below this x its target's
+    station_fraction: float = STATION_FRACTION  # oracle_station: holds this fraction of r_p from its target
+    station_gain: float = STATION_GAIN  # 1/s, oracle_station's proportional gain
+    aim_follower: bool = False  # oracles: aim at the follower (leader + 1) mod N instead of the leader
+
+    def __post_init__(self):
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown prober {self.kind!r}; allowed: {', '.join(KINDS)}")
+        if KINDS[self.kind].seeded and self.net is None:
+            raise ValueError(f"the {self.kind} prober needs its network (net=...)")
+
+    @property
+    def seeded(self) -> bool:
+        """True when params carry a leading axis of trained seeds."""
+        return KINDS[self.kind].seeded
+
+    @property
+    def ghost(self) -> bool:
+        """True when the prober must not interact with the swarm (its interaction radius is 0)."""
+        return KINDS[self.kind].ghost
+
+    def init_carry(self, batch: int, num_agents: int = 0):
+        return KINDS[self.kind].init_carry(self, batch, num_agents)
+
+    def act(self, params, carry, obs: Graph, first, key, leader=None):
+        """key: (B,) per-episode keys; leader: (B,) true leader indices (read by oracles only)."""
+        kind = KINDS[self.kind]
+        if leader is None:
+            if kind.oracle:
+                raise ValueError(f"the {self.kind} prober reads the true leader: pass leader=")
+            leader = jnp.zeros(first.shape, jnp.int32)
+        return kind.act(self, params, carry, obs, first, key, leader)
+
+
+# ------------------------------------------------------------------------------------------- kinds
+def act_learned(policy: Policy, params, carry, obs: Graph, first, key, leader):
+    """The trained actor on one step of the batch; samples per episode (chunking-invariant) or takes the argmax."""
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    carry, (logits, _) = policy.net.apply(params, carry, seq, first[None])
+    logits = logits[0]
+    if policy.greedy:
+        action = jnp.argmax(logits, axis=-1)
+    else:
+        action = jax.vmap(jax.random.categorical)(key, logits)
+    return carry, action.astype(jnp.int32)
+
+
+def _learned_carry(policy: Policy, batch: int, num_agents: int):
+    return policy.net.initialize_carry(batch)
+
+
+def per_episode(act: Callable) -> Callable:
+    """A batched act from a scripted behaviour's per-episode act (it takes no parameters)."""
+    def batched(policy, params, carry, obs, first, key, leader):
+        return jax.vmap(functools.partial(act, policy))(carry, obs, first, key, leader)
+    return batched
+
+
+class Kind(NamedTuple):
+    """One prober kind: its batched act and initial carry, and what it reads."""
+
+    act: Callable[..., Any]
+    init_carry: Callable[..., Any]
+    ghost: bool = False  # its interaction radius is 0: it never touches the swarm
+    oracle: bool = False  # it reads the true leader
+    seeded: bool = False  # it has trained parameters with a leading seed axis (and needs `net`)
+
+
+KINDS = {"learned": Kind(act_learned, _learned_carry, seeded=True),
+         **{name: Kind(per_episode(b.act), b.init_carry, ghost=b.ghost, oracle=b.oracle)
+            for name, b in BEHAVIOURS.items()}}
+POLICY_KINDS = tuple(KINDS)
+SCRIPTED_KINDS = tuple(k for k, kind in KINDS.items() if not kind.seeded)
+
+
+def learned_policy(net, greedy: bool = False, env_params: EnvParams | None = None) -> Policy:
+    """The trained prober (params: a checkpoint's train_state.params with its leading seed axis)."""
+    return Policy("learned", net=net, greedy=greedy, **_policy_env_fields(env_params))
+
+
+def scripted_policy(kind: str, env_params: EnvParams | None = None, **options) -> Policy:
+    """A scripted prober of a kind in isli.probers.scripted.BEHAVIOURS (see Policy)."""
+    if kind not in SCRIPTED_KINDS:
+        raise ValueError(f"unknown scripted prober {kind!r}; allowed: {', '.join(SCRIPTED_KINDS)}")
+    return Policy(kind, **_policy_env_fields(env_params), **options)
+
+
+def _policy_env_fields(env_params: EnvParams | None) -> dict:
+    if env_params is None:
+        return {}
+    return {"term_dist": float(env_params.term_dist), "prober_v_max": float(env_params.prober_v_max),
+            "r_p": float(env_params.r_p)}

@@ -1,0 +1,183 @@
+"""`make figures`: every figure of the paper (and two beyond it) from the runs under outputs/.
+
+    python -m isli.report.figures [--root outputs] [--out figures] [--only NAME ...] [--dpi 150]
+
+Each figure is a `fig_<name>(inputs..., out_dir) -> list[Path]` that takes DataFrames or arrays
+and writes PNG + PDF (the drawing lives in `isli.report.plots`). `REGISTRY` maps each figure to a
+loader, which finds its inputs through the run index, and to the command that produces them.
+A figure whose inputs are missing is skipped with one line saying what to run; `INDEX.md` in
+the output folder lists what was written and how.
+"""
+from __future__ import annotations
+
+import argparse
+import functools
+import sys
+import traceback
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import pandas as pd
+
+from isli.report.loaders import (CONFIDENCE_EXPERIMENTS, SWEEP_COMMANDS, TRAIN_COMMAND, Loaded, MissingInputs,
+                                 eval_command, load_baselines, load_confidence, load_disconnection,
+                                 load_generalization, load_grid_search, load_posterior_timeline, load_reliability,
+                                 load_return_curves, load_targeting_curves, load_trajectory, provenance)
+from isli.report.plots.common import Written
+from isli.report.plots.episode import (fig_disconnection_timeline, fig_episode_gif, fig_episode_snapshots,
+                                       fig_posterior_timeline)
+from isli.report.plots.evaluation import (fig_baseline_comparison, fig_confidence_histograms,
+                                          fig_generalization_surface, fig_reliability_diagram)
+from isli.report.plots.training import fig_grid_search_table, fig_return_curves, fig_targeting_curves
+
+__all__ = [
+    "fig_return_curves", "fig_generalization_surface", "fig_confidence_histograms",
+    "fig_posterior_timeline", "fig_disconnection_timeline", "fig_episode_snapshots", "fig_episode_gif",
+    "fig_grid_search_table", "fig_reliability_diagram", "fig_baseline_comparison",
+    "REGISTRY", "MissingInputs", "build_all", "main",
+]
+
+
+# ---------------------------------------------------------------------------------------------
+# The registry and the driver
+# ---------------------------------------------------------------------------------------------
+
+@dataclass(frozen=True)
+class FigureSpec:
+    """One figure: how to get its inputs from the index, the function that draws it, and what makes the inputs."""
+
+    name: str
+    load: Callable[[pd.DataFrame], Loaded]
+    draw: Callable[..., Written]
+    command: str
+
+
+REGISTRY: dict[str, FigureSpec] = {s.name: s for s in [
+    FigureSpec("return_curves", load_return_curves, fig_return_curves, SWEEP_COMMANDS["arch_comparison"]),
+    FigureSpec("targeting_curves", load_targeting_curves, fig_targeting_curves, TRAIN_COMMAND),
+    FigureSpec("grid_search_table", load_grid_search, fig_grid_search_table, SWEEP_COMMANDS["grid_search"]),
+    FigureSpec("generalization_surface", load_generalization, fig_generalization_surface,
+               eval_command("generalization")),
+    *[FigureSpec(f"confidence_histograms_{exp.removeprefix('confidence_')}",
+                 functools.partial(load_confidence, experiment=exp), fig_confidence_histograms,
+                 eval_command(exp)) for exp in CONFIDENCE_EXPERIMENTS],
+    FigureSpec("posterior_timeline", load_posterior_timeline, fig_posterior_timeline,
+               eval_command("generalization")),
+    FigureSpec("disconnection_timeline", load_disconnection, fig_disconnection_timeline,
+               eval_command("disconnection")),
+    FigureSpec("episode_snapshots", load_trajectory, fig_episode_snapshots, eval_command("generalization")),
+    FigureSpec("episode_gif", load_trajectory, fig_episode_gif, eval_command("generalization")),
+    FigureSpec("reliability_diagram", load_reliability, fig_reliability_diagram, eval_command("confidence_n19")),
+    FigureSpec("baseline_comparison", load_baselines, fig_baseline_comparison, eval_command("baselines")),
+]}
+
+
+@dataclass
+class Report:
+    """What one pass wrote (figure, path, runs used), skipped (figure, why) and failed (figure, error)."""
+
+    written: list[tuple[str, Path, list[str]]] = field(default_factory=list)
+    skipped: list[tuple[str, str]] = field(default_factory=list)
+    failed: list[tuple[str, str]] = field(default_factory=list)
+
+
+def build_all(index: pd.DataFrame, out_dir: Path | str, *, dpi: int = 150, only=None,
+              log: Callable[[str], None] = print) -> Report:
+    """Draws every registered figure (or those in `only`) that has its inputs; never raises per figure."""
+    out = Path(out_dir)
+    report = Report()
+    for spec in REGISTRY.values():
+        if only and spec.name not in only:
+            continue
+        try:
+            kwargs, runs = spec.load(index)
+        except MissingInputs as why:
+            report.skipped.append((spec.name, str(why)))
+            log(f"{spec.name}: {why}")
+            continue
+        try:
+            written = spec.draw(**kwargs, out_dir=out, footer=provenance(runs), dpi=dpi)
+        except Exception as err:  # one broken figure must not stop the others; it is reported
+            report.failed.append((spec.name, f"{type(err).__name__}: {err}"))
+            log(f"{spec.name}: FAILED — {type(err).__name__}: {err}\n{traceback.format_exc(limit=3)}")
+            continue
+        ids = [str(r) for r in runs.get("run_id", [])]
+        report.written.extend((spec.name, Path(p), ids) for p in written)
+    return report
+
+
+def write_index(report: Report, out_dir: Path | str, root: Path | str) -> Path:
+    """INDEX.md: every written file with the command that made it, then what was skipped and why."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    lines = ["# Figures", "",
+             f"Regenerate all: `python -m isli.report.figures --root {root} --out {out}`", "",
+             "| files | figure | made by | from runs | inputs made by |", "|---|---|---|---|---|"]
+    by_figure: dict[str, tuple[list[Path], list[str]]] = {}
+    for name, path, ids in report.written:
+        by_figure.setdefault(name, ([], ids))[0].append(path)
+    for name, (paths, ids) in by_figure.items():
+        files = " ".join(f"[{p.name}]({p.name})" for p in paths)
+        runs = ", ".join(ids[:6]) + (" …" if len(ids) > 6 else "")
+        lines.append(f"| {files} | {name} | `python -m isli.report.figures --root {root} --out {out} --only {name}` | "
+                     f"{runs} | `{REGISTRY[name].command}` |")
+    if report.skipped or report.failed:
+        lines += ["", "## Not written", ""]
+        lines += [f"- {name}: {why}" for name, why in report.skipped]
+        lines += [f"- {name}: FAILED — {err}" for name, err in report.failed]
+    path = out / "INDEX.md"
+    path.write_text("\n".join(lines) + "\n")
+    return path
+
+
+def _resolve_paths(index: pd.DataFrame, root: Path) -> pd.DataFrame:
+    """Run folders given relative to root (rather than to the working directory) are made usable."""
+    if "path" not in index:
+        return index
+
+    def fix(p):
+        if pd.isna(p) or Path(str(p)).exists() or not (root / str(p)).exists():
+            return p
+        return str(root / str(p))
+
+    return index.assign(path=index["path"].map(fix))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """The command line: regenerate every figure from the runs under --root into --out."""
+    parser = argparse.ArgumentParser(prog="python -m isli.report.figures", description=__doc__.splitlines()[0])
+    parser.add_argument("--root", default="outputs", help="folder holding the run records (default: outputs)")
+    parser.add_argument("--out", default="figures", help="folder for the figures (default: figures)")
+    parser.add_argument("--only", nargs="+", choices=list(REGISTRY), metavar="NAME",
+                        help=f"draw only these figures: {', '.join(REGISTRY)}")
+    parser.add_argument("--dpi", type=int, default=150, help="PNG resolution (default: 150)")
+    args = parser.parse_args(argv)
+    root = Path(args.root)
+    try:
+        from isli.runs.record import SHIPPED_ROOT, run_index  # lazy: tracking is written alongside this module
+    except ImportError as err:
+        print(f"figures: cannot read the run index ({err}) — install the package: `make install`")
+        return 1
+    index = _resolve_paths(run_index(root), root) if root.is_dir() else pd.DataFrame()
+    if not root.is_dir():
+        print(f"figures: no run folder {root}/ — run `make train` (or pass --root)")
+    if not (len(index) and (index["job_type"] == "train").any()):
+        shipped = _resolve_paths(run_index(SHIPPED_ROOT), SHIPPED_ROOT)
+        if len(shipped):
+            print(f"figures: no training run under {root}/: using the prober shipped in {SHIPPED_ROOT}/")
+            index = pd.concat([index, shipped], ignore_index=True) if len(index) else shipped
+    report = build_all(index, args.out, dpi=args.dpi, only=args.only)
+    index_md = write_index(report, args.out, args.root)
+    print(f"\nwrote {len(report.written)} file(s) and {index_md}:")
+    for name, path, _ in report.written:
+        print(f"  {path}  ({name})")
+    if report.skipped:
+        print(f"skipped {len(report.skipped)}: {', '.join(n for n, _ in report.skipped)}")
+    if report.failed:
+        print(f"FAILED {len(report.failed)}: {', '.join(n for n, _ in report.failed)}")
+    return 1 if report.failed else 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,284 @@
+"""The loaders of `make figures`: each finds one figure's inputs through the run index and returns
+(keyword arguments of its draw function, the runs it used), or raises MissingInputs naming the command
+that makes them."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import yaml
+
+
+
+from isli.runs.record import best_train_run
+from isli.report.frames import check_trajectory, disconnection_event, learned_isli
+
+# Where one recorded episode is wanted, eval experiments are searched in this order.
+CONFIDENCE_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast")  # one confidence-histogram figure each
+EPISODE_EXPERIMENTS = ("control_rate_5hz", "generalization", "confidence_n19", "confidence_n19_fast",
+                       "baselines", "disconnection")
+RELIABILITY_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "baselines", "generalization")
+# The commands that produce each kind of input (the Makefile's front door where it has a target).
+SWEEP_COMMANDS = {"arch_comparison": "make sweep-arch", "grid_search": "make sweep-grid"}
+TRAIN_COMMAND = "make train"
+EVAL_COMMANDS = {"generalization": "make generalize"}
+
+
+def eval_command(experiment: str) -> str:
+    """The command that makes the eval run of one experiment."""
+    return EVAL_COMMANDS.get(experiment, f"python -m isli.evaluate +experiment={experiment}")
+
+
+class MissingInputs(Exception):
+    """A figure's inputs are absent; the message names what is missing and the command that makes it."""
+
+
+# ---------------------------------------------------------------------------------------------
+# Choosing runs from the index
+# ---------------------------------------------------------------------------------------------
+
+def _select(index: pd.DataFrame, **equal) -> pd.DataFrame:
+    """Rows of the index whose columns equal the given values (no rows if a column is absent)."""
+    mask = pd.Series(True, index=index.index)
+    for col, value in equal.items():
+        if col not in index:
+            return index.iloc[0:0]
+        mask &= index[col].eq(value)
+    return index[mask]
+
+
+def _mtime(path) -> float:
+    try:
+        return Path(path).stat().st_mtime
+    except (OSError, TypeError):
+        return -np.inf
+
+
+def _ordered(runs: pd.DataFrame) -> pd.DataFrame:
+    """Oldest first: by `created` if the index has it, else by folder mtime, else index order."""
+    if "created" in runs and runs["created"].notna().any():
+        return runs.sort_values("created", kind="stable", na_position="first")
+    key = runs["path"].map(_mtime) if "path" in runs else pd.Series(0.0, index=runs.index)
+    return runs.assign(_m=key).sort_values("_m", kind="stable").drop(columns="_m")
+
+
+def _has(row, *files: str) -> list[str]:
+    """The files of `files` missing from the run folder of `row`."""
+    folder = Path(str(row["path"])) if "path" in row and pd.notna(row["path"]) else None
+    return [f for f in files if folder is None or not (folder / f).is_file()]
+
+
+def latest_eval_run(index: pd.DataFrame, experiment: str, *files: str) -> pd.Series:
+    """The latest completed eval run of `experiment` whose folder holds all of `files`."""
+    runs = _select(index, job_type="eval", status="completed", experiment=experiment)
+    if runs.empty:
+        best = best_train_run(index)
+        on = f" on the best train run {best['run_id']} ({best['path']})" if best is not None else ""
+        raise MissingInputs(f"no completed eval run of experiment {experiment} — run `{eval_command(experiment)}`{on}")
+    runs = _ordered(runs)
+    for _, row in runs.iloc[::-1].iterrows():
+        if not _has(row, *files):
+            return row
+    latest = runs.iloc[-1]
+    raise MissingInputs(f"eval run {latest['run_id']} ({experiment}) has no {', '.join(_has(latest, *files))}"
+                        f" — run `{eval_command(experiment)}`")
+
+
+def machine_of(path) -> str | None:
+    """The `machine` key of a run folder's summary.json, if there is one."""
+    try:
+        value = json.loads((Path(str(path)) / "summary.json").read_text()).get("machine")
+    except (OSError, ValueError, AttributeError):
+        return None
+    return str(value) if value else None
+
+
+def provenance(runs: pd.DataFrame) -> str:
+    """The footer every figure carries: '<preset> preset · <machine> · runs ...' (or 'preset ?')."""
+    presets = sorted({str(p) for p in runs.get("preset", pd.Series(dtype=object)).dropna()})
+    parts = [f"{', '.join(presets)} preset" if presets else "preset ?"]
+    machines = sorted({m for m in map(machine_of, runs.get("path", [])) if m})
+    if machines:
+        parts.append(", ".join(machines))
+    ids = [str(r) for r in runs.get("run_id", [])]
+    if ids:
+        parts.append(("run " if len(ids) == 1 else f"{len(ids)} runs: ") + ", ".join(ids[:4])
+                     + (" …" if len(ids) > 4 else ""))
+    return " · ".join(parts)
+
+
+def _read_parquet(row, name: str, **assign) -> pd.DataFrame:
+    return pd.read_parquet(Path(str(row["path"])) / name).assign(**assign)
+
+
+# ---------------------------------------------------------------------------------------------
+# Loaders: index -> (keyword arguments of the figure function, the index rows used)
+# ---------------------------------------------------------------------------------------------
+
+Loaded = tuple[dict, pd.DataFrame]
+
+
+def load_return_curves(index: pd.DataFrame) -> Loaded:
+    """Train runs of sweep arch_comparison (else every train run), metrics concatenated, not failed ones."""
+    train = _select(index, job_type="train")
+    if "status" in train:
+        train = train[train["status"] != "failed"]
+    runs, source = _select(train, sweep="arch_comparison"), "sweep arch_comparison"
+    if runs.empty:
+        runs, source = train, "all train runs; no arch_comparison sweep yet"
+    if runs.empty:
+        raise MissingInputs(f"no runs of sweep arch_comparison (nor other train runs that did not fail) — run `{SWEEP_COMMANDS['arch_comparison']}`")
+    runs = runs[[not _has(r, "metrics.parquet") for _, r in runs.iterrows()]]
+    if runs.empty:
+        raise MissingInputs(f"no metrics.parquet in the train runs ({source}) — run `{SWEEP_COMMANDS['arch_comparison']}`")
+    metrics = pd.concat([_read_parquet(r, "metrics.parquet", run_id=r["run_id"], arch=r["arch"])
+                         for _, r in runs.iterrows()], ignore_index=True)
+    if metrics["episode_return"].isna().all():
+        raise MissingInputs(f"the train runs ({source}) logged no episode_return yet — run `{SWEEP_COMMANDS['arch_comparison']}`")
+    return {"metrics": metrics, "source": source}, runs
+
+
+def load_targeting_curves(index: pd.DataFrame) -> Loaded:
+    """Train runs whose metrics log the leader share and the argmax-q accuracy, labelled by their aids."""
+    train = _select(index, job_type="train")
+    runs = train[[not _has(r, "metrics.parquet") for _, r in train.iterrows()]] if len(train) else train
+    frames = []
+    for _, r in runs.iterrows():
+        m = _read_parquet(r, "metrics.parquet", run_id=r["run_id"])
+        if "argmax_correct" not in m:
+            continue
+        config_path = Path(str(r["path"])) / "config.yaml"
+        config = (yaml.safe_load(config_path.read_text()) or {}) if config_path.exists() else {}
+        aids = [k for k, v in (config.get("curriculum") or {}).items() if k != "fade_fraction" and v is not None]
+        ppo = config.get("ppo") or {}
+        extras = [name for name, key in (("leader head", "leader_coef"), ("imitation", "imitation_coef"))
+                  if (ppo.get(key) or 0) > 0]
+        label = f"{r['run_id']} ({', '.join([r['arch'], 'curriculum' if aids else 'no curriculum', *extras])})"
+        frames.append(m.assign(label=label, num_agents=(config.get("env") or {}).get("num_agents", np.nan)))
+    if not frames:
+        raise MissingInputs(f"no train run logged argmax_correct yet — run `{TRAIN_COMMAND}`")
+    return {"metrics": pd.concat(frames, ignore_index=True)}, runs
+
+
+def load_grid_search(index: pd.DataFrame) -> Loaded:
+    """Every train run of sweep grid_search (any status) and the metrics of those that have them."""
+    runs = _select(index, job_type="train", sweep="grid_search")
+    if runs.empty:
+        raise MissingInputs(f"no runs of sweep grid_search — run `{SWEEP_COMMANDS['grid_search']}`")
+    frames = [_read_parquet(r, "metrics.parquet", run_id=r["run_id"])
+              for _, r in runs.iterrows() if not _has(r, "metrics.parquet")]
+    metrics = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+    return {"runs": runs, "metrics": metrics}, runs
+
+
+def load_generalization(index: pd.DataFrame) -> Loaded:
+    """surface.parquet of the latest completed generalization eval."""
+    run = latest_eval_run(index, "generalization", "surface.parquet")
+    surface = _read_parquet(run, "surface.parquet")
+    if surface.empty:
+        raise MissingInputs(f"surface.parquet of eval run {run['run_id']} is empty — run `{eval_command('generalization')}`")
+    return {"surface": surface}, run.to_frame().T
+
+
+def load_confidence(index: pd.DataFrame, experiment: str) -> Loaded:
+    """The learned prober's episodes in the latest completed eval of `experiment`."""
+    from isli.runs.record import RunRecord
+
+    run = latest_eval_run(index, experiment, "episodes.parquet")
+    episodes = _read_parquet(run, "episodes.parquet")
+    if "experiment" in episodes and (episodes["experiment"] == experiment).any():
+        episodes = episodes[episodes["experiment"] == experiment]
+    episodes = learned_isli(episodes)
+    if episodes.empty:
+        raise MissingInputs(f"eval run {run['run_id']} has no episodes of the learned prober — run `{eval_command(experiment)}`")
+    return {"episodes": episodes, "experiment": experiment,
+            # the paper's figure lives once, in experiments/<name>.yaml, and each eval summary carries it
+            "paper_accuracy": RunRecord(run["path"]).read_summary().get("paper_accuracy")}, run.to_frame().T
+
+
+def _concat_runs(runs, name: str, select=None) -> pd.DataFrame:
+    """One table from the file `name` of every run (each filtered by `select`), labelled with its experiment."""
+    frames = []
+    for r in runs:
+        frame = _read_parquet(r, name)
+        frame = select(frame) if select is not None else frame
+        frames.append(frame if "experiment" in frame else frame.assign(experiment=r["experiment"]))
+    return pd.concat(frames, ignore_index=True) if frames else pd.DataFrame()
+
+
+def _latest_with(index: pd.DataFrame, experiments, *files: str) -> list[pd.Series]:
+    """The latest completed eval run holding `files`, for each experiment that has one, in order."""
+    found = []
+    for exp in experiments:
+        try:
+            found.append(latest_eval_run(index, exp, *files))
+        except MissingInputs:
+            continue
+    return found
+
+
+def load_posterior_timeline(index: pd.DataFrame) -> Loaded:
+    """Recorded posteriors of every eval experiment but disconnection (the figure picks N = 8 or the smallest)."""
+    exps = [e for e in EPISODE_EXPERIMENTS if e != "disconnection"]
+    runs = _latest_with(index, exps, "posterior.parquet")
+    posterior = _concat_runs(runs, "posterior.parquet")
+    if posterior.empty:
+        raise MissingInputs(f"no eval run with a recorded posterior.parquet ({', '.join(exps)}) — "
+                            f"run `{eval_command('generalization')}`")
+    return {"posterior": posterior}, pd.DataFrame(runs)
+
+
+def load_disconnection(index: pd.DataFrame) -> Loaded:
+    """posterior.parquet and meta.json of the latest completed disconnection eval."""
+    run = latest_eval_run(index, "disconnection", "posterior.parquet", "meta.json")
+    posterior = _read_parquet(run, "posterior.parquet")
+    meta = json.loads((Path(str(run["path"])) / "meta.json").read_text())
+    if "experiment" in posterior and (posterior["experiment"] == "disconnection").any():
+        posterior = posterior[posterior["experiment"] == "disconnection"]
+    if posterior.empty:
+        raise MissingInputs(f"posterior.parquet of eval run {run['run_id']} is empty — run `{eval_command('disconnection')}`")
+    first = posterior[posterior["episode"] == posterior["episode"].iloc[0]]
+    if disconnection_event(first, meta)[0] is None:
+        raise MissingInputs(f"eval run {run['run_id']}: meta.json has no hide_time_s and no agent turns "
+                            f"invisible — run `{eval_command('disconnection')}`")
+    return {"posterior": posterior, "meta": meta}, run.to_frame().T
+
+
+def load_trajectory(index: pd.DataFrame) -> Loaded:
+    """trajectory.npz of the first eval experiment (in EPISODE_EXPERIMENTS order) that recorded one."""
+    runs = _latest_with(index, EPISODE_EXPERIMENTS, "trajectory.npz")
+    if not runs:
+        raise MissingInputs(f"no eval run with a trajectory.npz ({', '.join(EPISODE_EXPERIMENTS)}) — "
+                            f"run `{eval_command('generalization')}`")
+    run = runs[0]
+    with np.load(Path(str(run["path"])) / "trajectory.npz") as npz:
+        traj = {k: npz[k] for k in npz.files}
+    try:
+        check_trajectory(traj)
+    except KeyError as err:
+        raise MissingInputs(f"trajectory.npz of eval run {run['run_id']}: {err.args[0]} — "
+                            f"run `{eval_command(str(run['experiment']))}`") from None
+    return {"traj": traj}, run.to_frame().T
+
+
+def load_reliability(index: pd.DataFrame) -> Loaded:
+    """The learned prober's episodes (paper setting) of each experiment in RELIABILITY_EXPERIMENTS."""
+    runs = _latest_with(index, RELIABILITY_EXPERIMENTS, "episodes.parquet")
+    episodes = _concat_runs(runs, "episodes.parquet", learned_isli)
+    if episodes.empty:
+        raise MissingInputs(f"no episodes of the learned prober ({', '.join(RELIABILITY_EXPERIMENTS)}) — "
+                            f"run `{eval_command('confidence_n19')}`")
+    return {"episodes": episodes}, pd.DataFrame(runs)
+
+
+def load_baselines(index: pd.DataFrame) -> Loaded:
+    """episodes.parquet of the latest completed baselines eval (every prober and env setting)."""
+    run = latest_eval_run(index, "baselines", "episodes.parquet")
+    episodes = _read_parquet(run, "episodes.parquet")
+    if "experiment" in episodes and (episodes["experiment"] == "baselines").any():
+        episodes = episodes[episodes["experiment"] == "baselines"]
+    if episodes.empty:
+        raise MissingInputs(f"episodes.parquet of eval run {run['run_id']} is empty — run `{eval_command('baselines')}`")
+    return {"episodes": episodes}, run.to_frame().T

@@ -1,0 +1,219 @@
+"""`make report`: the result tables of the tracked runs, as CSV and one generated markdown page.
+
+    python -m isli.report.tables [--root outputs] [--out results]
+
+Reads the run index (never wandb) like `isli.report.figures`, and writes into --out:
+
+* ``arch_comparison.csv``: per architecture of sweep arch_comparison, the return of each seed
+  averaged over the last 10% of its updates (the window of the run's summary, `isli.train.job.final_window`;
+  the last update alone is one noisy batch of episodes), then mean, s.d., min, max and a t-based 95%
+  interval across seeds.
+* ``identification.csv``: per completed eval experiment and condition (prober, env setting,
+  control rate), the headline: accuracy with its Wilson 95% interval, chance, ECE, Brier, mean
+  confidence, the fraction identified and the median time to identification, the mean return,
+  and the paper's accuracy where the paper gives one.
+* ``accuracy_by_point.csv``: the same per (N, v_max) point, pooled over trained seeds.
+* ``generalization_surface.csv``: the learned prober's surface, mean and s.d. over trained seeds.
+* ``RESULTS.md``: those tables in markdown, with the machine and preset that made them.
+
+A table whose runs do not exist yet is left out with one line naming the command that makes it.
+"""
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+from scipy import stats
+
+from isli.evaluate.config import EVAL_EXPERIMENTS
+from isli.report.loaders import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves,
+                                 machine_of)
+
+from isli.runs.record import run_index
+from isli.train.job import FINAL_FRACTION, final_window
+from isli.report.frames import markdown_table
+
+EXPERIMENTS = EVAL_EXPERIMENTS
+
+
+def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Student-t interval of the mean of `values` (NaN with fewer than two values)."""
+    values = np.asarray(values, float)
+    values = values[np.isfinite(values)]
+    if values.size < 2:
+        return math.nan, math.nan
+    half = stats.t.ppf(0.5 + level / 2, values.size - 1) * values.std(ddof=1) / math.sqrt(values.size)
+    return float(values.mean() - half), float(values.mean() + half)
+
+
+def seed_final_returns(metrics: pd.DataFrame) -> pd.DataFrame:
+    """Per (arch, run_id, seed): the means over the run summary's final window (`isli.train.job.final_window`),
+    and the start return over as many of its first updates that ended episodes."""
+    rows = []
+    for (arch, run_id), run in metrics.groupby(["arch", "run_id"], sort=False):
+        tail = final_window(run)
+        ended = run.dropna(subset=["episode_return"]).sort_values("update")
+        for seed, last in tail.groupby("seed"):
+            first = ended[ended["seed"] == seed].head(len(last))
+            rows.append({"arch": arch, "run_id": run_id, "seed": int(seed),
+                         "env_steps": int(run.loc[run["seed"] == seed, "env_steps"].max()),
+                         "start_return": first["episode_return"].mean(), "final_return": last["episode_return"].mean(),
+                         "final_leader_share": last["leader_share"].mean() if "leader_share" in last else math.nan,
+                         "final_r_ld": last["r_ld"].mean() if "r_ld" in last else math.nan})
+    return pd.DataFrame(rows)
+
+
+def arch_table(metrics: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
+    """One row per architecture: the seeds' final returns summarised (see the module docstring)."""
+    per_seed = seed_final_returns(metrics)
+    rows = []
+    for arch, g in per_seed.groupby("arch", sort=False):
+        lo, hi = t_interval(g["final_return"])
+        run = runs[runs["arch"] == arch].iloc[-1]
+        wall = float(run["wall_time_s"]) if pd.notna(run.get("wall_time_s")) else math.nan
+        steps = int(g["env_steps"].max())
+        rows.append({"arch": arch, "seeds": len(g), "env_steps_per_seed": steps,
+                     "start_return_mean": g["start_return"].mean(), "final_return_mean": g["final_return"].mean(),
+                     "final_return_sd": g["final_return"].std(ddof=1) if len(g) > 1 else math.nan,
+                     "final_return_ci_low": lo, "final_return_ci_high": hi,
+                     "final_return_min": g["final_return"].min(), "final_return_max": g["final_return"].max(),
+                     "final_leader_share": g["final_leader_share"].mean(), "final_leader_distance_m": g["final_r_ld"].mean(),
+                     "wall_time_s": wall, "env_steps_per_s_all_seeds": len(g) * steps / wall if wall > 0 else math.nan,
+                     "run_id": run["run_id"]})
+    return pd.DataFrame(rows).sort_values("final_return_mean", ascending=False, ignore_index=True)
+
+
+def identification_tables(index: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, list[str]]:
+    """(headline per condition, accuracy per point, generalization surface, skipped-experiment lines)."""
+    heads, points, skipped, surface = [], [], [], pd.DataFrame()
+    for experiment in EXPERIMENTS:
+        try:
+            run = latest_eval_run(index, experiment, "accuracy.parquet")
+        except MissingInputs as err:
+            skipped.append(f"{experiment}: {err}")
+            continue
+        summary = pd.read_json(Path(run["path"]) / "summary.json", typ="series")
+        for c in summary.get("conditions") or []:
+            ci = c.get("accuracy_ci") or [math.nan, math.nan]
+            heads.append({"experiment": experiment, "prober": c["prober"], "env_setting": c["env_setting"],
+                          "control_hz": 20 / int(c["action_repeat"]), "episodes": c.get("episodes"),
+                          "accuracy": c.get("accuracy"), "ci_low": ci[0], "ci_high": ci[1], "chance": c.get("chance"),
+                          "paper_accuracy": summary.get("paper_accuracy") if c is summary["conditions"][0] else None,
+                          "ece": c.get("ece"), "brier": c.get("brier"), "mean_confidence": c.get("mean_confidence"),
+                          "identified_fraction": c.get("identified_fraction"),
+                          "median_time_to_id_s": c.get("median_time_to_id_s"), "mean_return": c.get("mean_return"),
+                          "median_recovery_time_s": c.get("median_recovery_time_s"),
+                          "recovered_fraction": c.get("recovered_fraction"), "eval_run": run["run_id"],
+                          "source_run": summary.get("source_run")})
+        acc = pd.read_parquet(Path(run["path"]) / "accuracy.parquet")
+        points.append(acc.assign(experiment=experiment, eval_run=run["run_id"]))
+        if experiment == "generalization":
+            s = pd.read_parquet(Path(run["path"]) / "surface.parquet")
+            s = s[(s["prober"] == "learned")] if "prober" in s else s
+            surface = (s.groupby(["num_agents", "v_max"])
+                       .agg(seeds=("seed", "nunique"), episodes=("episodes", "sum"), accuracy=("accuracy", "mean"),
+                            accuracy_sd=("accuracy", "std"), mean_return=("mean_return", "mean"),
+                            mean_return_sd=("mean_return", "std"), is_training_point=("is_training_point", "any"))
+                       .reset_index())
+    head = pd.DataFrame(heads)
+    point = pd.concat(points, ignore_index=True) if points else pd.DataFrame()
+    return head, point, surface, skipped
+
+
+def _markdown(frame: pd.DataFrame, digits: int = 4) -> str:
+    """Numbers to `digits` significant figures; strings as they are."""
+    if frame.empty:
+        return "(none)"
+    shown = frame.apply(lambda col: col.map(lambda x: f"{x:.{digits}g}" if isinstance(x, float) else x))
+    return markdown_table(shown)
+
+
+def _pct(x) -> str:
+    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{100 * x:.1f}%"
+
+
+def headline_markdown(head: pd.DataFrame) -> str:
+    """The identification table in a reader's units (percent, intervals in brackets)."""
+    if head.empty:
+        return "(none)"
+    view = pd.DataFrame({
+        "experiment": head["experiment"], "prober": head["prober"], "setting": head["env_setting"],
+        "Hz": head["control_hz"].map(lambda h: f"{h:g}"), "episodes": head["episodes"],
+        "accuracy [95% CI]": [f"{_pct(a)} [{_pct(lo)}, {_pct(hi)}]"
+                              for a, lo, hi in zip(head["accuracy"], head["ci_low"], head["ci_high"])],
+        "chance": head["chance"].map(_pct), "paper": head["paper_accuracy"].map(_pct),
+        "ECE": head["ece"].map(lambda x: f"{x:.3f}" if pd.notna(x) else "–"),
+        "mean conf.": head["mean_confidence"].map(lambda x: f"{x:.2f}" if pd.notna(x) else "–"),
+        "identified": head["identified_fraction"].map(_pct),
+        "median t_id (s)": head["median_time_to_id_s"].map(lambda x: f"{x:.1f}" if pd.notna(x) else "–"),
+        "mean return": head["mean_return"].map(lambda x: f"{x:.0f}" if pd.notna(x) else "–"),
+    })
+    return markdown_table(view)
+
+
+def build(root: str | Path, out: str | Path, log=print) -> list[Path]:
+    """Write every table that has its inputs; return the files written."""
+    root, out = Path(root), Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    index = run_index(root)
+    written, lines = [], []
+    machines = sorted({m for m in map(machine_of, index.get("path", [])) if m})
+    presets = sorted({str(p) for p in index.get("preset", pd.Series(dtype=object)).dropna()})
+    lines += ["# Results tables", "",
+              f"Generated by `python -m isli.report.tables --root {root} --out {out}` from the run index under `{root}/`.",
+              f"Preset(s): {', '.join(presets) or '?'}. Machine(s): {'; '.join(machines) or '?'}.", ""]
+    try:
+        loaded, runs = load_return_curves(index)
+        arch = arch_table(loaded["metrics"], runs)
+        arch.to_csv(out / "arch_comparison.csv", index=False)
+        written.append(out / "arch_comparison.csv")
+        lines += [f"## Architecture comparison ({loaded['source']})", "",
+                  f"Final return = a seed's mean episode return over its last {FINAL_FRACTION:.0%} of updates "
+                  "(as in each run's summary.json); "
+                  "CI = Student-t 95% interval of the mean across seeds.", "",
+                  _markdown(arch.drop(columns=["run_id"])), ""]
+    except MissingInputs as err:
+        lines += ["## Architecture comparison", "", f"Skipped: {err}", ""]
+        log(f"[report] skipped arch_comparison: {err}")
+    head, point, surface, skipped = identification_tables(index)
+    for name, frame in (("identification.csv", head), ("accuracy_by_point.csv", point),
+                        ("generalization_surface.csv", surface)):
+        if len(frame):
+            frame.to_csv(out / name, index=False)
+            written.append(out / name)
+    lines += ["## Leader identification (Bayesian KDE estimator; Wilson 95% intervals)", "", headline_markdown(head), ""]
+    if len(surface):
+        lines += ["## Generalization surface of the learned prober (accuracy, mean over trained seeds)", "",
+                  _markdown(surface.pivot(index="num_agents", columns="v_max", values="accuracy")
+                            .rename(columns=lambda v: f"v={v:g}").reset_index(), 3), ""]
+    for line in skipped:
+        lines.append(f"- skipped {line}")
+        log(f"[report] skipped {line}")
+    if not written:
+        log(f"[report] nothing to report under {root}: run `{SWEEP_COMMANDS['arch_comparison']}` and "
+            f"`{EVAL_COMMANDS['generalization']}` first")
+    (out / "RESULTS.md").write_text("\n".join(lines) + "\n")
+    written.append(out / "RESULTS.md")
+    for path in written:
+        log(f"[report] wrote {path}")
+    return written
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(prog="python -m isli.report.tables", description=__doc__.split("\n")[0])
+    parser.add_argument("--root", default="outputs", help="output_root holding the runs (default: outputs)")
+    parser.add_argument("--out", default="results", help="where the tables go (default: results)")
+    args = parser.parse_args(argv)
+    if not Path(args.root).is_dir():
+        print(f"[report] no folder {args.root!r}: nothing has been run there (make paper-cpu)", file=sys.stderr)
+        return 2
+    build(args.root, args.out)
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,57 @@
+"""Checkpoints of the whole runner state through orbax, one step per saved PPO update count."""
+from __future__ import annotations
+
+import logging
+from pathlib import Path
+from typing import Any
+
+import jax
+import orbax.checkpoint as ocp
+
+SAVE_WAIT_WARNING = "Waiting for previous save to complete"
+
+
+class _NoSaveWaitWarning(logging.Filter):
+    """Orbax counts our own `wait_until_finished` after each save as "waiting for the previous save" and
+    warns on every save that followed one slower than 1 s: a message about a wait we chose, once per chunk."""
+
+    def filter(self, record: logging.LogRecord) -> bool:
+        return SAVE_WAIT_WARNING not in record.getMessage()
+
+
+logging.getLogger("absl").addFilter(_NoSaveWaitWarning())
+
+
+class Checkpoints:
+    """Save and restore a pytree under `directory`; keeps the newest `keep` steps."""
+
+    def __init__(self, directory: str | Path, keep: int = 2):
+        self.directory = Path(directory).absolute()
+        options = ocp.CheckpointManagerOptions(max_to_keep=max(1, keep), create=True)
+        self._manager = ocp.CheckpointManager(self.directory, options=options)
+
+    def latest_step(self) -> int | None:
+        return self._manager.latest_step()
+
+    def save(self, step: int, tree: Any) -> None:
+        """Write synchronously: a checkpoint that returns is on disk."""
+        self._manager.save(int(step), args=ocp.args.StandardSave(tree), force=True)
+        self._manager.wait_until_finished()
+
+    def restore(self, like: Any, step: int | None = None) -> Any:
+        """Restore into the structure, shapes and dtypes of `like` (a live pytree)."""
+        step = self.latest_step() if step is None else step
+        if step is None:
+            raise FileNotFoundError(f"no checkpoint under {self.directory}")
+        abstract = jax.tree_util.tree_map(ocp.utils.to_shape_dtype_struct, like)
+        return self._manager.restore(step, args=ocp.args.StandardRestore(abstract))
+
+    def restore_raw(self, step: int | None = None) -> Any:
+        """Restore without a target: the saved tree as nested dicts of arrays (a NamedTuple's fields by name)."""
+        step = self.latest_step() if step is None else step
+        if step is None:
+            raise FileNotFoundError(f"no checkpoint under {self.directory}")
+        return self._manager.restore(step)
+
+    def close(self) -> None:
+        self._manager.close()

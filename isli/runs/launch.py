@@ -1,0 +1,73 @@
+"""The fresh-process launcher of a multirun job, one for training and evaluation alike.
+
+Each job of a multirun runs in a new interpreter, so that jobs on a reused launcher worker share no JAX
+state, a crash stays inside its job, the persistent compile cache serves every job, and each job's
+thread count can be capped to its share of the cores.
+"""
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+from omegaconf import OmegaConf
+
+
+def task_overrides() -> str:
+    """The command line's overrides of this Hydra job ("" outside Hydra)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    try:
+        return " ".join(HydraConfig.get().overrides.task)
+    except ValueError:
+        return ""
+
+
+def job_environment(n_parallel: int) -> dict:
+    """Environment of a multirun child: no GPU preallocation, and a fair share of the CPU threads."""
+    env = dict(os.environ)
+    env.setdefault("XLA_PYTHON_CLIENT_PREALLOCATE", "false")
+    if n_parallel > 1:
+        threads = max(1, (os.cpu_count() or 1) // n_parallel)
+        env["OMP_NUM_THREADS"] = str(threads)
+        flags = env.get("XLA_FLAGS", "")
+        if "intra_op_parallelism_threads" not in flags:
+            env["XLA_FLAGS"] = f"{flags} --xla_cpu_multi_thread_eigen=false intra_op_parallelism_threads={threads}".strip()
+    return env
+
+
+def parallel_jobs() -> int:
+    """How many jobs the Hydra launcher runs at once (its n_jobs; -1 = one per core)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    launcher = HydraConfig.get().launcher
+    n_parallel = int(launcher.get("n_jobs", 1) or 1) if launcher is not None else 1
+    return n_parallel if n_parallel > 0 else (os.cpu_count() or 1)
+
+
+def point_to_run(run_dir: Path, overrides: str) -> Path:
+    """Write `run.json` in Hydra's job folder: which run record this job writes (read by the sweep summary)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    job_dir = Path(HydraConfig.get().runtime.output_dir)
+    job_dir.mkdir(parents=True, exist_ok=True)
+    (job_dir / "run.json").write_text(json.dumps({"run_id": run_dir.name, "run_dir": str(run_dir),
+                                                  "overrides": overrides}))
+    return job_dir
+
+
+def run_in_fresh_process(container: dict, module_args: list[str], overrides: str, config_path: Path,
+                         tag: str) -> int:
+    """Write the composed config to `config_path` and run `python -m <module_args> <config_path> <overrides>`.
+
+    A failed job is reported on stderr, not raised: the other jobs go on, and the sweep summary reports
+    this one and sets the exit code. Returns the child's exit code.
+    """
+    config_path.write_text(OmegaConf.to_yaml(OmegaConf.create(container)))
+    cmd = [sys.executable, "-m", *module_args, str(config_path), overrides]
+    result = subprocess.run(cmd, env=job_environment(parallel_jobs()), cwd=os.getcwd())
+    if result.returncode != 0:
+        print(f"[{tag}] job failed (exit {result.returncode}) with overrides: {overrides}", file=sys.stderr)
+    return result.returncode

@@ -1,0 +1,120 @@
+"""One lifecycle for every run, training and evaluation alike: own the run folder, keep a heartbeat in its
+record, and end in a true status.
+
+`run_lifecycle(record)` takes the folder's lock (isli.runs.lock), logs the takeover of a run whose process
+died, and yields a `Lifecycle`. `start(**fields)` writes `running` with the holder's pid, host and a
+heartbeat; `beat()` refreshes the heartbeat. Any exception after `start` ends as status `failed` (or
+`interrupted` for Ctrl-C) with the error in summary.json, the full traceback in `<run>/run.log`, and one
+`RunFailed` line for the terminal. This process's temporary files in the folder are removed on every exit.
+"""
+from __future__ import annotations
+
+import contextlib
+import os
+import socket
+import tempfile
+import time
+import traceback
+from pathlib import Path
+from typing import Callable, Iterator
+
+from isli.runs.lock import RunLock
+from isli.runs.record import RunRecord
+
+LOG_NAME = "run.log"
+
+
+class RunFailed(RuntimeError):
+    """A started run failed; the message is one line naming the cause, the run and where the traceback is."""
+
+
+def owner_fields() -> dict:
+    """Who holds a run now: written into its summary at start and refreshed by every heartbeat."""
+    return {"pid": os.getpid(), "host": socket.gethostname(), "heartbeat": time.time()}
+
+
+def one_line(err: BaseException) -> str:
+    """`Type: message` on one line (OSError keeps its errno text and path)."""
+    text = " ".join(str(err).split()) or "(no message)"
+    return f"{type(err).__name__}: {text}"
+
+
+def remove_own_temporaries(folder: Path) -> None:
+    """Delete the `.<name>.<pid>.tmp` files this process left in a run folder (a write that failed midway)."""
+    if folder.is_dir():
+        for tmp in folder.glob(f".*.{os.getpid()}.tmp"):
+            with contextlib.suppress(OSError):
+                tmp.unlink()
+
+
+def write_traceback(record: RunRecord, text: str) -> Path:
+    """Append a traceback to the run's log; a folder that cannot be written gets it in the temp folder."""
+    stamp = time.strftime("%Y-%m-%d %H:%M:%S")
+    for path in (record.path / LOG_NAME, Path(tempfile.gettempdir()) / f"isli-{record.path.name}.log"):
+        try:
+            with open(path, "a") as log:
+                log.write(f"--- {stamp} pid {os.getpid()}\n{text}\n")
+            return path
+        except OSError:
+            continue
+    return record.path / LOG_NAME  # pragma: no cover - even the temp folder refused
+
+
+class Lifecycle:
+    """The run a `run_lifecycle` block owns."""
+
+    def __init__(self, record: RunRecord):
+        self.record = record
+        self.started = False
+
+    def start(self, **fields) -> dict:
+        self.started = True
+        return self.record.update_summary(status="running", error=None, **owner_fields(), **fields)
+
+    def beat(self, **fields) -> dict:
+        return self.record.update_summary(heartbeat=time.time(), **fields)
+
+    def finish(self, **fields) -> dict:
+        return self.record.update_summary(status="completed", **fields)
+
+
+def _record_end(record: RunRecord, status: str, error: str, **fields) -> str:
+    """Write the end status; where the record itself cannot be written, say so in the returned note."""
+    try:
+        record.update_summary(status=status, error=error, **fields)
+        return ""
+    except OSError as err:
+        return f"; the record could not be updated ({one_line(err)})"
+
+
+@contextlib.contextmanager
+def run_lifecycle(record: RunRecord, wait: bool = False, log: Callable[[str], None] = print) -> Iterator[Lifecycle]:
+    """Own `record`'s folder for the block (RunBusy if another process does, unless `wait`)."""
+    existed = record.path.exists()
+    lock = RunLock(record.path).acquire(wait=wait, log=log)
+    life = Lifecycle(record)
+    try:
+        left = record.read_summary()
+        if left.get("status") == "running":
+            age = time.time() - float(left.get("heartbeat") or left.get("updated") or time.time())
+            log(f"[isli] taking over {record.path.name}: it was left running by pid {left.get('pid', '?')} on "
+                f"{left.get('host', '?')} (last heartbeat {age:.0f} s ago), whose process is gone")
+        yield life
+    except KeyboardInterrupt:
+        if life.started:
+            _record_end(record, "interrupted", "KeyboardInterrupt: rerun the same command to resume")
+        raise
+    except BaseException as err:
+        if not life.started:
+            raise
+        log_path = write_traceback(record, traceback.format_exc())
+        note = _record_end(record, "failed", one_line(err), traceback_log=str(log_path))
+        raise RunFailed(f"run {record.path.name} failed: {one_line(err)} (run folder {record.path}; "
+                        f"traceback in {log_path}){note}") from err
+    finally:
+        remove_own_temporaries(record.path)
+        if not existed and not life.started:  # refused before it began: leave no folder behind
+            with contextlib.suppress(OSError):
+                lock.path.unlink()
+                record.path.rmdir()
+        lock.release()

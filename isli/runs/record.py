@@ -1,0 +1,231 @@
+"""Run records and the run index.
+
+Every run (training or evaluation) owns one folder holding `config.yaml`, `summary.json` (status:
+running, interrupted, completed or failed, with the error) and its tables. A run is identified by a
+hash of its resolved config, so the same command finds the same folder again: that is how reruns
+resume or skip. Files are replaced atomically, so a kill never leaves a finished run's data half-written.
+The run index reads every record under a root into one pandas DataFrame; figures read only this.
+"""
+from __future__ import annotations
+
+import contextlib
+import hashlib
+import json
+import os
+import platform
+import socket
+import time
+from pathlib import Path
+from typing import Any, Iterable
+
+import pandas as pd
+import yaml
+
+from isli.runs.lock import is_held
+
+# keys that change how a run is watched, not what it computes: left out of the run's identity
+NON_IDENTITY_KEYS = ("logger", "progress", "resume", "output_root", "train", "wait")
+# hyper-parameters copied from the config into index columns (the grid-search table reads these)
+INDEX_HPARAMS = ("ppo.clip_eps", "ppo.ent_coef", "model.d_model", "model.n_layers", "env.num_agents", "env.v_max")
+INDEX_COLUMNS = (
+    "run_id", "job_type", "sweep", "arch", "status", "overrides", "env_steps", "wall_time_s",
+    "final_return", "final_leader_share", "path", "num_seeds", "preset", "experiment", "source_run", "created",
+    "error", "pid", "host", "heartbeat",
+) + INDEX_HPARAMS
+STATUSES = ("running", "interrupted", "completed", "failed")
+STALE_AFTER_S = 900.0  # a run held on another host whose heartbeat is older than this reads `interrupted`
+
+
+def config_hash(container: dict) -> str:
+    """A stable hash of the config keys that determine the result."""
+    identity = {k: v for k, v in container.items() if k not in NON_IDENTITY_KEYS}
+    text = json.dumps(identity, sort_keys=True, default=str)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def run_id_for(container: dict, prefix: str | None = None) -> str:
+    """`<arch>-<10 hex of the config hash>`, readable in listings and unique per config."""
+    arch = prefix or (container.get("arch") or {}).get("name", "run")
+    return f"{arch}-{config_hash(container)[:10]}"
+
+
+def machine_description() -> str:
+    """What ran this, in words, for every figure's footer."""
+    try:
+        import jax
+
+        device = jax.devices()[0]
+        kind = device.platform.upper() if device.platform != "gpu" else device.device_kind
+    except Exception:  # pragma: no cover - jax always imports in this project
+        kind = "CPU"
+    cores = os.cpu_count() or 0
+    return f"{kind} · {cores}-core {platform.machine()} host"
+
+
+def _atomic_write(path: Path, write) -> None:
+    """`write(tmp)` then rename over `path`: readers see the old file or the new one, never half of one.
+    A write that fails removes its temporary file and re-raises."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
+    try:
+        write(tmp)
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink(missing_ok=True)
+        raise
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    _atomic_write(path, lambda tmp: tmp.write_text(text))
+
+
+def _atomic_write_parquet(path: Path, frame: pd.DataFrame) -> None:
+    _atomic_write(path, lambda tmp: frame.to_parquet(tmp, index=False))
+
+
+class RunRecord:
+    """The folder of one run and the files in it."""
+
+    def __init__(self, path: str | Path):
+        self.path = Path(path)
+
+    # ---- paths
+    @property
+    def summary_path(self) -> Path:
+        return self.path / "summary.json"
+
+    @property
+    def metrics_path(self) -> Path:
+        return self.path / "metrics.parquet"
+
+    @property
+    def config_path(self) -> Path:
+        return self.path / "config.yaml"
+
+    @property
+    def checkpoint_dir(self) -> Path:
+        return self.path / "checkpoints"
+
+    # ---- summary
+    def read_summary(self) -> dict:
+        if not self.summary_path.exists():
+            return {}
+        return json.loads(self.summary_path.read_text())
+
+    def update_summary(self, **fields: Any) -> dict:
+        """Merge fields into summary.json (atomically) and return the result."""
+        if "status" in fields and fields["status"] not in STATUSES:
+            raise ValueError(f"status={fields['status']!r}; allowed: {', '.join(STATUSES)}")
+        self.path.mkdir(parents=True, exist_ok=True)
+        summary = self.read_summary()
+        summary.update(fields)
+        summary["updated"] = time.time()
+        _atomic_write_text(self.summary_path, json.dumps(summary, indent=2, sort_keys=True, default=str))
+        return summary
+
+    @property
+    def status(self) -> str | None:
+        return self.read_summary().get("status")
+
+    # ---- config
+    def write_config(self, container: dict) -> None:
+        self.path.mkdir(parents=True, exist_ok=True)
+        _atomic_write_text(self.config_path, yaml.safe_dump(container, sort_keys=False))
+
+    def read_config(self) -> dict:
+        return yaml.safe_load(self.config_path.read_text())
+
+    # ---- tables
+    def read_table(self, name: str) -> pd.DataFrame | None:
+        path = self.path / name
+        return pd.read_parquet(path) if path.exists() else None
+
+    def write_table(self, name: str, frame: pd.DataFrame) -> Path:
+        self.path.mkdir(parents=True, exist_ok=True)
+        path = self.path / name
+        _atomic_write_parquet(path, frame)
+        return path
+
+    def read_metrics(self) -> pd.DataFrame | None:
+        return self.read_table("metrics.parquet")
+
+    def append_metrics(self, rows: pd.DataFrame) -> pd.DataFrame:
+        """Add rows for new updates; rows for updates already stored are replaced, never duplicated."""
+        old = self.read_metrics()
+        if old is not None and len(old):
+            old = old[old["update"] < rows["update"].min()]
+            rows = pd.concat([old, rows], ignore_index=True)
+        self.write_table("metrics.parquet", rows)
+        return rows
+
+    def truncate_metrics(self, num_updates: int) -> None:
+        """Keep rows of updates < num_updates: a resume from that checkpoint regenerates the rest."""
+        old = self.read_metrics()
+        if old is not None and (old["update"] >= num_updates).any():
+            self.write_table("metrics.parquet", old[old["update"] < num_updates])
+
+
+def _flatten(container: dict, keys: Iterable[str]) -> dict:
+    out = {}
+    for dotted in keys:
+        node: Any = container
+        for part in dotted.split("."):
+            node = node.get(part) if isinstance(node, dict) else None
+        out[dotted] = node
+    return out
+
+
+def owner_gone(summary: dict, folder: Path) -> bool:
+    """Whether the process that left a run `running` is gone: on this host its lock tells; a run held on
+    another host (a shared folder) counts as gone once its heartbeat is older than STALE_AFTER_S."""
+    host = summary.get("host")
+    if host is None or host == socket.gethostname():
+        return not is_held(folder)
+    return time.time() - float(summary.get("heartbeat") or 0.0) > STALE_AFTER_S
+
+
+def index_row(record: RunRecord) -> dict | None:
+    """One row of the run index, or None where the folder holds no summary."""
+    summary = record.read_summary()
+    if not summary:
+        return None
+    config = record.read_config() if record.config_path.exists() else {}
+    row = {col: summary.get(col) for col in INDEX_COLUMNS if col not in INDEX_HPARAMS}
+    if row["status"] == "running" and owner_gone(summary, record.path):
+        row["status"] = "interrupted"  # its process is gone (killed, or the machine went down)
+    row["path"] = str(record.path)
+    row["run_id"] = summary.get("run_id", record.path.name)
+    row.update(_flatten(config, INDEX_HPARAMS))
+    return row
+
+
+SHIPPED_ROOT = Path(__file__).resolve().parents[2] / "trained"
+"""Run records committed with the repository (the trained prober that `make evaluate` falls back to)."""
+
+
+def run_index(root: str | Path = "outputs") -> pd.DataFrame:
+    """Every run record under `root` as one DataFrame (columns: INDEX_COLUMNS), oldest first."""
+    root = Path(root)
+    rows = [index_row(RunRecord(p.parent)) for p in sorted(root.rglob("summary.json"))] if root.exists() else []
+    frame = pd.DataFrame([r for r in rows if r is not None], columns=list(INDEX_COLUMNS))
+    if len(frame):
+        frame = frame.sort_values("created", na_position="first", kind="stable").reset_index(drop=True)
+    return frame
+
+
+def best_train_run(index: pd.DataFrame, arch: str | None = None) -> pd.Series | None:
+    """The one rule for "the best trained run": among the completed train runs (of `arch`) with a final_return,
+    the longest-trained; of those the highest final leader share of interactions (the identification's
+    training-time proxy), then the highest final_return. None when there is none."""
+    if index.empty:
+        return None
+    runs = index[(index["job_type"] == "train") & (index["status"] == "completed")]
+    if arch is not None:
+        runs = runs[runs["arch"] == arch]
+    runs = runs[pd.to_numeric(runs["final_return"], errors="coerce").notna()]
+    if runs.empty:
+        return None
+    longest = runs[runs["env_steps"] == runs["env_steps"].max()]
+    share = pd.to_numeric(longest["final_leader_share"], errors="coerce").fillna(-1.0)
+    ranked = longest.assign(_share=share, _ret=pd.to_numeric(longest["final_return"], errors="coerce"))
+    return ranked.sort_values(["_share", "_ret"], ascending=False).iloc[0].drop(["_share", "_ret"])

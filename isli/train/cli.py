@@ -1,0 +1,63 @@
+"""The Hydra entry point: `python -m isli.train +arch=tgr [overrides]`, or `-m` for a sweep.
+
+A single run trains in this process. Each job of a multirun trains in a fresh Python process
+(`python -m isli.train.job`, through isli.runs.launch).
+"""
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import hydra
+from hydra.core.hydra_config import HydraConfig
+from hydra.types import RunMode
+from omegaconf import DictConfig
+
+from isli.runs.cli import hydra_exit, leave, mark_task_started, outcome
+from isli.runs.launch import point_to_run, run_in_fresh_process, task_overrides
+from isli.config import ARCH_CHOICES, CONF_DIR, register_configs, to_container
+from isli.runs.record import run_id_for
+
+register_configs()
+
+
+class ConfigError(ValueError):
+    """A config the program cannot run; the message names the bad value and what is allowed."""
+
+
+def require_arch(cfg: DictConfig) -> None:
+    if cfg.get("arch") is None:
+        raise ConfigError(
+            "no architecture chosen: add +arch=NAME, where NAME is one of "
+            + ", ".join(ARCH_CHOICES) + " (e.g. python -m isli.train +arch=tgr)"
+        )
+    if cfg.arch.name not in ARCH_CHOICES:
+        raise ConfigError(f"arch.name={cfg.arch.name!r} is unknown; allowed: {', '.join(ARCH_CHOICES)}")
+
+
+def run_dir_for(cfg: DictConfig) -> Path:
+    """The run record folder this config trains into."""
+    return Path(cfg.output_root) / "runs" / run_id_for(to_container(cfg))
+
+
+@hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")
+def main(cfg: DictConfig) -> None:
+    mark_task_started()
+    code = outcome(lambda: require_arch(cfg))
+    if code:
+        sys.exit(code)
+    overrides = task_overrides()
+    job_dir = point_to_run(run_dir_for(cfg), overrides)
+    if HydraConfig.get().mode == RunMode.MULTIRUN:
+        run_in_fresh_process(to_container(cfg), ["isli.train.job"], overrides, job_dir / "job_config.yaml", "isli")
+        return
+    from isli.train.job import run_training
+
+    code = outcome(lambda: run_training(cfg, overrides=overrides, hydra_dir=str(job_dir)))
+    if code:
+        leave(code)
+
+
+def entry() -> None:
+    """`python -m isli.train` (isli/train/__main__.py)."""
+    sys.exit(hydra_exit(main))

@@ -1,0 +1,255 @@
+"""PPO for the recurrent S5 prober, in the PureJaxRL style: the rollout, GAE, epochs, minibatches and
+the loss are named functions that read top to bottom, and one update is a pure function of the
+runner state, so `jax.vmap` over seeds trains several independent probers in one compiled program.
+
+Shapes: T = ppo.num_steps (rollout length = S5 training sequence), B = ppo.num_envs.
+"""
+from __future__ import annotations
+
+import functools
+from functools import partial
+from typing import Callable
+
+import jax
+import jax.numpy as jnp
+from flax.training.train_state import TrainState
+
+from isli import env as isli_env
+from isli.train.curriculum import curriculum_params
+from isli.env.types import Graph
+from isli.train.privileged import leader_loss, leader_offset, teacher_action
+from isli.train.setup import EPISODE_METRICS, LOSS_METRICS, STEP_METRICS, RunnerState, Setup, Transition, make_setup
+
+# ----------------------------------------------------------------------------- acting
+
+
+def policy_step(setup: Setup, params, carry, obs: Graph, reset, key):
+    """One acting step for B envs: returns (new carry, action (B,2), log_prob (B,), value (B,))."""
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    carry, (logits, value) = setup.net.apply(params, carry, seq, reset[None])
+    logits, value = logits[0], value[0]
+    action = jax.random.categorical(key, logits)  # (B, 2): one categorical per velocity axis
+    return carry, action.astype(jnp.int32), log_prob_of(logits, action), value
+
+
+def log_prob_of(logits, action):
+    """Log-probability of the factorized action: the sum over the two axes. logits (..., 2, 13)."""
+    logp = jax.nn.log_softmax(logits)
+    return jnp.take_along_axis(logp, action[..., None], axis=-1)[..., 0].sum(-1)
+
+
+def entropy_of(logits):
+    """Entropy of the factorized action distribution, summed over the two axes."""
+    logp = jax.nn.log_softmax(logits)
+    return -(jnp.exp(logp) * logp).sum(-1).sum(-1)
+
+
+def value_of(setup: Setup, params, carry, obs: Graph, reset):
+    """Critic value (B,) of one observation per env, given the S5 state before it."""
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    _, (_, value) = setup.net.apply(params, carry, seq, reset[None])
+    return value[0]
+
+
+# ----------------------------------------------------------------------------- rollout
+
+
+def bootstrap_mask(setup: Setup, info):
+    """Where an ended episode is bootstrapped with V(final obs) instead of 0, or None for nowhere.
+
+    Truncation at the time limit is not a real end. Neither, for the learner, is the prober getting
+    lost: every step's reward is a penalty until it reaches the leader, so with a zero value after
+    termination the cheapest policy is to leave the swarm at once (measured: episodes got shorter
+    and returns "better" while the prober learned to stray). The env still ends the episode there.
+    """
+    masks = []
+    if setup.ppo.bootstrap_truncation:
+        masks.append(info["truncated"])
+    if setup.ppo.bootstrap_lost:
+        masks.append(info["prober_lost"])
+    if not masks:
+        return None
+    return functools.reduce(jnp.logical_or, masks)
+
+
+def env_step(setup: Setup, env_params, runner: RunnerState, _):
+    """Act in all B envs once (in env_params, the curriculum's env of this update) and record the transition."""
+    key, k_act, k_env = jax.random.split(runner.key, 3)
+    params = runner.train_state.params
+    carry, action, log_prob, value = policy_step(setup, params, runner.carry, runner.obs, runner.reset, k_act)
+    env_keys = jax.random.split(k_env, setup.ppo.num_envs)
+    step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
+    obs, env_state, reward, done, info = step(env_keys, runner.env_state, action, env_params)
+    cut = bootstrap_mask(setup, info)
+    if cut is not None:
+        # the episode was cut, not finished: credit the value of the state it was cut in
+        v_final = value_of(setup, params, carry, info["final_obs"], jnp.zeros_like(done))
+        reward = reward + setup.ppo.gamma * jnp.where(cut, v_final, 0.0)
+    logged = {name: info[name] for name in EPISODE_METRICS + STEP_METRICS}
+    offset = jax.vmap(leader_offset)(runner.env_state)
+    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged, offset,
+                            jax.vmap(partial(teacher_action, env_params))(offset))
+    runner = runner._replace(env_state=env_state, obs=obs, reset=done, carry=carry, key=key)
+    return runner, transition
+
+
+def compute_gae(setup: Setup, traj: Transition, last_value):
+    """Generalized advantage estimates and value targets, (T, B) each, by a reverse scan."""
+    gamma, lam = setup.ppo.gamma, setup.ppo.gae_lambda
+
+    def backward(carry, t):
+        gae, next_value = carry
+        not_done = 1.0 - t.done.astype(jnp.float32)
+        delta = t.reward + gamma * next_value * not_done - t.value
+        gae = delta + gamma * lam * not_done * gae
+        return (gae, t.value), gae
+
+    _, advantages = jax.lax.scan(
+        backward, (jnp.zeros_like(last_value), last_value), traj, reverse=True, unroll=8
+    )
+    return advantages, advantages + traj.value
+
+
+# ----------------------------------------------------------------------------- update
+
+
+def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, targets):
+    """Clipped surrogate + (clipped) value loss - entropy bonus (+ the auxiliary leader loss), re-running
+    whole sequences."""
+    if setup.ppo.leader_coef > 0:
+        (_, (logits, value)), sown = setup.net.apply(params, init_carry, batch.obs, batch.reset,
+                                                     mutable=["intermediates"])
+        loss_leader = leader_loss(sown["intermediates"]["leader_guess"][0], batch.leader_offset)
+    else:
+        _, (logits, value) = setup.net.apply(params, init_carry, batch.obs, batch.reset)
+        loss_leader = jnp.zeros(())
+    log_prob = log_prob_of(logits, batch.action)
+    ratio = jnp.exp(log_prob - batch.log_prob)
+    adv = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    eps = setup.ppo.clip_eps
+    loss_actor = -jnp.minimum(ratio * adv, jnp.clip(ratio, 1 - eps, 1 + eps) * adv).mean()
+    value_err = jnp.square(value - targets)
+    if setup.ppo.clip_value:
+        clipped = batch.value + jnp.clip(value - batch.value, -eps, eps)
+        value_err = jnp.maximum(value_err, jnp.square(clipped - targets))
+    loss_value = 0.5 * value_err.mean()
+    entropy = entropy_of(logits).mean()
+    total = loss_actor + setup.ppo.vf_coef * loss_value - setup.ppo.ent_coef * entropy
+    total = total + setup.ppo.leader_coef * loss_leader
+    loss_imitation = jnp.zeros(())
+    if setup.ppo.imitation_coef > 0:  # nats per step, two action axes; skipped (0) for the paper's PPO
+        loss_imitation = -log_prob_of(logits, batch.teacher_action).mean()
+        total = total + setup.ppo.imitation_coef * loss_imitation
+    stats = {
+        "loss_total": total,
+        "loss_actor": loss_actor,
+        "loss_value": loss_value,
+        "entropy": entropy,
+        "approx_kl": ((ratio - 1) - jnp.log(ratio)).mean(),
+        "clip_frac": (jnp.abs(ratio - 1) > eps).mean(),
+        "loss_leader": loss_leader,
+        "loss_imitation": loss_imitation,
+    }
+    return total, stats
+
+
+def update_minibatch(setup: Setup, train_state: TrainState, minibatch):
+    """One gradient step on a minibatch of whole sequences."""
+    init_carry, batch, advantages, targets = minibatch
+    grads, stats = jax.grad(partial(ppo_loss, setup), has_aux=True)(
+        train_state.params, init_carry, batch, advantages, targets
+    )
+    return train_state.apply_gradients(grads=grads), stats
+
+
+def update_epoch(setup: Setup, state, _):
+    """Shuffle the envs, split them into minibatches (sequences stay whole), and step on each."""
+    train_state, init_carry, traj, advantages, targets, key = state
+    key, k_perm = jax.random.split(key)
+    perm = jax.random.permutation(k_perm, setup.ppo.num_envs)
+    groups = perm.reshape(setup.ppo.num_minibatches, setup.minibatch_envs)
+
+    def take(group):
+        pick_env = lambda x: jnp.take(x, group, axis=1)  # time-major (T, B, ...)
+        carry = jax.tree_util.tree_map(lambda x: jnp.take(x, group, axis=0), init_carry)
+        return carry, jax.tree_util.tree_map(pick_env, traj), pick_env(advantages), pick_env(targets)
+
+    minibatches = jax.vmap(take)(groups)
+    train_state, stats = jax.lax.scan(partial(update_minibatch, setup), train_state, minibatches)
+    return (train_state, init_carry, traj, advantages, targets, key), stats
+
+
+def update_step(setup: Setup, runner: RunnerState, _):
+    """Collect T steps in B envs, compute GAE, run the PPO epochs; returns this update's metrics."""
+    init_carry = runner.carry
+    env_params = curriculum_params(setup.curriculum, setup.env_params, runner.update, setup.num_updates)
+    runner, traj = jax.lax.scan(partial(env_step, setup, env_params), runner, None, setup.ppo.num_steps)
+    advantages, targets = compute_gae(
+        setup, traj, value_of(setup, runner.train_state.params, runner.carry, runner.obs, runner.reset)
+    )
+    key, k_epochs = jax.random.split(runner.key)
+    state = (runner.train_state, init_carry, traj, advantages, targets, k_epochs)
+    state, stats = jax.lax.scan(partial(update_epoch, setup), state, None, setup.ppo.update_epochs)
+    runner = runner._replace(train_state=state[0], key=key, update=runner.update + 1)
+    metrics = update_metrics(traj, stats)
+    metrics["curriculum_r_p"], metrics["curriculum_w_ld"] = env_params.r_p, env_params.w_ld
+    return runner, metrics
+
+
+def update_metrics(traj: Transition, stats) -> dict:
+    """Per-update scalars: episode metrics over the episodes that ended, step means, loss means."""
+    done = traj.done.astype(jnp.float32)
+    ended = done.sum()
+    out = {"episodes_done": ended}
+    for name in EPISODE_METRICS:
+        # NaN marks "no episode ended in this update"; the figures drop such rows, training never reads them
+        out[name] = jnp.where(ended > 0, (traj.info[name] * done).sum() / jnp.maximum(ended, 1.0), jnp.nan)
+    for name in STEP_METRICS:
+        out[name] = traj.info[name].mean()
+    out["reward"] = traj.reward.mean()
+    for name in LOSS_METRICS:
+        out[name] = stats[name].mean()
+    return out
+
+
+# ----------------------------------------------------------------------------- the train function
+
+
+def staggered_steps(key, num_envs: int, max_steps: int):
+    """Step counters (num_envs,) int32, uniform in [0, max_steps): each env's first episode is truncated at a
+    random point, so that the envs reset out of phase. Without it all envs start and (mostly) end together and
+    every update sees one phase of the episode (beyond the paper; ppo.stagger_starts)."""
+    return jax.random.randint(key, (num_envs,), 0, max_steps, dtype=jnp.int32)
+
+
+def init_runner(setup: Setup, key) -> RunnerState:
+    """Fresh envs, network parameters and optimizer state for one seed."""
+    key, k_net, k_env = jax.random.split(key, 3)
+    reset = jax.vmap(isli_env.reset, in_axes=(0, None))
+    obs, env_state = reset(jax.random.split(k_env, setup.ppo.num_envs), setup.env_params)
+    if setup.ppo.stagger_starts:
+        key, k_start = jax.random.split(key)
+        env_state = env_state.replace(k=staggered_steps(k_start, setup.ppo.num_envs, setup.env_params.max_steps))
+    carry = setup.net.initialize_carry(setup.ppo.num_envs)
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    starts = jnp.ones((1, setup.ppo.num_envs), dtype=bool)
+    params = setup.net.init(k_net, carry, seq, starts)
+    train_state = TrainState.create(apply_fn=setup.net.apply, params=params, tx=setup.tx)
+    return RunnerState(train_state, env_state, obs, starts[0], carry, key, jnp.zeros((), jnp.int32))
+
+
+def train_chunk(setup: Setup, runner: RunnerState, num_updates: int):
+    """`num_updates` PPO updates as one scan; metrics have a leading (num_updates,) axis."""
+    return jax.lax.scan(partial(update_step, setup), runner, None, num_updates)
+
+
+def make_train(cfg) -> tuple[Setup, Callable, Callable]:
+    """Return (setup, init(keys), chunk(runners, n)): both jitted and vmapped over a leading seed axis.
+
+    `train(key)` for a single seed is `train_chunk(setup, init_runner(setup, key), setup.num_updates)`,
+    a pure function: `jax.vmap` over keys gives independent seeds for free.
+    """
+    setup = make_setup(cfg)
+    init = jax.jit(jax.vmap(partial(init_runner, setup)))
+    chunk = jax.jit(jax.vmap(partial(train_chunk, setup), in_axes=(0, None)), static_argnums=1)
+    return setup, init, chunk
