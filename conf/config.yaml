@@ -43,7 +43,7 @@ hydra:
     sweep_summary:        # ends every multirun with a table of completed and failed jobs
       _target_: isli.runs.sweep_summary.SweepSummary
   help:                   # `python -m isli.train --help`
-    app_name: isli.train.cli
+    app_name: isli.train
     template: |-
       python -m isli.train +arch=NAME [KEY=VALUE ...] [--wait]
       python -m isli.train -m +sweep=NAME [KEY=VALUE ...]        (a multirun: one fresh process per job)

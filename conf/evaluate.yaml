@@ -87,7 +87,7 @@ hydra:
     sweep_summary:      # ends every multirun with a table of completed and failed jobs (reads run.json in each job folder)
       _target_: isli.runs.sweep_summary.SweepSummary
   help:                 # `python -m isli.evaluate --help`
-    app_name: isli.evaluate.cli
+    app_name: isli.evaluate
     template: |-
       python -m isli.evaluate run=RUN [+experiment=NAME] [KEY=VALUE ...] [--wait]
 

@@ -40,6 +40,7 @@ class PPOConfig:
     bootstrap_lost: bool = True
     leader_coef: float = 0.0  # beyond the paper: weight of the auxiliary leader-position loss (needs model.leader_head)
     imitation_coef: float = 0.0  # beyond the paper: weight of the cross-entropy to the station-keeping oracle's action
+    reward_scale: float = 1.0  # beyond the paper: the learner's rewards are the env's times this (values in the same units)
     stagger_starts: bool = False  # beyond the paper: cut each env's first episode at a random step (envs out of phase)
 
 

@@ -112,3 +112,22 @@ def test_staggered_starts_put_the_envs_out_of_phase():
     runner, _ = chunk(runner, 1)
     # each env's first episode ends after 40 - k0 steps (or earlier), so the counters no longer agree
     assert len(np.unique(np.asarray(runner.env_state.k[0]))) > 1
+
+
+def test_the_reward_scale_multiplies_what_ppo_learns_from_and_nothing_else():
+    from isli.train.ppo import make_train
+    from isli.train.setup import seed_keys
+
+    base = ["+arch=ds", "preset=smoke", "ppo.bootstrap_truncation=false", "ppo.bootstrap_lost=false"]
+    outs = []
+    for scale in (1.0, 0.25):
+        setup, init, chunk = make_train(compose_train([*base, f"ppo.reward_scale={scale}"]))
+        runner = init(seed_keys(0, 1))
+        from isli.train.ppo import env_step
+        one = jax.jit(jax.vmap(lambda r: env_step(setup, setup.env_params, r, None)))
+        _, transition = one(runner)
+        outs.append(transition)
+    # the same first step (same keys, same initial parameters): the learner's reward is the env's x 0.25,
+    # while the logged reward terms are untouched
+    np.testing.assert_allclose(np.asarray(outs[1].reward), 0.25 * np.asarray(outs[0].reward), rtol=1e-6)
+    np.testing.assert_array_equal(np.asarray(outs[1].info["r_ld"]), np.asarray(outs[0].info["r_ld"]))

@@ -30,6 +30,8 @@ from isli.train.job import run_training
     ("ppo.gamma=1.5", "ppo.gamma=1.5 must lie in [0, 1]"),
     ("ppo.max_grad_norm=0", "ppo.max_grad_norm=0.0 must be > 0"),
     ("ppo.ent_coef=-0.1", "ppo.ent_coef=-0.1 must be >= 0"),
+    ("ppo.reward_scale=0", "ppo.reward_scale=0.0 must be a finite number > 0"),
+    ("ppo.reward_scale=-1", "ppo.reward_scale=-1.0 must be a finite number > 0"),
     ("model.d_model=0", "model.d_model must be >= 1, got 0"),
     ("model.ssm_size=7", "model.ssm_size must be even"),
     ("train.keep_checkpoints=0", "train.keep_checkpoints=0 must be >= 1"),

@@ -25,5 +25,8 @@ leader_coef: 0.0        # beyond the paper: weight of the auxiliary loss that tr
 imitation_coef: 0.0     # beyond the paper: weight of the cross-entropy between the policy and the action of the
                         # station-keeping oracle (isli/probers/scripted.py) at every visited state, a privileged teacher
                         # while training only (the evaluated prober acts on its observation); 0 = the paper's PPO
+reward_scale: 1.0       # beyond the paper: PPO learns from the env's reward times this (the value in those units; logged
+                        # returns stay the env's). The value clip (clip_eps, in value units) and the gradient clip assume O(1)
+                        # values; at N = 15 the paper's reward gives value losses of 300-1200 (run tgr-ee8a717546)
 stagger_starts: false   # beyond the paper: each env's first episode ends at a random step, so that the envs run out of
                         # phase; without it every env resets at the same update and each batch holds one phase of the episode

@@ -18,6 +18,7 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
+import numpy as np
 import pandas as pd
 import yaml
 
@@ -222,10 +223,13 @@ def best_train_run(index: pd.DataFrame, arch: str | None = None) -> pd.Series | 
     runs = index[(index["job_type"] == "train") & (index["status"] == "completed")]
     if arch is not None:
         runs = runs[runs["arch"] == arch]
-    runs = runs[pd.to_numeric(runs["final_return"], errors="coerce").notna()]
+    column = lambda frame, name: pd.to_numeric(frame.get(name, pd.Series(np.nan, index=frame.index)),  # noqa: E731
+                                               errors="coerce")
+    runs = runs[column(runs, "final_return").notna()]
     if runs.empty:
         return None
-    longest = runs[runs["env_steps"] == runs["env_steps"].max()]
-    share = pd.to_numeric(longest["final_leader_share"], errors="coerce").fillna(-1.0)
-    ranked = longest.assign(_share=share, _ret=pd.to_numeric(longest["final_return"], errors="coerce"))
+    steps = column(runs, "env_steps").fillna(-1.0)
+    longest = runs[steps == steps.max()]
+    ranked = longest.assign(_share=column(longest, "final_leader_share").fillna(-1.0),
+                            _ret=column(longest, "final_return"))
     return ranked.sort_values(["_share", "_ret"], ascending=False).iloc[0].drop(["_share", "_ret"])

@@ -80,6 +80,7 @@ def env_step(setup: Setup, env_params, runner: RunnerState, _):
     env_keys = jax.random.split(k_env, setup.ppo.num_envs)
     step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
     obs, env_state, reward, done, info = step(env_keys, runner.env_state, action, env_params)
+    reward = reward * setup.ppo.reward_scale  # the learner's units; logged returns stay the env's
     cut = bootstrap_mask(setup, info)
     if cut is not None:
         # the episode was cut, not finished: credit the value of the state it was cut in

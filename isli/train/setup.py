@@ -5,6 +5,7 @@ Shapes: T = ppo.num_steps (rollout length = S5 training sequence), B = ppo.num_e
 """
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -116,6 +117,8 @@ def validate_ppo(ppo: PPOConfig) -> None:
         raise ValueError(f"ppo.imitation_coef={ppo.imitation_coef!r} must be >= 0 (0: no imitation of the oracle)")
     if ppo.leader_coef < 0.0:
         raise ValueError(f"ppo.leader_coef={ppo.leader_coef!r} must be >= 0 (0: no auxiliary leader loss)")
+    if not (math.isfinite(ppo.reward_scale) and ppo.reward_scale > 0.0):
+        raise ValueError(f"ppo.reward_scale={ppo.reward_scale!r} must be a finite number > 0 (1: the env's reward)")
 
 
 def seed_keys(seed: int, num_seeds: int):
