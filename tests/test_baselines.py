@@ -212,4 +212,33 @@ def test_every_prober_name_is_a_registered_kind_or_watches_one():
 
     assert set(PROBERS) == set(KINDS) | set(WATCHES)
     assert all(watched in KINDS and watcher not in KINDS for watcher, watched in WATCHES.items())
-    assert [k for k, kind in KINDS.items() if kind.seeded] == ["learned"]  # the one prober with trained seeds
+    assert [k for k, kind in KINDS.items() if kind.seeded] == ["learned", "learned_head"]  # the trained network's
+
+
+def test_the_leader_head_prober_keeps_station_on_the_heads_guess():
+    """learned_head: the network's leader head (its guess of the leader's offset) drives oracle_station's
+    controller; a network without the head is refused in one line."""
+    import jax
+    import jax.numpy as jnp
+
+    from isli.models import make_actor_critic
+    from isli.models.config import ArchConfig, ModelConfig
+    from isli.probers.policy import learned_policy
+    from isli.probers.scripted import station_velocity, velocity_to_action
+
+    params_env = isli_env.make_params({"num_agents": 4})
+    small = dict(d_model=8, n_layers=1, ssm_size=4, hidden=8, gat_heads=2, t2v_dim=2, head_hidden=8, head_layers=1)
+    with pytest.raises(ValueError, match="reads the network's leader head"):
+        make_policy("learned_head", params_env, net=make_actor_critic(ArchConfig("ds"), ModelConfig(**small)))
+    net = make_actor_critic(ArchConfig("ds"), ModelConfig(**small, leader_head=True))
+    policy = learned_policy(net, env_params=params_env, kind="learned_head")
+    obs, _ = jax.vmap(isli_env.reset, in_axes=(0, None))(jax.random.split(jax.random.PRNGKey(0), 3), params_env)
+    first = jnp.ones((3,), bool)
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    params = net.init(jax.random.PRNGKey(1), net.initialize_carry(3), seq, first[None])
+    _, action = policy.act(params, net.initialize_carry(3), obs, first, jax.random.split(jax.random.PRNGKey(2), 3))
+    (_, _), sown = net.apply(params, net.initialize_carry(3), seq, first[None], mutable=["intermediates"])
+    guess = sown["intermediates"]["leader_guess"][0][0]
+    want = [velocity_to_action(station_velocity(g, 0.6 * policy.r_p, policy.station_gain, policy.prober_v_max),
+                               policy.prober_v_max) for g in guess]
+    np.testing.assert_array_equal(np.asarray(action), np.asarray(want))

@@ -177,11 +177,14 @@ def test_ctrl_c_ends_in_one_line_exit_130_and_an_interrupted_record_that_resumes
     record = _record(tmp_path, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1")
     child = subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    deadline = time.time() + 300
+    # the signal must reach a training chunk, not the first compile: a signal during XLA's compile waits
+    # for it to return (minutes on two busy cores), which is not what this test is about
+    deadline = time.time() + 600
     while time.time() < deadline and not record.read_summary().get("updates_done"):
         time.sleep(0.5)
+    assert record.read_summary().get("updates_done"), "the run never finished a chunk"
     child.send_signal(signal.SIGINT)
-    _, err = child.communicate(timeout=120)
+    _, err = child.communicate(timeout=300)
     assert child.returncode == 130, err[-3000:]
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("error: interrupted"), err[-3000:]

@@ -143,7 +143,7 @@ def test_resume_after_kill_has_no_gap_and_no_duplicates(tmp_path):
 
     def some_chunks_done():
         metrics = list(runs.glob("*/metrics.parquet"))
-        return bool(metrics) and pd.read_parquet(metrics[0])["update"].max() >= 7
+        return bool(metrics) and RunRecord(metrics[0].parent).read_metrics()["update"].max() >= 7
 
     assert wait_for(some_chunks_done, 300), "training never wrote two chunks"
     proc.send_signal(signal.SIGKILL)

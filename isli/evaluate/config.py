@@ -19,7 +19,8 @@ from omegaconf import MISSING, OmegaConf
 
 from isli.probers.names import PROBERS  # the names eval.probers may hold
 REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound",
-              "motion_classifier": "passive classifier", "random": "random prober"}
+              "motion_classifier": "passive classifier", "random": "random prober",
+              "learned_head": "its leader head driving station keeping"}
 """Probers printed beside the learned one, and what each stands for."""
 ENV_SETTINGS = ("isli", "set_a", "isli_strong_leader", "obs_noise", "sensing_radius")
 

@@ -18,7 +18,7 @@ import jax.numpy as jnp
 
 from isli.env.params import EnvParams
 from isli.env.types import Graph
-from isli.probers.scripted import BEHAVIOURS, STATION_FRACTION, STATION_GAIN
+from isli.probers.scripted import BEHAVIOURS, STATION_FRACTION, STATION_GAIN, station_velocity, velocity_to_action
 
 
 @dataclass(frozen=True)
@@ -49,6 +49,9 @@ class Policy:
             raise ValueError(f"unknown prober {self.kind!r}; allowed: {', '.join(KINDS)}")
         if KINDS[self.kind].seeded and self.net is None:
             raise ValueError(f"the {self.kind} prober needs its network (net=...)")
+        if KINDS[self.kind].needs_head and not getattr(self.net, "leader_head", False):
+            raise ValueError(f"the {self.kind} prober reads the network's leader head: evaluate a run trained with "
+                             "model.leader_head=true")
 
     @property
     def seeded(self) -> bool:
@@ -86,6 +89,18 @@ def act_learned(policy: Policy, params, carry, obs: Graph, first, key, leader):
     return carry, action.astype(jnp.int32)
 
 
+def act_learned_head(policy: Policy, params, carry, obs: Graph, first, key, leader):
+    """The trained network's leader head (its guess of the leader's offset, prober frame) drives the
+    station-keeping controller of oracle_station: learned perception, scripted control. It reads nothing
+    but its own observation; the network's actor is not used."""
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    (carry, _), sown = policy.net.apply(params, carry, seq, first[None], mutable=["intermediates"])
+    guess = sown["intermediates"]["leader_guess"][0][0]  # (B, 2) m
+    v = jax.vmap(lambda g: station_velocity(g, policy.station_fraction * policy.r_p, policy.station_gain,
+                                            policy.prober_v_max))(guess)
+    return carry, jax.vmap(lambda u: velocity_to_action(u, policy.prober_v_max))(v)
+
+
 def _learned_carry(policy: Policy, batch: int, num_agents: int):
     return policy.net.initialize_carry(batch)
 
@@ -105,18 +120,21 @@ class Kind(NamedTuple):
     ghost: bool = False  # its interaction radius is 0: it never touches the swarm
     oracle: bool = False  # it reads the true leader
     seeded: bool = False  # it has trained parameters with a leading seed axis (and needs `net`)
+    needs_head: bool = False  # it reads the network's leader head (model.leader_head)
 
 
 KINDS = {"learned": Kind(act_learned, _learned_carry, seeded=True),
+         "learned_head": Kind(act_learned_head, _learned_carry, seeded=True, needs_head=True),
          **{name: Kind(per_episode(b.act), b.init_carry, ghost=b.ghost, oracle=b.oracle)
             for name, b in BEHAVIOURS.items()}}
 POLICY_KINDS = tuple(KINDS)
 SCRIPTED_KINDS = tuple(k for k, kind in KINDS.items() if not kind.seeded)
 
 
-def learned_policy(net, greedy: bool = False, env_params: EnvParams | None = None) -> Policy:
-    """The trained prober (params: a checkpoint's train_state.params with its leading seed axis)."""
-    return Policy("learned", net=net, greedy=greedy, **_policy_env_fields(env_params))
+def learned_policy(net, greedy: bool = False, env_params: EnvParams | None = None, kind: str = "learned") -> Policy:
+    """A prober of the trained network (params: a checkpoint's train_state.params with its leading seed axis):
+    its actor ("learned") or its leader head driving station keeping ("learned_head")."""
+    return Policy(kind, net=net, greedy=greedy, **_policy_env_fields(env_params))
 
 
 def scripted_policy(kind: str, env_params: EnvParams | None = None, **options) -> Policy:

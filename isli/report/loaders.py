@@ -12,7 +12,7 @@ import yaml
 
 
 
-from isli.runs.record import best_train_run
+from isli.runs.record import best_train_run, read_parquet_file
 from isli.report.frames import check_trajectory, disconnection_event, learned_isli
 
 # Where one recorded episode is wanted, eval experiments are searched in this order.
@@ -110,7 +110,7 @@ def provenance(runs: pd.DataFrame) -> str:
 
 
 def _read_parquet(row, name: str, **assign) -> pd.DataFrame:
-    return pd.read_parquet(Path(str(row["path"])) / name).assign(**assign)
+    return read_parquet_file(Path(str(row["path"])) / name).assign(**assign)
 
 
 # ---------------------------------------------------------------------------------------------

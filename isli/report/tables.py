@@ -33,7 +33,7 @@ from isli.evaluate.config import EVAL_EXPERIMENTS
 from isli.report.loaders import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves,
                                  machine_of)
 
-from isli.runs.record import run_index
+from isli.runs.record import read_parquet_file, run_index
 from isli.train.job import FINAL_FRACTION, final_window
 from isli.report.frames import markdown_table
 
@@ -109,10 +109,10 @@ def identification_tables(index: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFra
                           "median_recovery_time_s": c.get("median_recovery_time_s"),
                           "recovered_fraction": c.get("recovered_fraction"), "eval_run": run["run_id"],
                           "source_run": summary.get("source_run")})
-        acc = pd.read_parquet(Path(run["path"]) / "accuracy.parquet")
+        acc = read_parquet_file(Path(run["path"]) / "accuracy.parquet")
         points.append(acc.assign(experiment=experiment, eval_run=run["run_id"]))
         if experiment == "generalization":
-            s = pd.read_parquet(Path(run["path"]) / "surface.parquet")
+            s = read_parquet_file(Path(run["path"]) / "surface.parquet")
             s = s[(s["prober"] == "learned")] if "prober" in s else s
             surface = (s.groupby(["num_agents", "v_max"])
                        .agg(seeds=("seed", "nunique"), episodes=("episodes", "sum"), accuracy=("accuracy", "mean"),

@@ -51,7 +51,7 @@ class Checkpoints:
         step = self.latest_step() if step is None else step
         if step is None:
             raise FileNotFoundError(f"no checkpoint under {self.directory}")
-        return self._manager.restore(step)
+        return self._manager.restore(step, args=ocp.args.StandardRestore())
 
     def close(self) -> None:
         self._manager.close()

@@ -76,6 +76,14 @@ def _atomic_write(path: Path, write) -> None:
         raise
 
 
+def read_parquet_file(path: Path | str) -> pd.DataFrame:
+    """A parquet file read through one open handle. Given a path, pyarrow takes the file's size and opens it
+    separately, so a reader racing an atomic replace can pair the old size with the new file and fail with
+    "Couldn't deserialize thrift"; one handle keeps one inode (seen reading a live run's metrics)."""
+    with open(path, "rb") as handle:
+        return pd.read_parquet(handle)
+
+
 def _atomic_write_text(path: Path, text: str) -> None:
     _atomic_write(path, lambda tmp: tmp.write_text(text))
 
@@ -139,7 +147,7 @@ class RunRecord:
     # ---- tables
     def read_table(self, name: str) -> pd.DataFrame | None:
         path = self.path / name
-        return pd.read_parquet(path) if path.exists() else None
+        return read_parquet_file(path) if path.exists() else None
 
     def write_table(self, name: str, frame: pd.DataFrame) -> Path:
         self.path.mkdir(parents=True, exist_ok=True)
