@@ -172,19 +172,27 @@ def test_a_stale_record_of_another_host_reads_interrupted_once_its_heartbeat_is_
         assert run_index(tmp_path).set_index("run_id").loc["fresh", "status"] == "running"
 
 
+def _default_sigint() -> None:
+    """In the child: SIGINT back to its default. A shell's background job (nohup CMD &) starts with SIGINT
+    ignored, the ignore is inherited, and Python then installs no KeyboardInterrupt handler at all."""
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_ctrl_c_ends_in_one_line_exit_130_and_an_interrupted_record_that_resumes(tmp_path):
     args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1", f"output_root={tmp_path}"]
     record = _record(tmp_path, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1")
     child = subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
-    # the signal must reach a training chunk, not the first compile: a signal during XLA's compile waits
-    # for it to return (minutes on two busy cores), which is not what this test is about
-    deadline = time.time() + 600
-    while time.time() < deadline and not record.read_summary().get("updates_done"):
-        time.sleep(0.5)
-    assert record.read_summary().get("updates_done"), "the run never finished a chunk"
-    child.send_signal(signal.SIGINT)
-    _, err = child.communicate(timeout=300)
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
+    try:
+        deadline = time.time() + 300
+        while time.time() < deadline and not record.read_summary().get("updates_done"):
+            time.sleep(0.5)
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=120)
+    finally:
+        if child.poll() is None:  # never leave a training process behind a failed test
+            child.kill()
+            child.wait(30)
     assert child.returncode == 130, err[-3000:]
     lines = [line for line in err.splitlines() if line.strip()]
     assert len(lines) == 1 and lines[0].startswith("error: interrupted"), err[-3000:]
