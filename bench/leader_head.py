@@ -11,7 +11,7 @@ rollout closed-loop with the head driving: the station-keeping oracle's controll
 teacher_action) aimed at the head's guess instead of the true leader, and for comparison the actor as
 trained. Per episode: the leader share of interactions and the estimator-free argmax-q accuracy.
 
-    .venv/bin/python bench/leader_head.py [--run trained/runs/tgr-18e946ae1b] [--envs 32] [--n 15 19]
+    .venv/bin/python bench/leader_head.py [--run trained/runs/tgr-a81e9c31f3] [--envs 32] [--n 15 19]
 """
 from __future__ import annotations
 
@@ -78,7 +78,7 @@ def rollout(source, num_agents: int, envs: int, steps: int, seed: int, drive: st
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    parser.add_argument("--run", default="trained/runs/tgr-18e946ae1b")
+    parser.add_argument("--run", default="trained/runs/tgr-a81e9c31f3")
     parser.add_argument("--envs", type=int, default=32)
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--n", type=int, nargs="+", default=[15, 19])

@@ -1,19 +1,24 @@
 # @package _global_
-# The default: the paper's training point (N = 15, v_max = 0.3 m/s) in set C, sized for 2 CPU cores.
-# Training aids (curriculum=contact) fade out over the first half; evaluation runs the env's full
-# 100 s episodes whatever the training length. preset=cpu_n6 is the former N = 6 default.
+# The default: the paper's training point (N = 15, v_max = 0.3 m/s) in set C on the env's full 100 s
+# episodes, sized for 2 CPU cores (about an hour on the Intel Xeon host). Training aids (curriculum=contact)
+# fade out over the first half. preset=cpu_n6 is the former N = 6 default.
 preset_name: cpu
 defaults:
   - override /curriculum: contact   # chosen: set C alone did not teach targeting in 1M steps (DESIGN.md)
 env:
   num_agents: 15        # paper: N = 15 in training
-  max_steps: 600        # chosen for the CPU: 30 s episodes; the flock meets a prober spawned 1-5 m ahead within ~10 s
+  max_steps: 2000       # the env's 100 s, as evaluated: trained on 30 s (run tgr-18e946ae1b) the leader head's guess was
+                        # nearest the leader in 30% of steps at 30-60 s and 0.8% at 60-100 s (N = 15); trained on 100 s
+                        # (tgr-ee8a717546) 75% and 59% (bench/leader_head.py, README "Results")
 ppo:
   num_envs: 64          # 64 envs x 64 steps = 4096 env steps per update
   num_steps: 64         # S5 training sequence length
-  total_timesteps: 4000000  # chosen to fit about two hours of this 2-core machine (see README "Results")
+  total_timesteps: 6000000  # chosen: 54 min on the 2-core Xeon (tgr-ee8a717546: 3253 s, load 1.5-3)
   update_epochs: 4
   num_minibatches: 4
+  stagger_starts: true  # chosen: with 100 s episodes all 64 envs would reset together and each update see one phase
+  reward_scale: 0.05    # chosen: values of O(1) for the value clip and the gradient clip; at 1 the value loss was
+                        # 300-1200 and the leader share 0.12 after 6M steps (tgr-ee8a717546), at 0.05 (tgr-a81e9c31f3) see README
   lr: 1.0e-3            # chosen for short runs: at 1e-3 a DS prober at N=6 improved its return -94 -> -63 in 300k steps
   leader_coef: 1.0      # chosen, beyond the paper: the auxiliary leader-offset loss (m^2); alone (run tgr-0682f6e0d8) its error fell
                         # 0.96 -> 0.2 m^2 in 4M steps but the leader share did not rise (0.01-0.02): no measured effect on targeting
