@@ -172,17 +172,18 @@ def test_a_stale_record_of_another_host_reads_interrupted_once_its_heartbeat_is_
         assert run_index(tmp_path).set_index("run_id").loc["fresh", "status"] == "running"
 
 
-def _default_sigint() -> None:
-    """In the child: SIGINT back to its default. A shell's background job (nohup CMD &) starts with SIGINT
-    ignored, the ignore is inherited, and Python then installs no KeyboardInterrupt handler at all."""
-    signal.signal(signal.SIGINT, signal.SIG_DFL)
+# The child restores Python's KeyboardInterrupt handler itself: run from a shell's background job
+# (nohup pytest &), SIGINT arrives ignored and Python installs no handler; preexec_fn would do it in the
+# forked child of a multithreaded (JAX) process instead, which can deadlock.
+_WITH_SIGINT = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.default_int_handler); "
+                "sys.argv[0] = 'isli.train'; runpy.run_module('isli.train', run_name='__main__', alter_sys=True)")
 
 
 def test_ctrl_c_ends_in_one_line_exit_130_and_an_interrupted_record_that_resumes(tmp_path):
     args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1", f"output_root={tmp_path}"]
     record = _record(tmp_path, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1")
-    child = subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
-                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint)
+    child = subprocess.Popen([sys.executable, "-c", _WITH_SIGINT, *args], cwd=tmp_path, env=_env(),
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.time() + 300
         while time.time() < deadline and not record.read_summary().get("updates_done"):
