@@ -61,7 +61,8 @@ def time_rollout(preset, seeds, n, steps, batch, calls):
     import jax
     import jax.numpy as jnp
 
-    from isli.evaluate.rollout import compiled_rollout, episode_keys
+    from isli.evaluate.program import compiled_rollout
+    from isli.evaluate.rollout import episode_keys
 
     policy, params, envp, _ = build(preset, seeds, n, steps)
     fn = compiled_rollout(policy, steps, 1, 0, True, False)

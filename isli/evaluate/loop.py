@@ -8,12 +8,11 @@ from __future__ import annotations
 import itertools
 import time
 
-import numpy as np
 import pandas as pd
 
 from isli.evaluate.config import action_repeats, grid_num_agents, grid_v_max
-from isli.estimator.batch import fit_temperature_ragged
-from isli.evaluate import recording, scoring
+from isli.evaluate import calibration, recording, scoring
+from isli.evaluate.calibration import SPLIT_TEST
 from isli.evaluate.scoring import episode_uid
 from isli.probers.policy import KINDS
 from isli.probers.registry import WATCHES, make_policy, rollout_prober
@@ -21,7 +20,6 @@ from isli.evaluate.source import EvalError, Source
 from isli.runs.record import RunRecord
 
 
-SPLIT_TEST, SPLIT_FIT = 0, 1  # disjoint key streams: test episodes never serve the fit
 
 
 # ------------------------------------------------------------------------------------------- the evaluation
@@ -111,116 +109,17 @@ class Evaluation:
         """The trained seed a rollout's seed index s stands for (0 for a prober without trained seeds)."""
         return self.source.seeds[s] if KINDS[rollout_prober(kind)].seeded else 0
 
-    @staticmethod
-    def _episodes_of(ro, s):
-        """Trimmed per-episode (K_e, N) shares and masks of seed s, flattened over (V, E)."""
-        lengths = ro.length[s].reshape(-1)
-        prop = ro.proportions[s].reshape((-1,) + ro.counts.shape[-2:])
-        vis = ro.visible[s].reshape(prop.shape)
-        return ([prop[i, :max(int(lengths[i]), 1)] for i in range(prop.shape[0])],
-                [vis[i, :max(int(lengths[i]), 1)] for i in range(prop.shape[0])], ro.leader[s].reshape(-1))
-
-    # --- estimator
+    # --- calibration (isli.evaluate.calibration): fitted on their own episodes, cached per condition
     def likelihoods(self, kind: str, setting: str, action_repeat: int) -> list:
         """One fitted KDE likelihood (and temperature) per trained seed (1 for a scripted prober)."""
-        from isli.estimator.kde import KDELikelihood, fit_likelihood
-        from isli.estimator.features import dataset_from_episodes
-
-        est = self.ev.estimator
-        fit_ar = int(est.fit_action_repeat) if est.fit_action_repeat is not None else action_repeat
-        key = (kind, setting, fit_ar)
-        if key in self._liks:
-            return self._liks[key]
-        num_seeds = len(self.source.seeds) if KINDS[kind].seeded else 1
-        if KINDS[kind].ghost:  # no interaction by construction: the KDE has nothing to fit
-            flat = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 1.0]), np.zeros((1, 2)), self.max_steps,
-                                            feature_name=est.feature, time_scale=est.time_scale)
-            self._liks[key] = [(flat, 1.0, "flat: the passive prober never interacts")] * num_seeds
-            return self._liks[key]
-        t0 = time.perf_counter()
-        per_seed = [([], [], []) for _ in range(num_seeds)]
-        for n in self.fit_ns:
-            ro, *_ = self.rollouts(kind, setting, n, self.fit_vs, est.fit_episodes, SPLIT_FIT, fit_ar, hide=False)
-            for s in range(num_seeds):
-                p, m, lead = self._episodes_of(ro, s)
-                per_seed[s][0].extend(p)
-                per_seed[s][1].extend(m)
-                per_seed[s][2].extend(lead.tolist())
-        out = []
-        for s, (props, masks, leaders) in enumerate(per_seed):
-            note = "kde"
-            try:
-                fit_idx = list(range(0, len(props), 2)) if est.fit_temperature else list(range(len(props)))
-                ds = dataset_from_episodes([props[i] for i in fit_idx], [leaders[i] for i in fit_idx],
-                                           masks=[masks[i] for i in fit_idx], horizon=self.max_steps,
-                                           feature=est.feature, step_stride=est.step_stride,
-                                           time_scale=est.time_scale)
-                lik = fit_likelihood(ds, time_bins=est.time_bins, grid_size=est.grid_size, max_points=est.max_points,
-                                     bandwidth=est.bandwidth, seed=s, epsilon=est.epsilon)
-            except ValueError as err:  # e.g. no interaction at all in the calibration episodes
-                lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 1.0]), np.zeros((1, 2)), self.max_steps,
-                                               feature_name=est.feature, time_scale=est.time_scale)
-                note = f"flat: {err}"
-                self.notes.append(f"{kind}/{setting}/seed {s}: likelihood is flat ({err})")
-            temp = float(est.temperature)
-            if est.fit_temperature and note == "kde":
-                held = list(range(1, len(props), 2))
-                temp = fit_temperature_ragged(lik, [props[i] for i in held], [masks[i] for i in held],
-                                              [leaders[i] for i in held])
-            lik.save(self.record.path / f"likelihood-{kind}-{setting}-ar{fit_ar}-seed{self.seed_label(kind, s)}.npz")
-            out.append((lik, temp, note))
-        self.log(f"[eval] fitted the {kind} likelihood ({setting}, action repeat {fit_ar}) on "
-                 f"{len(per_seed[0][0])} episodes/seed at N = {self.fit_ns}, v_max = {self.fit_vs} "
-                 f"in {time.perf_counter() - t0:.0f} s")
-        self._liks[key] = out
-        return out
+        return calibration.likelihoods(self, kind, setting, action_repeat)
 
     def motion_classifier(self, setting: str, action_repeat: int):
         """The logistic regression of the motion-classifier baseline, trained on calibration episodes."""
-        from isli.probers.motion import MotionClassifier
-
-        key = (setting, action_repeat)
-        if key in self._mcs:
-            return self._mcs[key]
-        t0 = time.perf_counter()
-        feats, valid, leaders, ids = [], [], [], []
-        est = self.ev.estimator
-        for n in self.ns:
-            ro, *_ = self.rollouts("passive", setting, n, self.vs, est.fit_episodes, SPLIT_FIT, action_repeat,
-                                   observed=True)
-            f, ok = self._motion(ro)
-            feats.append(f)
-            valid.append(ok)
-            leaders.append(ro.leader[0].reshape(-1))
-            ids += self._ids(SPLIT_FIT, n, ro)
-        width = max(f.shape[1] for f in feats)
-        pad = lambda a, fill: np.pad(a, [(0, 0), (0, width - a.shape[1])] + [(0, 0)] * (a.ndim - 2),  # noqa: E731
-                                     constant_values=fill)
-        mc = MotionClassifier(c=self.ev.baselines.motion_c).fit(
-            np.concatenate([pad(f, 0.0) for f in feats]), np.concatenate([pad(v, False) for v in valid]),
-            np.concatenate(leaders), ids)
-        if mc.constant:
-            self.notes.append(f"motion_classifier/{setting}: no visible leader and follower in the calibration "
-                              "episodes; it scores every visible agent alike (chance)")
-        self.log(f"[eval] trained the motion classifier ({setting}) on {len(ids)} calibration episodes "
-                 f"in {time.perf_counter() - t0:.0f} s")
-        self._mcs[key] = mc
-        return mc
+        return calibration.motion_classifier(self, setting, action_repeat)
 
     def _motion(self, ro):
-        from isli.probers.motion import motion_features
-
-        shape = ro.observed.shape  # (1, V, E, K, N, 2)
-        obs = ro.observed[0].reshape((-1,) + shape[3:])
-        vis = ro.visible[0].reshape((-1,) + shape[3:5])
-        alive = ro.alive[0].reshape((-1, shape[3]))
-        fs, oks = [], []
-        for s in range(0, obs.shape[0], 16):
-            f, ok = motion_features(obs[s:s + 16], vis[s:s + 16], alive[s:s + 16],
-                                    stride=self.ev.baselines.motion_stride, dt=self.dt)
-            fs.append(f)
-            oks.append(ok)
-        return np.concatenate(fs), np.concatenate(oks)
+        return calibration.motion_features_of(self, ro)
 
     @staticmethod
     def _ids(split, n, ro):
