@@ -4,7 +4,7 @@ tested N alone (set C, N = 19, v_max 0.3): does the estimator keep what the coun
     .venv/bin/python bench/kde_oracle.py [--episodes 32]
 
 Prints the final-posterior accuracy beside argmax q on held-out episodes (the fit and test keys differ).
-The evaluation's default fits one likelihood over N = 6, 10, 15, 19 pooled (conf/evaluate.yaml
+The evaluation's default fits one likelihood over N = 6, 10, 15, 19 pooled (isli/evaluate/schema.py
 `estimator.fit_num_agents`); compare its oracle bound in a `python -m isli.evaluate` summary.
 """
 from __future__ import annotations

@@ -9,7 +9,7 @@ nothing about the leader, the flock centroid:
 Printed per time window, so an identification that builds up over the episode shows. Then the same
 rollout closed-loop with the head driving: the station-keeping oracle's controller (isli.train.privileged.
 teacher_action) aimed at the head's guess instead of the true leader, and for comparison the actor as
-trained. Per episode: the leader share of interactions and the estimator-free argmax-q accuracy.
+trained, sampled and argmax. Per episode: the leader share of interactions and the estimator-free argmax-q accuracy.
 
     .venv/bin/python bench/leader_head.py [--run trained/runs/tgr-a81e9c31f3] [--envs 32] [--n 15 19]
 """
@@ -33,7 +33,8 @@ WINDOWS_S = ((0, 10), (10, 30), (30, 60), (60, 100))
 
 
 def rollout(source, num_agents: int, envs: int, steps: int, seed: int, drive: str = "actor"):
-    """drive: "actor" (the trained policy's sampled action) or "head" (station-keeping on the head's guess)."""
+    """drive: "actor" (the trained policy's sampled action), "greedy" (its argmax action) or "head"
+    (station-keeping on the head's guess)."""
     cfg = dict(source.container["env"], num_agents=num_agents, max_steps=steps)
     params_env = isli_env.make_params(cfg)
     net = source.net
@@ -51,6 +52,8 @@ def rollout(source, num_agents: int, envs: int, steps: int, seed: int, drive: st
         k_act, k_env = jax.random.split(key)
         if drive == "head":
             action = jax.vmap(teacher_action, in_axes=(None, 0))(params_env, guess)
+        elif drive == "greedy":
+            action = jnp.argmax(logits[0], axis=-1).astype(jnp.int32)
         else:
             action = jax.random.categorical(k_act, logits[0]).astype(jnp.int32)
         rel = jax.vmap(lambda s: rotate(s.p - s.p_p, -s.theta_p))(state)  # (B, N, 2) agents in the prober frame
@@ -91,7 +94,8 @@ def main() -> None:
     closed = {}
     for n in args.n:
         (mse_h, mse_c, hit_h, hit_c), alive, dt, closed[n, "actor"] = rollout(source, n, args.envs, args.steps, seed=7)
-        closed[n, "head"] = rollout(source, n, args.envs, args.steps, seed=7, drive="head")[3]
+        for drive in ("greedy", "head"):
+            closed[n, drive] = rollout(source, n, args.envs, args.steps, seed=7, drive=drive)[3]
         t = np.arange(args.steps)[:, None] * dt
         for lo, hi in WINDOWS_S:
             m = alive & (t >= lo) & (t < hi)
@@ -102,7 +106,8 @@ def main() -> None:
     print("\n| N | driven by | episodes | leader share | argmax-q accuracy | chance |")
     print("|---|---|---|---|---|---|")
     for (n, drive), o in closed.items():
-        label = "the trained actor" if drive == "actor" else "station-keeping on the head's guess"
+        label = {"actor": "the trained actor, sampled", "greedy": "the trained actor, argmax action",
+                 "head": "station-keeping on the head's guess"}[drive]
         print(f"| {n} | {label} | {len(o['leader_share'])} | {o['leader_share'].mean():.3f} | "
               f"{o['argmax_correct'].mean():.1%} | {1 / n:.1%} |")
 

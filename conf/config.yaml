@@ -3,7 +3,7 @@
 defaults:
   - base_config       # the typed schema (isli/config.py): unknown keys and wrong types fail here
   - _self_            # first, so that env/ppo/preset below override these root values
-  - env: isli         # the swarm (set A); env=isli_strong_leader is set B
+  - env: isli         # the swarm (set C); env=isli_set_a is the paper's push, env=isli_strong_leader set B
   - ppo: default      # the paper's PPO
   - logger: wandb     # wandb offline under the run folder; logger=none for local files only
   - curriculum: none  # training aids that fade into the trained env (conf/curriculum/); none = no aid
@@ -11,22 +11,8 @@ defaults:
 # +experiment=NAME composes experiments/NAME.yaml and +sweep=NAME composes sweeps/NAME.yaml:
 # conf/experiment and conf/sweep are links to those top-level folders.
 
-seed: 0                 # base PRNG seed; seed s of a run uses fold_in(PRNGKey(seed), s)
-num_seeds: 1            # independent probers trained side by side in ONE compiled program (vmap over seeds)
-sweep_name: null        # set by sweeps/*.yaml; groups runs in the index and in wandb
-output_root: outputs    # where run records land (relative to the directory you launch from)
-resume: true            # rerunning the same config resumes its run (identified by the config hash)
-progress: true          # a live bar on a terminal; elsewhere a line every train.progress_every_s
-wait: false             # a run folder held by another process: false refuses (exit 4), true waits (--wait)
-preset_name: cpu        # set by the preset file; recorded in every run record and figure
-
-# model: the prober's widths (isli/models/config.py ModelConfig, the paper's sizes); every preset sets them
-
-train:
-  updates_per_chunk: 10 # PPO updates per jitted chunk; progress, logging and checkpoints happen between chunks
-  checkpoint_every_chunks: 1   # orbax checkpoint cadence, in chunks
-  keep_checkpoints: 2   # checkpoints kept on disk
-  progress_every_s: 30  # without a terminal, one progress line per this many seconds (and one at the end)
+# Every root value (seed, num_seeds, output_root, resume, progress, wait, train.*) and its reason is the schema's
+# (isli/config.py IsliConfig): this file states only the defaults list and the hydra node.
 
 hydra:
   run:

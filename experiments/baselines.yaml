@@ -7,12 +7,10 @@
 eval:
   name: baselines        # the record folder and the figures find it by this name
   probers: [learned, oracle_station, oracle_pursuit, random, passive, motion_classifier, scripted_sweep, motion_chaser]  # isli/probers/scripted.py; learned first (headline), the oracles are the upper bound
-  env_settings: [isli, set_a, isli_strong_leader, obs_noise, sensing_radius]    # conf/evaluate.yaml eval.settings; isli (set C) first, set_a = the paper's push
+  env_settings: [isli, set_a, isli_strong_leader, obs_noise, sensing_radius]    # isli/evaluate/schema.py eval.settings; isli (set C) first, set_a = the paper's push
   num_agents: [8, 15, 19]  # chosen: the robot size, the training size and the paper's largest
   v_max: [0.3, 0.5]      # chosen: the training speed and the paper's fastest
   episodes: 50           # chosen: 50 per point (300 per prober and setting: Wilson half-width about 5 points)
   estimator:
     fit_num_agents: [8, 15, 19]  # chosen: the grid's sizes, so the fits reuse the test rollouts' compiled programs
     fit_episodes: 16     # chosen: CPU-sized (x 3 sizes per prober and setting)
-  record:
-    posterior_num_agents: [8]  # paper: the robot figure used N = 8

@@ -8,8 +8,6 @@ eval:
   num_agents: [8, 15]    # paper: the robot experiment's N = 8 figure; 15 = the training size
   v_max: [0.3]           # chosen: the training speed
   episodes: 200          # chosen: enough to tell 5 Hz from 20 Hz by Wilson intervals on 2 CPU cores
+  # the likelihood is fitted at the trained 20 Hz rate (the schema's estimator.fit_action_repeat 1), applied zero-shot
+  # at 5 Hz; the posterior kept is of an N = 8 episode (the schema's record), as in the paper's Fig. generalization_exp1
   action_repeat: [4, 1]  # paper: 5 Hz policy (4 x 0.05 s) first, the headline; 1 = the 20 Hz training rate for reference
-  estimator:
-    fit_action_repeat: 1 # chosen: the likelihood is fitted at the trained 20 Hz rate and applied zero-shot at 5 Hz
-  record:
-    posterior_num_agents: [8]  # paper: Fig. generalization_exp1 shows the posterior of an N = 8 episode at 5 Hz

@@ -13,8 +13,8 @@ eval:
     goal_dist_min: 40.0  # chosen: m; at 0.3 m/s the flock needs > 131 s to arrive, so episodes still run at 131 s
     goal_dist_max: 50.0  # chosen: m
   disconnect:
-    hide_time_s: 131.0   # paper: disconnected 131 s after the start
-    num_hidden: 2        # paper: two followers (agents 1 and 6, the leader was 0); here drawn among the followers per episode
+    hide_time_s: 131.0   # paper: disconnected 131 s after the start (of the schema's two followers; the paper hid
+                         # agents 1 and 6, the leader was 0; here drawn among the followers per episode)
   estimator:
     fit_num_agents: [6, 7, 10, 15]  # chosen: sizes around the tested N = 7 and the training N = 15 (fitted without hiding)
   record:

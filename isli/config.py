@@ -1,9 +1,9 @@
 """Typed Hydra configs: dataclass schemas registered in the ConfigStore, so a typo or a wrong type
-fails at composition, before any JAX work. The YAML files under conf/ fill these in."""
+fails at composition, before any JAX work. Each default and its reason lives here once; the YAML files
+under conf/ state only what they change."""
 from __future__ import annotations
 
 import uuid
-from pathlib import Path
 from dataclasses import dataclass, field
 from typing import Any, Optional
 
@@ -13,86 +13,105 @@ from omegaconf import OmegaConf
 from isli.env.config import EnvConfig
 from isli.models.config import ENCODER_NAMES, ArchConfig, ModelConfig
 
-CONF_DIR = str(Path(__file__).resolve().parents[1] / "conf")  # the Hydra configs of every command
 
 ARCH_CHOICES = ENCODER_NAMES  # the encoders of isli.models.encoders, by their one list
 
 
 @dataclass
 class PPOConfig:
-    """PPO hyper-parameters (paper: policy.tex "Parameter grid-search"); comments live in conf/ppo/*.yaml."""
+    """PPO hyper-parameters (paper: policy.tex "Parameter grid-search"); each default and its reason, once."""
 
-    lr: float = 3.0e-4
-    anneal_lr: bool = True
-    num_envs: int = 64
-    num_steps: int = 128
-    total_timesteps: int = 2_000_000
-    update_epochs: int = 4
-    num_minibatches: int = 4
-    gamma: float = 0.99
-    gae_lambda: float = 0.95
-    clip_eps: float = 0.2
-    clip_value: bool = True
-    vf_coef: float = 0.5
-    ent_coef: float = 0.01
+    lr: float = 3.0e-4  # Adam step size (chosen: the PureJaxRL/CleanRL default for PPO)
+    anneal_lr: bool = True  # linear decay of the learning rate to 0 over training
+    num_envs: int = 64  # parallel envs per seed (presets override)
+    num_steps: int = 128  # rollout length T per update = S5 training sequence length
+    total_timesteps: int = 2_000_000  # env steps per seed (presets override)
+    update_epochs: int = 4  # PPO epochs per update
+    num_minibatches: int = 4  # minibatches per epoch, split over envs so that sequences stay whole
+    gamma: float = 0.99  # discount
+    gae_lambda: float = 0.95  # GAE lambda
+    clip_eps: float = 0.2  # surrogate clip ratio (paper Table I: 0.2 or 0.3; 0.2 won)
+    clip_value: bool = True  # clip the value loss like the surrogate
+    vf_coef: float = 0.5  # value-loss weight
+    ent_coef: float = 0.01  # entropy bonus (paper Table I: 0.01 or 0.02; 0.01 won)
+    # global gradient-norm clip (chosen, measured: at PureJaxRL's 0.5 the critic's large gradients used up the clip and
+    # the policy barely moved, approx KL ~1e-6 per update)
     max_grad_norm: float = 10.0
-    bootstrap_truncation: bool = True
+    bootstrap_truncation: bool = True  # at a time-limit truncation, bootstrap with V(final obs) instead of 0
+    # chosen (beyond the paper): also bootstrap when the prober strays past term_dist; with a zero value there,
+    # leaving the swarm at once is the cheapest policy
     bootstrap_lost: bool = True
-    leader_coef: float = 0.0  # beyond the paper: weight of the auxiliary leader-position loss (needs model.leader_head)
-    imitation_coef: float = 0.0  # beyond the paper: weight of the cross-entropy to the station-keeping oracle's action
-    reward_scale: float = 1.0  # beyond the paper: the learner's rewards are the env's times this (values in the same units)
-    stagger_starts: bool = False  # beyond the paper: cut each env's first episode at a random step (envs out of phase)
+    # beyond the paper: weight of the auxiliary loss that trains model.leader_head to guess the leader's offset (m^2);
+    # privileged labels while training only; 0 = the paper's PPO
+    leader_coef: float = 0.0
+    # beyond the paper: weight of the cross-entropy between the policy and the action of the station-keeping oracle
+    # (isli/probers/scripted.py) at every visited state, a privileged teacher while training only (the evaluated
+    # prober acts on its observation); 0 = the paper's PPO
+    imitation_coef: float = 0.0
+    # beyond the paper: PPO learns from the env's reward times this (the value in those units; logged returns stay the
+    # env's). The value clip (clip_eps, in value units) and the gradient clip assume O(1) values; at N = 15 the
+    # paper's reward gives value losses of 300-1200 (run tgr-ee8a717546)
+    reward_scale: float = 1.0
+    # beyond the paper: each env's first episode ends at a random step, so that the envs run out of phase; without it
+    # every env resets at the same update and each batch holds one phase of the episode
+    stagger_starts: bool = False
 
 
 @dataclass
 class CurriculumConfig:
-    """Training aids the evaluation never sees (isli.train.ppo.curriculum_params): start values of env fields
-    that fade linearly into the trained env's values over the first fade_fraction of the updates.
-    null: no aid for that field. Comments live in conf/curriculum/*.yaml."""
+    """Training aids the evaluation never sees (isli.train.curriculum.curriculum_params): start values of env fields
+    that fade linearly into the trained env's values over the first fade_fraction of the updates."""
 
-    fade_fraction: float = 0.5
-    r_p: Optional[float] = None
-    w_ld: Optional[float] = None
-    prober_dist_min: Optional[float] = None
-    prober_dist_max: Optional[float] = None
+    fade_fraction: float = 0.5  # fraction of the updates over which aids fade (chosen: the second half is unaided)
+    r_p: Optional[float] = None  # m, start value of r_p (null: no aid)
+    w_ld: Optional[float] = None  # 1/m, start value of the LD penalty weight (null: no aid)
+    prober_dist_min: Optional[float] = None  # m, start value of the prober's nearest spawn distance (null: no aid)
+    prober_dist_max: Optional[float] = None  # m, start value of the prober's farthest spawn distance (null: no aid)
 
 
 @dataclass
 class TrainLoopConfig:
     """How the jitted training is cut into chunks for progress, logging and checkpoints."""
 
-    updates_per_chunk: int = 10
-    checkpoint_every_chunks: int = 1
-    keep_checkpoints: int = 2
-    progress_every_s: float = 30.0
+    updates_per_chunk: int = 10  # PPO updates per jitted chunk; progress, logging and checkpoints happen between chunks
+    checkpoint_every_chunks: int = 1  # orbax checkpoint cadence, in chunks
+    keep_checkpoints: int = 2  # checkpoints kept on disk
+    progress_every_s: float = 30.0  # without a terminal, one progress line per this many seconds (and one at the end)
+    # the held-out identification probe (isli/train/heldout.py), logged in metrics.parquet; 0: off. Not part of a
+    # run's identity (nothing it measures feeds back into training)
+    heldout_every_updates: int = 0
+    heldout_episodes: int = 200  # greedy episodes per probe (the time-to-skill issue: at least 200)
+    heldout_num_agents: int = 19  # the paper's zero-shot test size
+    heldout_v_max: float = 0.3  # m/s, the paper's test speed
 
 
 @dataclass
 class LoggerConfig:
-    """Experiment tracking; local metric files are always written, wandb is optional."""
+    """Experiment tracking; local metric files are always written, wandb is optional (conf/logger/wandb.yaml is
+    these defaults: offline, no account and no network needed; `wandb sync <run>/wandb/offline-run-*` uploads later)."""
 
-    name: str = "wandb"
-    mode: str = "offline"
-    project: str = "isli"
-    entity: Optional[str] = None
-    init_timeout_s: float = 30.0
+    name: str = "wandb"  # wandb | none (local files only)
+    mode: str = "offline"  # offline | online | disabled
+    project: str = "isli"  # wandb project
+    entity: Optional[str] = None  # wandb entity (team); null = your default
+    init_timeout_s: float = 30.0  # if wandb cannot start in this time, training goes on with local files and one warning
 
 
 @dataclass
 class IsliConfig:
     """The root of `python -m isli.train`."""
 
-    seed: int = 0
-    num_seeds: int = 1
-    sweep_name: Optional[str] = None
-    preset_name: str = "cpu"
-    output_root: str = "outputs"
-    resume: bool = True
-    progress: bool = True
-    wait: bool = False
+    seed: int = 0  # base PRNG seed; seed s of a run uses fold_in(PRNGKey(seed), s)
+    num_seeds: int = 1  # independent probers trained side by side in ONE compiled program (vmap over seeds)
+    sweep_name: Optional[str] = None  # set by sweeps/*.yaml; groups runs in the index and in wandb
+    preset_name: str = "cpu"  # set by the preset file; recorded in every run record and figure
+    output_root: str = "outputs"  # where run records land (relative to the directory you launch from)
+    resume: bool = True  # rerunning the same config resumes its run (identified by the config hash)
+    progress: bool = True  # a live bar on a terminal; elsewhere a line every train.progress_every_s
+    wait: bool = False  # a run folder held by another process: false refuses (exit 4), true waits (--wait)
     env: EnvConfig = field(default_factory=EnvConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
-    model: ModelConfig = field(default_factory=ModelConfig)
+    model: ModelConfig = field(default_factory=ModelConfig)  # the prober's widths; every preset sets them
     arch: Optional[ArchConfig] = None
     train: TrainLoopConfig = field(default_factory=TrainLoopConfig)
     curriculum: CurriculumConfig = field(default_factory=CurriculumConfig)

@@ -242,3 +242,31 @@ def test_the_leader_head_prober_keeps_station_on_the_heads_guess():
     want = [velocity_to_action(station_velocity(g, 0.6 * policy.r_p, policy.station_gain, policy.prober_v_max),
                                policy.prober_v_max) for g in guess]
     np.testing.assert_array_equal(np.asarray(action), np.asarray(want))
+
+
+def test_the_greedy_learned_prober_takes_the_argmax_action_and_the_evaluation_defaults_to_it():
+    """eval.baselines.greedy (default true): the learned prober acts on the argmax of its logits per axis;
+    false samples them as in training (with a random network the two differ)."""
+    import jax
+    import jax.numpy as jnp
+
+    from isli.evaluate.schema import BaselineConfig
+    from isli.models import make_actor_critic
+    from isli.models.config import ArchConfig, ModelConfig
+
+    assert BaselineConfig().greedy is True
+    params_env = isli_env.make_params({"num_agents": 4})
+    small = dict(d_model=8, n_layers=1, ssm_size=4, hidden=8, gat_heads=2, t2v_dim=2, head_hidden=8, head_layers=1)
+    net = make_actor_critic(ArchConfig("ds"), ModelConfig(**small))
+    obs, _ = jax.vmap(isli_env.reset, in_axes=(0, None))(jax.random.split(jax.random.PRNGKey(0), 16), params_env)
+    first = jnp.ones((16,), bool)
+    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+    params = net.init(jax.random.PRNGKey(1), net.initialize_carry(16), seq, first[None])
+    _, (logits, _) = net.apply(params, net.initialize_carry(16), seq, first[None])
+    keys = jax.random.split(jax.random.PRNGKey(2), 16)
+    greedy = make_policy("learned", params_env, net=net, greedy=True)
+    _, action = greedy.act(params, net.initialize_carry(16), obs, first, keys)
+    np.testing.assert_array_equal(np.asarray(action), np.argmax(np.asarray(logits[0]), axis=-1))
+    sampled = make_policy("learned", params_env, net=net, greedy=False)
+    _, drawn = sampled.act(params, net.initialize_carry(16), obs, first, keys)
+    assert np.any(np.asarray(drawn) != np.asarray(action))

@@ -227,16 +227,16 @@ def test_config_defaults_match_params_defaults_and_yaml_files():
     differ = {name: (value, getattr(p, name)) for name, value in cfg.items() if hasattr(p, name)
               and getattr(p, name) != value}
     assert differ == {"r_p": (0.15, 0.3), "push_cap": (0.5, float("inf")), "sensing_radius": (None, float("inf"))}
+    assert set(cfg) == {f.name for f in dataclasses.fields(EnvParams)} - {"hide_mask"} | {"hide_agents"}
     a = OmegaConf.to_container(OmegaConf.load("conf/env/isli.yaml"))
-    assert a.pop("defaults") == ["base_env", "_self_"]
-    assert set(a) == set(cfg)  # every key is listed
-    assert {k: v for k, v in a.items() if v != cfg[k]} == {}  # isli.yaml is set C, the schema's defaults
+    assert a == {"defaults": ["base_env", "_self_"]}  # a default lives once, in the schema: isli.yaml restates none
+    a = cfg
     overlays = {"isli_set_a": {"r_p": 0.3, "push_cap": None}, "isli_strong_leader": {"w_L": 25.0, "K_La": 0.0}}
     for name, changes in overlays.items():
         y = OmegaConf.to_container(OmegaConf.load(f"conf/env/{name}.yaml"))
         assert y.pop("defaults") == ["isli", "_self_"] and y == changes  # overlays state only what they change
         make_params({**a, **y})
-    for f in ("conf/env/isli.yaml", "conf/env/isli_set_a.yaml", "conf/env/isli_strong_leader.yaml"):
+    for f in ("conf/env/isli_set_a.yaml", "conf/env/isli_strong_leader.yaml"):
         lines = [ln for ln in open(f) if ln and not ln.startswith(("#", " ", "defaults")) and ln.strip()]
         assert all("#" in ln for ln in lines), f  # every key carries its comment
 

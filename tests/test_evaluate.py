@@ -214,6 +214,7 @@ def bare_run(trained, tmp_path):
     (("run=R", "eval.num_agents=[]"), ["eval.num_agents is empty"]),
     (("run=R", "eval.v_max=[]"), ["eval.v_max is empty"]),
     (("run=R", "eval.probers=[learned,oracle]"), ["oracle", "allowed", "scripted_sweep"]),
+    (("run=R", "eval.estimator.mode=bayes"), ["eval.estimator.mode = 'bayes'", "recursive, snapshot"]),
     ((), ["no run given"]),
 ])
 def test_bad_input_exits_2_with_a_clear_message(tmp_path, args, needles):
@@ -294,6 +295,64 @@ def test_temperature_fit_on_ragged_episodes_tempers_misleading_evidence():
     honest = fit_temperature_ragged(lik, props, masks, [0, 0, 0, 0])
     misled = fit_temperature_ragged(lik, props, masks, [0, 1, 0, 2])  # half the time it is someone else
     assert misled < 1.0 < honest <= 10.0
+
+
+def test_temperature_fit_takes_episodes_of_several_swarm_sizes():
+    """The calibration episodes of an evaluation span several N (eval.estimator.fit_num_agents); the fit
+    once stacked their (N,) evidence and crashed ('all input arrays must have the same shape')."""
+    from isli.estimator.batch import fit_temperature_ragged
+    from isli.estimator.kde import KDELikelihood
+
+    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
+    small = [np.tile([1.0, 0.0, 0.0], (k, 1)) for k in (4, 7, 10, 5)]
+    leaders = [0, 1, 0, 2]
+    alone = fit_temperature_ragged(lik, small, [np.ones_like(p, bool) for p in small], leaders)
+    # the same episodes with two more agents that are never in view: they add no evidence, so the fit is unchanged
+    padded = [np.concatenate([p, np.zeros((len(p), 2))], 1) for p in small[:2]] + small[2:]
+    masks = [np.concatenate([np.ones_like(p, bool), np.zeros((len(p), 2), bool)], 1) for p in small[:2]]
+    masks += [np.ones_like(p, bool) for p in small[2:]]
+    assert fit_temperature_ragged(lik, padded, masks, leaders) == pytest.approx(alone, rel=1e-6)
+    wide = [np.tile([1.0, 0.0, 0.0, 0.0, 0.0], (6, 1))] + small  # a visible 5-agent episode beside 3-agent ones
+    honest = fit_temperature_ragged(lik, wide, [np.ones_like(p, bool) for p in wide], [0, 0, 0, 0, 0])
+    assert 1.0 < honest <= 10.0
+
+
+def test_the_snapshot_temperature_reads_the_last_step_at_its_own_time():
+    """A likelihood that carries evidence only late in the episode (time 1, none at time 0): the snapshot
+    fit once read the last row as if it were step 0, saw no evidence and returned an arbitrary temperature."""
+    from isli.estimator.batch import fit_temperature_ragged
+    from isli.estimator.kde import KDELikelihood
+    from isli.estimator.posterior import fit_temperature
+
+    lik = KDELikelihood.from_table(np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.0, 2.0]]),
+                                   horizon=10, time_scale="linear")
+    props = np.tile([1.0, 0.0, 0.0], (4, 10, 1))  # agent 0 holds every interaction; raw share 1 at the last step
+    # by hand, at the last step (time 1): evidence 2 for agent 0 and 0 for the others; with agent 0 the leader
+    # in 3 of 4 episodes, -log posterior = mean(log(e^{2t} + 2) - [2t, 2t, 2t, 0]) is least where e^{2t} = 3 * 2 / 1
+    want = np.log(6.0) / 2
+    got = fit_temperature(lik, props, [0, 0, 0, 1], mode="snapshot", bounds=(1e-3, 10.0))
+    assert got == pytest.approx(want, rel=1e-3)
+    assert fit_temperature_ragged(lik, list(props), [np.ones((10, 3), bool)] * 4, [0, 0, 0, 1],
+                                  mode="snapshot") == pytest.approx(want, rel=1e-3)
+
+
+def test_the_evaluation_posterior_follows_eval_estimator_mode():
+    """posterior_to_end in snapshot mode: Bayes' rule on each step's cumulative feature with the fixed prior,
+    so each step's posterior is the softmax of that step's evidence alone (the recursion sums them)."""
+    from isli.estimator.batch import posterior_to_end
+    from isli.estimator.kde import KDELikelihood
+    from isli.estimator.posterior import step_evidence
+
+    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 1.0]), np.array([[0.0, 1.0]]), horizon=4)
+    props = np.array([[[1.0, 0.0], [0.5, 0.5], [0.75, 0.25], [0.75, 0.25]]])  # (E=1, K=4, N=2)
+    vis = np.ones_like(props, bool)
+    ev = step_evidence(lik, props[0], vis[0])  # (K, N): the log ratio of each share
+    snap = posterior_to_end(lik, props, vis, np.array([3]), mode="snapshot")
+    np.testing.assert_allclose(snap[0, :3], np.exp(ev[:3]) / np.exp(ev[:3]).sum(-1, keepdims=True))
+    np.testing.assert_allclose(snap[0, 3], snap[0, 2])  # held after the end
+    rec = posterior_to_end(lik, props, vis, np.array([3]))
+    cum = ev[:3].cumsum(0)
+    np.testing.assert_allclose(rec[0, :3], np.exp(cum) / np.exp(cum).sum(-1, keepdims=True))
 
 
 def test_best_tgr_run_is_the_best_of_the_longest_trained(tmp_path):

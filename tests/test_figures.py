@@ -12,6 +12,7 @@ import pytest
 from matplotlib.colors import to_rgba
 from PIL import Image
 
+from isli.report import figure_tables as tables
 from isli.report import figures, loaders
 from isli.estimator.metrics import expected_calibration_error, wilson_interval
 
@@ -64,6 +65,14 @@ def make_episodes(experiment="confidence_n19", n=19, v=0.3, count=40, probers=("
     return pd.DataFrame(rows)
 
 
+def record_reliability(episodes: pd.DataFrame) -> pd.DataFrame:
+    """reliability.parquet as an eval record writes it (isli.evaluate.tables.reliability), per experiment."""
+    from isli.evaluate.tables import reliability
+
+    return pd.concat([reliability(e.assign(action_repeat=1), 10).assign(experiment=name)
+                      for name, e in episodes.groupby("experiment", sort=False)], ignore_index=True)
+
+
 def make_posterior(experiment="generalization", sizes=(12, 8, 6), steps=20, hide_step=None,
                    hidden=(1, 6)) -> pd.DataFrame:
     rows = []
@@ -107,7 +116,8 @@ def test_the_figure_ece_and_the_summary_ece_agree_on_ties_at_bin_edges(tmp_path)
     conf = np.array([0.5, 0.5, 0.55, 0.45])
     correct = np.array([1, 1, 0, 0], bool)
     e = make_episodes("confidence_n19").head(len(conf)).assign(confidence=conf, correct=correct)
-    written = figures.fig_reliability_diagram(e, tmp_path, dpi=DPI)
+    written = figures.fig_reliability_diagram(**tables.reliability_of_records(record_reliability(e)),
+                                              out_dir=tmp_path, dpi=DPI)
     # by hand, bins [lo, hi): [0.4, 0.5) holds 0.45 (wrong); [0.5, 0.6) holds 0.5, 0.5, 0.55 (2 of 3 right)
     ece = 1 / 4 * abs(0.0 - 0.45) + 3 / 4 * abs(2 / 3 - (0.5 + 0.5 + 0.55) / 3)
     assert ece == pytest.approx(0.225)
@@ -126,7 +136,8 @@ def test_bootstrap_band_brackets_the_mean_and_collapses_for_constant_seeds():
 # ------------------------------------------------------------------ figures from tables
 
 def test_return_curves(tmp_path):
-    written = figures.fig_return_curves(make_metrics(), tmp_path, footer="cpu preset · 2-core CPU", dpi=DPI)
+    written = figures.fig_return_curves(**tables.return_bands(make_metrics(), "sweep arch_comparison"), out_dir=tmp_path,
+                                        footer="cpu preset · 2-core CPU", dpi=DPI)
     assert_files(written)
     fig = written.figure
     assert len(fig.axes) == 1
@@ -140,7 +151,7 @@ def test_return_curves(tmp_path):
 
 
 def test_generalization_surface_marks_the_training_point(tmp_path):
-    written = figures.fig_generalization_surface(make_surface(), tmp_path, dpi=DPI)
+    written = figures.fig_generalization_surface(**tables.surface_grid(make_surface()), out_dir=tmp_path, dpi=DPI)
     assert_files(written)
     fig = written.figure
     assert fig.axes[0].name == "3d"
@@ -153,7 +164,8 @@ def test_generalization_surface_marks_the_training_point(tmp_path):
 
 def test_confidence_histograms(tmp_path):
     e = make_episodes()
-    written = figures.fig_confidence_histograms(e, "confidence_n19", tmp_path, paper_accuracy=0.758, dpi=DPI)
+    written = figures.fig_confidence_histograms(**tables.confidence_split(e, "confidence_n19", paper_accuracy=0.758),
+                                                out_dir=tmp_path, dpi=DPI)
     assert_files(written)
     assert {p.stem for p in written} == {"confidence_n19"}
     fig = written.figure
@@ -222,7 +234,7 @@ def test_grid_search_table(tmp_path):
                          for i, ((c, e, d, n), s) in enumerate(zip(combos, ["completed", "failed"]))])
     m = make_metrics(archs=("tgr",), seeds=2, updates=3).assign(run_id="g0")
     m.loc[(m["seed"] == 1) & (m["update"] == 2), "episode_return"] = np.nan  # seed 1: last finite at update 1
-    written = figures.fig_grid_search_table(runs, m, tmp_path, footer="cpu preset")
+    written = figures.fig_grid_search_table(**tables.grid_search_results(runs, m), out_dir=tmp_path, footer="cpu preset")
     assert_files(written, (".md", ".csv"))
     t = written.table
     best = t.iloc[0]
@@ -243,7 +255,8 @@ def test_final_returns_takes_the_last_finite_update():
 
 def test_reliability_diagram(tmp_path):
     e = pd.concat([make_episodes("confidence_n19"), make_episodes("confidence_n19_fast", v=0.5)])
-    written = figures.fig_reliability_diagram(e, tmp_path, dpi=DPI)
+    written = figures.fig_reliability_diagram(**tables.reliability_of_records(record_reliability(e)),
+                                              out_dir=tmp_path, dpi=DPI)
     assert_files(written)
     fig = written.figure
     assert len(fig.axes) == 4
@@ -255,7 +268,7 @@ def test_reliability_diagram(tmp_path):
 def test_baseline_comparison(tmp_path):
     e = make_episodes("baselines", n=15, count=20, probers=("learned", "random", "passive"),
                       settings=("isli", "obs_noise"))
-    written = figures.fig_baseline_comparison(e, tmp_path, dpi=DPI)
+    written = figures.fig_baseline_comparison(**tables.baseline_accuracy(e), out_dir=tmp_path, dpi=DPI)
     assert_files(written, (".png", ".pdf", ".csv"))
     t = written.table
     row = t[(t["prober"] == "random") & (t["env_setting"] == "obs_noise")].iloc[0]
@@ -305,9 +318,11 @@ def runs_root(tmp_path) -> tuple[Path, pd.DataFrame]:
                              "meta.json": {"experiment": "generalization", "num_agents": 15, "v_max": 0.3,
                                            "hide_time_s": None, "hidden_agents": []}},
              experiment="generalization"),
-        _run(root, "e-c19", {"episodes.parquet": make_episodes("confidence_n19")}, experiment="confidence_n19",
-             paper_accuracy=0.758),
-        _run(root, "e-c19f", {"episodes.parquet": make_episodes("confidence_n19_fast", v=0.5)},
+        _run(root, "e-c19", {"episodes.parquet": make_episodes("confidence_n19"),
+                             "reliability.parquet": record_reliability(make_episodes("confidence_n19"))},
+             experiment="confidence_n19", paper_accuracy=0.758),
+        _run(root, "e-c19f", {"episodes.parquet": make_episodes("confidence_n19_fast", v=0.5),
+                              "reliability.parquet": record_reliability(make_episodes("confidence_n19_fast", v=0.5))},
              experiment="confidence_n19_fast"),
         _run(root, "e-disc", {"posterior.parquet": disc,
                               "meta.json": {"experiment": "disconnection", "num_agents": 7, "v_max": 0.3,
@@ -325,6 +340,8 @@ def test_every_loader_feeds_its_figure(runs_root):
     _, index = runs_root
     for name, spec in figures.REGISTRY.items():
         kwargs, runs = spec.load(index)
+        if spec.tabulate is not None:  # the loader's inputs -> the tables the figure draws
+            kwargs = spec.tabulate(**kwargs)
         inspect.signature(spec.draw).bind(**kwargs, out_dir=".", footer="", dpi=DPI)  # a mismatch raises
         assert len(runs) >= 1 and runs["job_type"].nunique() == 1, name
     kwargs, _ = loaders.load_posterior_timeline(index)
@@ -343,7 +360,7 @@ def test_every_loader_feeds_its_figure(runs_root):
 def test_targeting_curves_weigh_updates_by_their_episodes(tmp_path):
     m = make_metrics(archs=("tgr",), seeds=1, updates=2).assign(label="r", num_agents=15)
     m["argmax_correct"], m["episodes_done"] = [1.0, 0.0], [1, 3]  # one hit in 4 episodes: 0.25, not 0.5
-    written = figures.fig_targeting_curves(m, tmp_path, footer="", dpi=DPI, window=2)
+    written = figures.fig_targeting_curves(**tables.targeting_curves(m, window=2), out_dir=tmp_path, footer="", dpi=DPI)
     assert (tmp_path / "targeting_curves.png").stat().st_size > 0
     right = written.figure.axes[1].lines[0].get_ydata()
     assert right[0] == pytest.approx(1.0) and right[-1] == pytest.approx(0.25)
@@ -362,7 +379,7 @@ def test_build_all_writes_files_and_index(runs_root, tmp_path):
     assert all((out / f).stat().st_size > 0 for f in files)
     index_md = figures.write_index(report, out, root).read_text()
     assert "[confidence_n19.png](confidence_n19.png)" in index_md and "`make sweep-grid`" in index_md
-    assert f"--only baseline_comparison" in index_md and "e-base" in index_md
+    assert "--only baseline_comparison" in index_md and "e-base" in index_md
 
 
 def test_footer_names_preset_machine_and_run(runs_root):
@@ -426,3 +443,20 @@ def test_episode_views_keep_every_agent_and_the_prober_in_frame():
     for smooth in (1, 5):
         centre, half = _views(traj, smooth=smooth)
         assert (np.abs(pts - centre[:, None, :]).max(axis=(1, 2)) < half).all()
+
+
+def test_plots_draw_tables_and_compute_nothing():
+    """issue 14: plots take tables and write files. No module of isli/report/plots aggregates (groupby, agg,
+    pivot, rolling, resample) or reaches the estimator; isli/report/figure_tables.py computes what they draw."""
+    import ast
+
+    plots = Path(figures.__file__).resolve().parent / "plots"
+    forbidden = {"groupby", "agg", "aggregate", "pivot", "pivot_table", "rolling", "resample", "crosstab"}
+    found = []
+    for path in sorted(plots.glob("*.py")):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.Attribute) and node.attr in forbidden:
+                found.append(f"{path.name}:{node.lineno} .{node.attr}")
+            if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("isli.estimator"):
+                found.append(f"{path.name}:{node.lineno} imports {node.module}")
+    assert found == []

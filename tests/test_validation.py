@@ -36,6 +36,10 @@ from isli.train.job import run_training
     ("model.ssm_size=7", "model.ssm_size must be even"),
     ("train.keep_checkpoints=0", "train.keep_checkpoints=0 must be >= 1"),
     ("train.progress_every_s=-1", "train.progress_every_s=-1.0 must be >= 0"),
+    ("train.heldout_every_updates=-1", "train.heldout_every_updates=-1 must be >= 0 (0: no probe)"),
+    ("train.heldout_episodes=0", "train.heldout_episodes=0 must be >= 1"),
+    ("train.heldout_num_agents=1", "train.heldout_num_agents=1 must be >= 2"),
+    ("train.heldout_v_max=0", "train.heldout_v_max=0.0 must be > 0 m/s"),
 ])
 def test_a_config_that_cannot_train_leaves_no_record(tmp_path, override, needle):
     cfg = compose_train(["+arch=ds", "preset=smoke", "logger=none", f"output_root={tmp_path}", override])

@@ -4,6 +4,4 @@ defaults:
 # local files only (metrics.parquet, summary.json); no wandb at all
 name: none
 mode: disabled
-project: isli
-entity: null
 init_timeout_s: 0

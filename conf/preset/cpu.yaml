@@ -5,17 +5,12 @@
 preset_name: cpu
 defaults:
   - override /curriculum: contact   # chosen: set C alone did not teach targeting in 1M steps (DESIGN.md)
-env:
-  num_agents: 15        # paper: N = 15 in training
-  max_steps: 2000       # the env's 100 s, as evaluated: trained on 30 s (run tgr-18e946ae1b) the leader head's guess was
-                        # nearest the leader in 30% of steps at 30-60 s and 0.8% at 60-100 s (N = 15); trained on 100 s
-                        # (tgr-ee8a717546) 75% and 59% (bench/leader_head.py, README "Results")
+# env: the schema's N = 15 (the paper's training N) and its 100 s episodes (max_steps 2000), as evaluated: trained on
+# 30 s (run tgr-18e946ae1b) the leader head's guess was nearest the leader in 30% of steps at 30-60 s and 0.8% at
+# 60-100 s (N = 15); trained on 100 s (tgr-ee8a717546) 75% and 59% (bench/leader_head.py, README "Results")
 ppo:
-  num_envs: 64          # 64 envs x 64 steps = 4096 env steps per update
-  num_steps: 64         # S5 training sequence length
+  num_steps: 64         # S5 training sequence length: the schema's 64 envs x 64 steps = 4096 env steps per update
   total_timesteps: 6000000  # chosen: 54 min on the 2-core Xeon (tgr-ee8a717546: 3253 s, load 1.5-3)
-  update_epochs: 4
-  num_minibatches: 4
   stagger_starts: true  # chosen: with 100 s episodes all 64 envs would reset together and each update see one phase
   reward_scale: 0.05    # chosen: values of O(1) for the value clip and the gradient clip; at 1 the value loss was
                         # 300-1200 and the leader share 0.12 after 6M steps (tgr-ee8a717546), at 0.05 (tgr-a81e9c31f3) see README
@@ -32,7 +27,7 @@ model:
   gat_heads: 2
   t2v_dim: 8
   head_hidden: 64
-  head_layers: 2
   leader_head: true     # the head ppo.leader_coef trains (ignored when acting)
 train:
-  updates_per_chunk: 10
+  heldout_every_updates: 100  # chosen: the held-out probe (200 greedy episodes, N = 19) every 100 updates (~4-5 min of
+                              # training here); bench/time_to_skill.py reads it

@@ -11,11 +11,8 @@ env:
   num_agents: 6         # chosen for the CPU: the smallest swarm of the paper's generalization range
   max_steps: 400        # chosen for the CPU: 20 s episodes, so that a few minutes hold hundreds of episodes
 ppo:
-  num_envs: 64          # 64 envs x 64 steps = 4096 env steps per update
-  num_steps: 64         # S5 training sequence length
+  num_steps: 64         # S5 training sequence length: the schema's 64 envs x 64 steps = 4096 env steps per update
   total_timesteps: 1000000  # measured (`make train`, 2026-12-15): 3 min 21 s in all, 180 s of training, return -38 -> +1.8
-  update_epochs: 4
-  num_minibatches: 4
   lr: 1.0e-3            # chosen for short runs: at 1e-3 a DS prober at N=6 improved its return -94 -> -63 in 300k steps
 model:
   d_model: 32           # small S5: the per-node layers and S5 width dominate CPU cost
@@ -25,6 +22,3 @@ model:
   gat_heads: 2
   t2v_dim: 8
   head_hidden: 64
-  head_layers: 2
-train:
-  updates_per_chunk: 10

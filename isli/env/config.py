@@ -1,14 +1,13 @@
-"""EnvConfig (the Hydra schema of group `env`, defaults = Set A) and make_params(cfg) -> EnvParams.
+"""EnvConfig (the Hydra schema of group `env`, defaults = set C) and make_params(cfg) -> EnvParams.
 
-EnvConfig holds only int/float/bool/str/Optional fields, so it can be registered in Hydra's
-ConfigStore. make_params validates every field and raises ValueError naming the field, the bad
-value and what is allowed, so a bad config fails before any JAX code runs.
+EnvConfig is derived from EnvParams, so each default is written once; it holds only int/float/str/Optional
+fields, so it can be registered in Hydra's ConfigStore. make_params validates every field and raises
+ValueError naming the field, the bad value and what is allowed, so a bad config fails before any JAX code runs.
 """
 from __future__ import annotations
 
 import dataclasses
 import math
-from dataclasses import dataclass
 from typing import Any, Optional
 
 import jax.numpy as jnp
@@ -16,57 +15,38 @@ import jax.numpy as jnp
 from isli.env.params import FORCE_PATHS, LEADER_RULES, EnvParams
 
 
-@dataclass
-class EnvConfig:
-    """Every environment parameter: set C (set A of DESIGN.md with r_p 0.15 m and push_cap 0.5). See conf/env/isli.yaml."""
+SET_C = {
+    "r_p": 0.15,  # m; set C: the oracle's leader share 0.89-0.97 against <= 0.46 at 0.3 (DESIGN.md)
+    "push_cap": 0.5,  # x v_max; set C: a 0.3 m/s prober cannot shove at 1/d = 6.7 m/s; contact is sustained (DESIGN.md)
+}
+"""Where the schema departs from EnvParams' defaults (set A, the paper's push): set C, the trained and evaluated
+env (DESIGN.md "What the contact model allows"). Every other default is EnvParams' own, stated there once."""
+_NULLABLE = {"sensing_radius": "to see every agent", "push_cap": "for the paper's unbounded push"}
+"""Fields that are inf in EnvParams and null in the schema (OmegaConf has no inf literal worth typing)."""
 
-    num_agents: int = 15
-    num_substeps: int = 4
-    leader_rule: str = "boid"
-    forces: str = "by_hand"
-    v_max: float = 0.3
-    w_coh: float = 2.0
-    w_al: float = 2.3
-    w_sep: float = 1.0
-    d_coh: float = 2.2
-    d_al: float = 1.8
-    d_sep: float = 0.5
-    alpha: float = 3.0
-    w_L: float = 12.0
-    w_F: float = 1.0
-    K_p: float = 0.5
-    K_i: float = 0.1
-    K_La: float = 0.75
-    w_goal: float = 9.0
-    r_p: float = 0.15
-    push_cap: Optional[float] = 0.5  # None: the paper's unbounded 1/d push
-    dt: float = 0.05
-    prober_v_max: float = 0.3
-    max_steps: int = 2000
-    term_dist: float = 10.0
-    goal_tol: float = 1.0
-    spawn_radius: float = 0.8
-    spawn_ref_agents: float = 15.0
-    spawn_heading_spread: float = 0.7853981633974483
-    goal_dist_min: float = 8.0
-    goal_dist_max: float = 15.0
-    prober_dist_min: float = 3.0
-    prober_dist_max: float = 5.0
-    prober_bearing_spread: float = 0.7853981633974483
-    w_mli: float = 2.0
-    w_ld: float = 0.05
-    w_as: float = 0.05
-    mask_factor: float = 0.25
-    obs_noise_std: float = 0.0
-    sensing_radius: Optional[float] = None  # None: the prober sees every agent
-    hide_step: int = -1
-    hide_agents: str = ""  # comma-separated agent indices hidden from hide_step on, e.g. "1,6"
+
+def _schema_fields():
+    """(name, type, field) of every EnvParams value as the schema holds it, then the hidden agents as text."""
+    for f in dataclasses.fields(EnvParams):
+        if f.name == "hide_mask":
+            continue
+        default = SET_C.get(f.name, f.default)
+        if f.name in _NULLABLE:
+            yield f.name, Optional[float], dataclasses.field(default=None if math.isinf(default) else default)
+        else:
+            yield f.name, type(default), dataclasses.field(default=default)
+    yield "hide_agents", str, dataclasses.field(default="")  # comma-separated agent indices hidden from hide_step on
+
+
+EnvConfig = dataclasses.make_dataclass("EnvConfig", list(_schema_fields()))
+EnvConfig.__module__ = __name__
+EnvConfig.__doc__ = ("The Hydra schema of group `env` (conf/env/isli.yaml states nothing else): EnvParams' fields and "
+                     "defaults, with SET_C's two changes, inf as null, and hide_mask as the text hide_agents. "
+                     "Values and their reasons: isli/env/PARAMS.md.")
 
 
 _FIELDS = {f.name: f for f in dataclasses.fields(EnvConfig)}
 _INT_FIELDS = {"num_agents", "num_substeps", "max_steps", "hide_step"}
-_NULLABLE = {"sensing_radius": "to see every agent", "push_cap": "for the paper's unbounded push"}
-
 
 def _fail(name, value, allowed):
     raise ValueError(f"env.{name} = {value!r} is invalid: {allowed}")

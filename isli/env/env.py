@@ -117,18 +117,10 @@ def _step_state(key, state: EnvState, action, params: EnvParams):
     r_as = reward.action_smoothing_penalty(state.v_cmd, v_cmd)
     r = reward.total_reward(r_mli, r_ld, r_as, params)
 
-    centroid = jnp.mean(p, axis=0)
-    prober_lost = dynamics.safe_norm(p_p - centroid) > params.term_dist
-    # The flock arriving ends the task for good (no later reward exists), so it is a true
-    # termination, not a time limit: PPO must not bootstrap through it.
-    reached_goal = dynamics.safe_norm(centroid - state.goal) <= params.goal_tol
-    terminated = prober_lost | reached_goal
-    truncated = (k >= params.max_steps) & ~terminated
+    terminated, truncated, reached_goal, prober_lost = _episode_end(p, p_p, state.goal, k, params)
     done = terminated | truncated
-
     ep_return = state.ep_return + r
     ep_length = state.ep_length + 1
-    q_total = jnp.sum(q)
     new_state = EnvState(
         p=p,
         theta=theta,
@@ -158,12 +150,32 @@ def _step_state(key, state: EnvState, action, params: EnvParams):
         "r_as": r_as,
         "episode_return": ep_return,
         "episode_length": ep_length,
-        "leader_share": jnp.where(q_total > 0, q[state.leader] / jnp.maximum(q_total, 1), 0.0).astype(jnp.float32),
-        # the estimator-free identification: the most-touched agent is the leader (ties split evenly)
-        "argmax_correct": jnp.where(q[state.leader] == jnp.max(q), 1.0 / jnp.sum(q == jnp.max(q)), 0.0)
-        * (q_total > 0),
+        **_identification(q, state.leader),
     }
     return None, new_state, r, done, info
+
+
+def _episode_end(p, p_p, goal, k, params: EnvParams):
+    """(terminated, truncated, reached_goal, prober_lost) after step k: the prober left past term_dist, or the
+    flock centre reached the goal, or the time limit."""
+    centroid = jnp.mean(p, axis=0)
+    prober_lost = dynamics.safe_norm(p_p - centroid) > params.term_dist
+    # The flock arriving ends the task for good (no later reward exists), so it is a true
+    # termination, not a time limit: PPO must not bootstrap through it.
+    reached_goal = dynamics.safe_norm(centroid - goal) <= params.goal_tol
+    terminated = prober_lost | reached_goal
+    truncated = (k >= params.max_steps) & ~terminated
+    return terminated, truncated, reached_goal, prober_lost
+
+
+def _identification(q, leader) -> dict:
+    """The leader's share of the interactions q (N,) (0 before any), and the estimator-free identification:
+    the most-touched agent is the leader (ties split evenly; 0 before any interaction)."""
+    q_total = jnp.sum(q)
+    return {
+        "leader_share": jnp.where(q_total > 0, q[leader] / jnp.maximum(q_total, 1), 0.0).astype(jnp.float32),
+        "argmax_correct": jnp.where(q[leader] == jnp.max(q), 1.0 / jnp.sum(q == jnp.max(q)), 0.0) * (q_total > 0),
+    }
 
 
 def step_env(key, state: EnvState, action, params: EnvParams):

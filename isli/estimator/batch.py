@@ -8,8 +8,9 @@ import hashlib
 import numpy as np
 
 
-def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0, chunk=64):
-    """Recursive posterior (E, K, N) over each episode's own steps; after its end, its final row is held.
+def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0, chunk=64, mode="recursive"):
+    """The posterior (E, K, N) over each episode's own steps (isli.estimator.posterior.posterior: the paper's
+    recursion, or the snapshot); after its end, its final row is held.
 
     A step at which the prober sees no agent holds the last belief it had (isli.estimator gives such a
     row zeros); before it has seen anyone, the belief is uniform over all N (chance).
@@ -20,7 +21,7 @@ def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0,
     out = np.empty(proportions.shape, np.float64)
     for s in range(0, E, chunk):
         out[s:s + chunk] = posterior_batch(likelihood, proportions[s:s + chunk], visible[s:s + chunk],
-                                           temperature=temperature)
+                                           temperature=temperature, mode=mode)
     seen = out.sum(-1) > 0  # (E, K)
     if not seen.all():
         last = np.maximum.accumulate(np.where(seen, np.arange(K)[None, :], -1), axis=1)
@@ -32,19 +33,26 @@ def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0,
     return np.where(rows >= lengths[:, None, None], final, out)
 
 
-def fit_temperature_ragged(likelihood, proportions, masks, leaders, bounds=(1e-3, 10.0)) -> float:
+def fit_temperature_ragged(likelihood, proportions, masks, leaders, bounds=(1e-3, 10.0), mode="recursive") -> float:
     """The evidence temperature minimising the mean -log final posterior of the true leader.
 
-    Like isli.estimator.fit_temperature, for episodes of different lengths (lists of (K_e, N)): each
-    episode's evidence is summed over its own steps only. Fit it on episodes not used for the KDE.
+    Like isli.estimator.fit_temperature, for episodes of different lengths and swarm sizes (lists of
+    (K_e, N_e)): each episode's evidence is summed over its own steps ("recursive") or read at its own last
+    step ("snapshot"). Fit it on episodes not used for the KDE.
     """
     from scipy import special
     from scipy.optimize import minimize_scalar
 
     from isli.estimator.posterior import step_evidence
 
-    ev = np.stack([step_evidence(likelihood, p, m).sum(0) for p, m in zip(proportions, masks)])  # (E, N)
-    final_vis = np.stack([np.asarray(m, bool)[-1] for m in masks])
+    width = max(np.shape(p)[-1] for p in proportions)  # episodes of several swarm sizes: pad to the largest N
+    ev = np.zeros((len(proportions), width))  # (E, N_max) cumulative evidence; padded agents are never visible
+    final_vis = np.zeros((len(proportions), width), bool)
+    for e, (p, m) in enumerate(zip(proportions, masks)):
+        n = np.shape(p)[-1]
+        evidence = step_evidence(likelihood, p, m)
+        ev[e, :n] = evidence.sum(0) if mode == "recursive" else evidence[-1]
+        final_vis[e, :n] = np.asarray(m, bool)[-1]
     rows, lead = np.arange(len(leaders)), np.asarray(leaders, int)
     keep = final_vis[rows, lead]
     if not keep.any():

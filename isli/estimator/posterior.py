@@ -181,8 +181,9 @@ def fit_temperature(likelihood: KDELikelihood, proportions, leaders, masks=None,
     if mode == "recursive":  # (E, N) final cumulative evidence, in chunks
         ev = np.concatenate([step_evidence(likelihood, r[s:s + 64], vis[s:s + 64]).sum(axis=1)
                              for s in range(0, E, 64)])
-    else:
-        ev = step_evidence(likelihood, r[:, -1:], vis[:, -1:])[:, 0]
+    else:  # the last step's evidence at its own time (a lone last row would be read at step 0)
+        ev = np.concatenate([step_evidence(likelihood, r[s:s + 64], vis[s:s + 64])[:, -1]
+                             for s in range(0, E, 64)])
     final_vis = vis[:, -1, :]
     rows = np.arange(E)
     if not np.all(final_vis[rows, leaders]):

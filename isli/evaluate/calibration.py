@@ -68,7 +68,7 @@ def likelihoods(evaluation, kind: str, setting: str, action_repeat: int) -> list
         if est.fit_temperature and note == "kde":
             held = list(range(1, len(props), 2))
             temp = fit_temperature_ragged(lik, [props[i] for i in held], [masks[i] for i in held],
-                                          [leaders[i] for i in held])
+                                          [leaders[i] for i in held], mode=est.mode)
         lik.save(evaluation.record.path / f"likelihood-{kind}-{setting}-ar{fit_ar}-seed{evaluation.seed_label(kind, s)}.npz")
         out.append((lik, temp, note))
     evaluation.log(f"[eval] fitted the {kind} likelihood ({setting}, action repeat {fit_ar}) on "

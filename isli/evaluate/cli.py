@@ -160,7 +160,7 @@ def run_job_file(path: str, overrides: str = "") -> int:
     """`python -m isli.evaluate --job CONFIG.yaml`: one multirun job in a fresh process."""
     from omegaconf import OmegaConf
 
-    from isli.evaluate.config import EvaluateConfig
+    from isli.evaluate.schema import EvaluateConfig
 
     register_eval_configs()
     cfg = OmegaConf.merge(OmegaConf.structured(EvaluateConfig), OmegaConf.load(path))
@@ -181,7 +181,7 @@ def _hydra_main():
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
 
-    from isli.config import CONF_DIR
+    from isli import CONF_DIR
 
     register_eval_configs()
 

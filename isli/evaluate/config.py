@@ -1,9 +1,8 @@
-"""Typed Hydra schema of `python -m isli.evaluate` (conf/evaluate.yaml + experiments/<eval>.yaml).
+"""The checks and names of `python -m isli.evaluate`'s config (its schema: isli/evaluate/schema.py).
 
-Registered in Hydra's ConfigStore by `register_eval_configs()`, so a misspelt key or a wrong type
-fails at composition. Values are documented where they are set: conf/evaluate.yaml (defaults) and
-each experiment file. `validate_eval` checks what types cannot (ranges, names, an empty grid) and
-raises EvalConfigError naming the bad value and what is allowed.
+`register_eval_configs()` puts the schema in Hydra's ConfigStore, so a misspelt key or a wrong type fails at
+composition. `validate_eval` checks what types cannot (ranges, names, an empty grid) and raises
+EvalConfigError naming the bad value and what is allowed.
 """
 from __future__ import annotations
 
@@ -11,12 +10,13 @@ import hashlib
 import json
 import math
 import uuid
-from dataclasses import dataclass, field
-from typing import Any, Dict, List, Optional
+from typing import Any
 
 from hydra.core.config_store import ConfigStore
-from omegaconf import MISSING, OmegaConf
+from omegaconf import OmegaConf
 
+from isli.evaluate.schema import EvaluateConfig
+from isli.estimator.posterior import MODES as POSTERIOR_MODES
 from isli.probers.names import PROBERS  # the names eval.probers may hold
 REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound",
               "motion_classifier": "passive classifier", "random": "random prober",
@@ -33,95 +33,6 @@ EVAL_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "generalization", "
 
 class EvalConfigError(ValueError):
     """An evaluation config the program cannot run; the message names the bad value and what is allowed."""
-
-
-@dataclass
-class EstimatorConfig:
-    """The Bayesian KDE leader estimator (isli.estimator) and how its likelihood is fitted."""
-
-    fit_num_agents: List[int] = field(default_factory=lambda: [6, 10, 15, 19])
-    fit_v_max: Optional[List[float]] = None  # None: the trained run's v_max
-    fit_episodes: int = 32
-    fit_action_repeat: Optional[int] = 1  # None: the tested condition's own action repeat
-    feature: str = "scaled"
-    time_scale: str = "sqrt"
-    time_bins: int = 24
-    grid_size: int = 96
-    max_points: int = 4000
-    bandwidth: Optional[float] = None
-    step_stride: int = 10
-    epsilon: float = 1.0e-3
-    temperature: float = 1.0
-    fit_temperature: bool = False
-    threshold: float = 0.9
-    calibration_bins: int = 10
-
-
-@dataclass
-class BaselineConfig:
-    """Options of the scripted probers and of the passive motion classifier."""
-
-    greedy: bool = False  # learned prober: argmax actions instead of sampling
-    passive_follow: bool = True
-    passive_standoff: float = 1.0
-    sweep_dwell_s: float = 5.0
-    motion_stride: int = 10
-    motion_c: float = 1.0
-
-
-@dataclass
-class DisconnectConfig:
-    """Agents lost from the prober's view mid-episode (paper, real_experiments.tex)."""
-
-    hide_time_s: Optional[float] = None  # None: nobody is hidden
-    num_hidden: int = 2
-
-
-@dataclass
-class RecordConfig:
-    """Which episodes are kept whole (posterior.parquet, trajectory.npz)."""
-
-    posterior_num_agents: List[int] = field(default_factory=lambda: [8])
-    posterior_episodes: int = 2
-    trajectory: bool = True
-
-
-@dataclass
-class EvalConfig:
-    """One evaluation experiment; `name` is the experiment file's stem."""
-
-    name: str = "custom"
-    num_agents: Any = field(default_factory=lambda: [15])  # int or list of ints
-    v_max: Any = None  # float, list of floats, or None: num_speeds speeds spread over v_range
-    v_range: List[float] = field(default_factory=lambda: [0.23, 0.5])
-    num_speeds: int = 12
-    episodes: int = 16
-    seeds: Optional[List[int]] = None  # None: every trained seed
-    probers: List[str] = field(default_factory=lambda: ["learned"])
-    env_settings: List[str] = field(default_factory=lambda: ["isli"])
-    settings: Dict[str, Dict[str, Any]] = field(default_factory=dict)
-    env: Dict[str, Any] = field(default_factory=dict)
-    action_repeat: Any = 1  # int or list of ints
-    batch_size: int = 64
-    seed: int = 0
-    paper_accuracy: Optional[float] = None
-    merge_parts: bool = False
-    estimator: EstimatorConfig = field(default_factory=EstimatorConfig)
-    baselines: BaselineConfig = field(default_factory=BaselineConfig)
-    disconnect: DisconnectConfig = field(default_factory=DisconnectConfig)
-    record: RecordConfig = field(default_factory=RecordConfig)
-
-
-@dataclass
-class EvaluateConfig:
-    """The root of `python -m isli.evaluate`."""
-
-    run: str = MISSING
-    output_root: str = "outputs"
-    progress: bool = True
-    compilation_cache: bool = True
-    wait: bool = False
-    eval: EvalConfig = field(default_factory=EvalConfig)
 
 
 def register_eval_configs() -> None:
@@ -233,6 +144,9 @@ def validate_eval(ev) -> None:
         raise EvalConfigError(f"eval.estimator.threshold = {est.threshold} must be in (0, 1)")
     if est.step_stride < 1:
         raise EvalConfigError(f"eval.estimator.step_stride = {est.step_stride} must be >= 1")
+    if est.mode not in POSTERIOR_MODES:
+        raise EvalConfigError(f"eval.estimator.mode = {est.mode!r} is not a posterior; allowed: "
+                              f"{', '.join(POSTERIOR_MODES)}")
     if est.temperature < 0:
         raise EvalConfigError(f"eval.estimator.temperature = {est.temperature} must be >= 0")
     d = ev.disconnect

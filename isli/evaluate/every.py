@@ -21,7 +21,7 @@ import sys
 import time
 from pathlib import Path
 
-from isli.config import CONF_DIR
+from isli import CONF_DIR
 from isli.evaluate.config import EVAL_EXPERIMENTS
 from isli.runs.record import SHIPPED_ROOT, best_train_run, run_index
 

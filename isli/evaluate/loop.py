@@ -136,7 +136,8 @@ class Evaluation:
         frames = []
         for s in range(ro.counts.shape[0]):
             lik, temp, _ = liks[s]
-            post, vis, ident = scoring.estimator_posterior(ro, s, lik, temp, (name, setting, ar, n, s))
+            post, vis, ident = scoring.estimator_posterior(ro, s, lik, temp, (name, setting, ar, n, s),
+                                                           mode=self.ev.estimator.mode)
             rows = scoring.episode_rows(condition, ro, s, self.seed_label(name, s), self.dt)
             frames.append(scoring.estimator_rows(rows, ro, s, post, ident, self.ev.estimator.threshold, self.dt,
                                                  self.hide_step))

@@ -44,12 +44,12 @@ def episode_rows(condition: dict, ro, s: int, seed_label: int, dt: float) -> pd.
     })
 
 
-def estimator_posterior(ro, s: int, likelihood, temperature: float, tie_parts: tuple):
+def estimator_posterior(ro, s: int, likelihood, temperature: float, tie_parts: tuple, mode: str = "recursive"):
     """(posterior (V*E, K, N), visible (V*E, K, N), Identification) of seed s's test episodes."""
     V, E = ro.v_max.size, ro.episode.size
     prop = ro.proportions[s].reshape((V * E,) + ro.counts.shape[-2:])
     vis = ro.visible[s].reshape(prop.shape)
-    post = posterior_to_end(likelihood, prop, vis, ro.length[s].reshape(-1), temperature)
+    post = posterior_to_end(likelihood, prop, vis, ro.length[s].reshape(-1), temperature, mode=mode)
     return post, vis, identify(post, tie_breaker(*tie_parts))
 
 

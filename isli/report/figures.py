@@ -2,9 +2,10 @@
 
     python -m isli.report.figures [--root outputs] [--out figures] [--only NAME ...] [--dpi 150]
 
-Each figure is a `fig_<name>(inputs..., out_dir) -> list[Path]` that takes DataFrames or arrays
-and writes PNG + PDF (the drawing lives in `isli.report.plots`). `REGISTRY` maps each figure to a
-loader, which finds its inputs through the run index, and to the command that produces them.
+Each figure is a `fig_<name>(tables..., out_dir) -> list[Path]` that takes the tables it draws and
+writes PNG + PDF (the drawing lives in `isli.report.plots`, which computes nothing). `REGISTRY` maps
+each figure to a loader, which finds its inputs through the run index, to the function of
+`isli.report.figure_tables` that computes its tables, and to the command that produces the inputs.
 A figure whose inputs are missing is skipped with one line saying what to run; `INDEX.md` in
 the output folder lists what was written and how.
 """
@@ -24,6 +25,7 @@ from isli.report.loaders import (CONFIDENCE_EXPERIMENTS, SWEEP_COMMANDS, TRAIN_C
                                  eval_command, load_baselines, load_confidence, load_disconnection,
                                  load_generalization, load_grid_search, load_posterior_timeline, load_reliability,
                                  load_return_curves, load_targeting_curves, load_trajectory, provenance)
+from isli.report import figure_tables as tables
 from isli.report.plots.common import Written
 from isli.report.plots.episode import (fig_disconnection_timeline, fig_episode_gif, fig_episode_snapshots,
                                        fig_posterior_timeline)
@@ -51,25 +53,31 @@ class FigureSpec:
     load: Callable[[pd.DataFrame], Loaded]
     draw: Callable[..., Written]
     command: str
+    tabulate: Callable[..., dict] | None = None  # the loader's inputs -> the tables `draw` takes (figure_tables)
 
 
 REGISTRY: dict[str, FigureSpec] = {s.name: s for s in [
-    FigureSpec("return_curves", load_return_curves, fig_return_curves, SWEEP_COMMANDS["arch_comparison"]),
-    FigureSpec("targeting_curves", load_targeting_curves, fig_targeting_curves, TRAIN_COMMAND),
-    FigureSpec("grid_search_table", load_grid_search, fig_grid_search_table, SWEEP_COMMANDS["grid_search"]),
+    FigureSpec("return_curves", load_return_curves, fig_return_curves, SWEEP_COMMANDS["arch_comparison"],
+               tables.return_bands),
+    FigureSpec("targeting_curves", load_targeting_curves, fig_targeting_curves, TRAIN_COMMAND,
+               tables.targeting_curves),
+    FigureSpec("grid_search_table", load_grid_search, fig_grid_search_table, SWEEP_COMMANDS["grid_search"],
+               tables.grid_search_results),
     FigureSpec("generalization_surface", load_generalization, fig_generalization_surface,
-               eval_command("generalization")),
+               eval_command("generalization"), tables.surface_grid),
     *[FigureSpec(f"confidence_histograms_{exp.removeprefix('confidence_')}",
                  functools.partial(load_confidence, experiment=exp), fig_confidence_histograms,
-                 eval_command(exp)) for exp in CONFIDENCE_EXPERIMENTS],
+                 eval_command(exp), tables.confidence_split) for exp in CONFIDENCE_EXPERIMENTS],
     FigureSpec("posterior_timeline", load_posterior_timeline, fig_posterior_timeline,
                eval_command("generalization")),
     FigureSpec("disconnection_timeline", load_disconnection, fig_disconnection_timeline,
                eval_command("disconnection")),
     FigureSpec("episode_snapshots", load_trajectory, fig_episode_snapshots, eval_command("generalization")),
     FigureSpec("episode_gif", load_trajectory, fig_episode_gif, eval_command("generalization")),
-    FigureSpec("reliability_diagram", load_reliability, fig_reliability_diagram, eval_command("confidence_n19")),
-    FigureSpec("baseline_comparison", load_baselines, fig_baseline_comparison, eval_command("baselines")),
+    FigureSpec("reliability_diagram", load_reliability, fig_reliability_diagram, eval_command("confidence_n19"),
+               tables.reliability_of_records),
+    FigureSpec("baseline_comparison", load_baselines, fig_baseline_comparison, eval_command("baselines"),
+               tables.baseline_accuracy),
 ]}
 
 
@@ -97,6 +105,8 @@ def build_all(index: pd.DataFrame, out_dir: Path | str, *, dpi: int = 150, only=
             log(f"{spec.name}: {why}")
             continue
         try:
+            if spec.tabulate is not None:
+                kwargs = spec.tabulate(**kwargs)
             written = spec.draw(**kwargs, out_dir=out, footer=provenance(runs), dpi=dpi)
         except Exception as err:  # one broken figure must not stop the others; it is reported
             report.failed.append((spec.name, f"{type(err).__name__}: {err}"))

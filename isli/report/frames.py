@@ -11,6 +11,7 @@ import numpy as np
 import pandas as pd
 
 from isli.estimator.metrics import wilson_interval
+from isli.estimator.posterior import TIE_RTOL
 
 TRAJECTORY_KEYS = ("positions", "prober", "goal", "leader", "r_p", "dt")
 
@@ -31,6 +32,15 @@ def learned_isli(episodes: pd.DataFrame) -> pd.DataFrame:
     if "env_setting" in e and (e["env_setting"] == "isli").any():
         e = e[e["env_setting"] == "isli"]
     return e
+
+
+def headline_rate(table: pd.DataFrame) -> pd.DataFrame:
+    """The learned prober's rows in the paper's env setting (learned_isli) at the first action repeat listed
+    (the experiment's headline rate), where that column exists."""
+    t = learned_isli(table)
+    if "action_repeat" in t and len(t):
+        t = t[t["action_repeat"] == t["action_repeat"].iloc[0]]
+    return t
 
 
 def baseline_table(episodes: pd.DataFrame) -> pd.DataFrame:
@@ -56,6 +66,13 @@ def pick_small_swarm_episode(posterior: pd.DataFrame, prefer_n: int = 8) -> tupl
     exact = eps[eps["num_agents"] == prefer_n]
     row = exact.iloc[0] if len(exact) else eps.loc[eps["num_agents"].idxmin()]
     return row["experiment"], row["episode"]
+
+
+def final_guess(posterior: pd.DataFrame) -> list[int]:
+    """The agents of one recorded episode whose final posterior ties for the largest (isli.estimator's
+    TIE_RTOL): one agent, or several when the estimator could not separate them."""
+    last = posterior[posterior["time_s"] == posterior["time_s"].max()]
+    return last[last["posterior"] >= last["posterior"].max() * (1 - TIE_RTOL)]["agent"].astype(int).tolist()
 
 
 def disconnection_event(d: pd.DataFrame, meta: dict) -> tuple[float | None, list[int]]:

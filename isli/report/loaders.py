@@ -13,7 +13,7 @@ import yaml
 
 
 from isli.runs.record import best_train_run, read_parquet_file
-from isli.report.frames import check_trajectory, disconnection_event, learned_isli
+from isli.report.frames import check_trajectory, disconnection_event, headline_rate, learned_isli
 
 # Where one recorded episode is wanted, eval experiments are searched in this order.
 CONFIDENCE_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast")  # one confidence-histogram figure each
@@ -264,13 +264,14 @@ def load_trajectory(index: pd.DataFrame) -> Loaded:
 
 
 def load_reliability(index: pd.DataFrame) -> Loaded:
-    """The learned prober's episodes (paper setting) of each experiment in RELIABILITY_EXPERIMENTS."""
-    runs = _latest_with(index, RELIABILITY_EXPERIMENTS, "episodes.parquet")
-    episodes = _concat_runs(runs, "episodes.parquet", learned_isli)
-    if episodes.empty:
-        raise MissingInputs(f"no episodes of the learned prober ({', '.join(RELIABILITY_EXPERIMENTS)}) — "
+    """The summary's own reliability table (reliability.parquet) of the learned prober in the paper setting at
+    the headline rate, for each experiment in RELIABILITY_EXPERIMENTS: the figure draws what the summary scored."""
+    runs = _latest_with(index, RELIABILITY_EXPERIMENTS, "reliability.parquet")
+    tables = _concat_runs(runs, "reliability.parquet", headline_rate)
+    if tables.empty:
+        raise MissingInputs(f"no reliability table of the learned prober ({', '.join(RELIABILITY_EXPERIMENTS)}) — "
                             f"run `{eval_command('confidence_n19')}`")
-    return {"episodes": episodes}, pd.DataFrame(runs)
+    return {"tables": tables}, pd.DataFrame(runs)
 
 
 def load_baselines(index: pd.DataFrame) -> Loaded:

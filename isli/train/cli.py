@@ -15,7 +15,8 @@ from omegaconf import DictConfig
 
 from isli.runs.cli import hydra_exit, leave, mark_task_started, outcome
 from isli.runs.launch import point_to_run, run_in_fresh_process, task_overrides
-from isli.config import ARCH_CHOICES, CONF_DIR, register_configs, to_container
+from isli import CONF_DIR
+from isli.config import ARCH_CHOICES, register_configs, to_container
 from isli.runs.record import run_id_for
 
 register_configs()

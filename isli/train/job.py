@@ -22,6 +22,7 @@ from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import Lifecycle, run_lifecycle
 from isli.runs.progress import Progress
 from isli.runs.record import RunRecord, machine_description, run_id_for
+from isli.train.heldout import probe_due, validate_heldout
 
 FINAL_FRACTION = 0.1  # final metrics average the last 10% of updates (at least one)
 logging.getLogger("absl").setLevel(logging.WARNING)  # orbax logs every save at INFO
@@ -97,6 +98,7 @@ def validate_run_config(cfg) -> None:
             raise ValueError(f"{name}={value!r} must be >= 1")
     if not cfg.train.progress_every_s >= 0:
         raise ValueError(f"train.progress_every_s={cfg.train.progress_every_s!r} must be >= 0 (seconds between lines)")
+    validate_heldout(cfg.train)
     make_setup(cfg)
 
 
@@ -143,6 +145,36 @@ def _resume(cfg, record, checkpoints, fresh, num_updates: int):
     return runners, done, metrics, wall
 
 
+def _heldout_probe(cfg, setup):
+    """probed(rows, runners, done, n) -> rows: a chunk's rows with the held-out probe's columns
+    (isli.train.heldout), its numbers on the chunk's last update when a probe is due and NaN elsewhere (every
+    row carries the columns, so the parquet schema holds); the rows unchanged when train.heldout_every_updates
+    is 0."""
+    import jax
+
+    from isli.train.heldout import make_heldout
+
+    every = cfg.train.heldout_every_updates
+    if every <= 0:
+        return lambda rows, runners, done, n: rows
+    probe = make_heldout(setup, cfg.seed, cfg.train.heldout_num_agents, cfg.train.heldout_v_max,
+                         cfg.train.heldout_episodes)
+
+    def probed(rows, runners, done, n):
+        rows = rows.assign(heldout_argmax_q=np.nan, heldout_leader_share=np.nan, heldout_s=np.nan)
+        if not probe_due(done, n, every, setup.num_updates):
+            return rows
+        start = time.perf_counter()
+        scores = jax.device_get(probe(runners.train_state.params))
+        last = rows["update"] == done - 1
+        for name, per_seed in scores.items():
+            rows.loc[last, name] = np.asarray(per_seed)[rows.loc[last, "seed"].to_numpy()]
+        rows.loc[last, "heldout_s"] = time.perf_counter() - start
+        return rows
+
+    return probed
+
+
 def _log_to_wandb(wandb_run, rows) -> None:
     """One wandb step per update: the chunk's rows averaged over seeds."""
     means = rows.groupby("update").mean(numeric_only=True)
@@ -178,6 +210,7 @@ def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -
         progress = Progress(cfg.progress, setup.num_updates * steps_per_update, done * steps_per_update, run_id,
                             num_seeds=cfg.num_seeds, every_s=cfg.train.progress_every_s)
         chunks_done, compiled_sizes = 0, set()
+        probed = _heldout_probe(cfg, setup)
         while done < setup.num_updates:
             n = min(cfg.train.updates_per_chunk, setup.num_updates - done)
             start = time.perf_counter()
@@ -188,6 +221,7 @@ def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -
             check_finite(rows)
             wall += elapsed
             done += n
+            rows = probed(rows, runners, done, n)
             chunks_done += 1
             # metrics first, checkpoint second: a kill in between leaves rows that a resume truncates
             metrics = record.append_metrics(rows)

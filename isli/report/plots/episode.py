@@ -12,9 +12,8 @@ from matplotlib.collections import LineCollection
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle
 
-from isli.estimator.posterior import TIE_RTOL
 from isli.report.plots.common import Written, new_figure, save_figure, style
-from isli.report.frames import check_trajectory, disconnection_event, pick_small_swarm_episode
+from isli.report.frames import check_trajectory, disconnection_event, final_guess, pick_small_swarm_episode
 
 SWARM, LEADER, PROBER = "#f5c400", "#1a9e3a", "#d62728"  # yellow swarm, green leader, red prober
 GIF_MAX_BYTES = 5_000_000
@@ -56,8 +55,7 @@ def fig_posterior_timeline(posterior: pd.DataFrame, out_dir: Path | str, *, pref
         fig = new_figure(7.0, 3.8, footer)
         ax = fig.add_subplot()
         leader = _draw_posteriors(ax, d)
-        last = d[d["time_s"] == d["time_s"].max()]
-        top = last[last["posterior"] >= last["posterior"].max() * (1 - TIE_RTOL)]["agent"].astype(int).tolist()
+        top = final_guess(d)
         if leader is None:
             verdict = ""
         elif len(top) > 1:

@@ -8,43 +8,22 @@ import pandas as pd
 import seaborn as sns
 
 from isli.probers.names import PROBERS
-from isli.estimator.metrics import expected_calibration_error, reliability_table
 from isli.report.plots.common import Written, new_figure, save_figure, style
-from isli.report.frames import baseline_table
 
-TRAINING_POINT = (15, 0.3)  # the paper's training environment: N = 15, v_max = 0.3 m/s
 PROBER_ORDER = list(PROBERS)
 SETTING_ORDER = ["isli", "isli_strong_leader", "obs_noise", "sensing_radius"]
 
 
-def _training_point(grid: pd.DataFrame) -> tuple[int, float] | None:
-    """The grid point flagged is_training_point, else N = 15, v_max = 0.3 if on the grid, else None."""
-    flagged = grid[grid["is_training_point"].astype(bool)]
-    if len(flagged):
-        return int(flagged["num_agents"].iloc[0]), float(flagged["v_max"].iloc[0])
-    n, v = TRAINING_POINT
-    hit = grid[(grid["num_agents"] == n) & np.isclose(grid["v_max"], v)]
-    return (n, float(hit["v_max"].iloc[0])) if len(hit) else None
-
-
-def fig_generalization_surface(surface: pd.DataFrame, out_dir: Path | str, *,
+def fig_generalization_surface(mean_return: pd.DataFrame, accuracy: pd.DataFrame, out_dir: Path | str, *,
+                               training_point: tuple[int, float] | None, seeds: int, episodes: int,
                                footer: str | None = None, dpi: int = 150) -> Written:
     """Return over N x v_max as a 3D surface and a heatmap, plus the accuracy heatmap; mean over seeds.
 
-    surface: one row per (num_agents, v_max, seed) with episodes, mean_return, accuracy,
-    is_training_point. The training point is a blue dot, as in paper Fig. speed_num_agents.
+    mean_return, accuracy: v_max x N tables (isli.report.figure_tables.surface_grid). The training point
+    is a blue dot, as in paper Fig. speed_num_agents.
     """
-    flag = surface["is_training_point"].fillna(False).astype(bool) if "is_training_point" in surface else False
-    s = surface.assign(is_training_point=flag)
-    grid = (s.groupby(["num_agents", "v_max"], as_index=False)
-            .agg(mean_return=("mean_return", "mean"), accuracy=("accuracy", "mean"),
-                 seeds=("seed", "nunique"), episodes=("episodes", "sum"),
-                 is_training_point=("is_training_point", "any")))
-    ns = sorted(grid["num_agents"].unique())
-    vs = sorted(grid["v_max"].unique())
-    ret = grid.pivot(index="v_max", columns="num_agents", values="mean_return").reindex(index=vs, columns=ns)
-    acc = grid.pivot(index="v_max", columns="num_agents", values="accuracy").reindex(index=vs, columns=ns)
-    tp = _training_point(grid)
+    ret, acc = mean_return, accuracy
+    ns, vs = list(ret.columns), list(ret.index)
     with style():
         fig = new_figure(15.0, 4.8, footer)
         cells = fig.add_gridspec(1, 3, width_ratios=[1.15, 1, 1])
@@ -70,6 +49,7 @@ def fig_generalization_surface(surface: pd.DataFrame, out_dir: Path | str, *,
                         cbar_kws={"label": label}, **kw)
             ax.set(xlabel="N (agents)", ylabel="$v_{max}$ (m/s)",
                    title=f"{label} (mean over seeds)")
+        tp = training_point
         if tp is not None:
             n, v = tp
             z_tp = ret.loc[v, n]
@@ -80,27 +60,25 @@ def fig_generalization_surface(surface: pd.DataFrame, out_dir: Path | str, *,
                 ax.plot([col], [row], "o", mfc="none", mec="blue", ms=16, mew=2.2,
                         label=f"training point N={n}, v={v:g}")
             ax_r.legend(loc="upper right", fontsize=7, framealpha=0.8)
-        seeds = int(grid["seeds"].max())
-        eps = int(grid["episodes"].median())
+        eps = episodes
         tp_txt = f"blue: training point N={tp[0]}, $v_{{max}}$={tp[1]:g}" if tp else "training point not on the grid"
         fig.suptitle("Zero-shot generalization over swarm size and speed: "
                      f"mean over {seeds} seed(s), {eps} episodes per grid point; {tp_txt}", fontsize=10)
     return save_figure(fig, out_dir, "generalization_surface", dpi)
 
 
-def fig_confidence_histograms(episodes: pd.DataFrame, experiment: str, out_dir: Path | str, *,
-                              paper_accuracy: float | None = None, footer: str | None = None,
-                              dpi: int = 150, bins: int = 20) -> Written:
+def fig_confidence_histograms(episodes: pd.DataFrame, experiment: str, out_dir: Path | str, *, accuracy: float,
+                              correct: int, chance: float, paper_accuracy: float | None = None,
+                              footer: str | None = None, dpi: int = 150, bins: int = 20) -> Written:
     """Confidence of wrong (red, left) and correct (blue, right) predictions, accuracy in the title.
 
-    episodes: the learned prober's episodes (confidence, correct, num_agents, v_max).
-    Paper Figs. confidence_test / confidence_test_speed.
+    episodes, accuracy, correct, chance: isli.report.figure_tables.confidence_split (the learned prober's
+    scored episodes). Paper Figs. confidence_test / confidence_test_speed.
     """
-    e = episodes.dropna(subset=["confidence"])
+    e = episodes
     hit = e["correct"].astype(bool)
     n_agents = sorted(e["num_agents"].unique())
     speeds = sorted(e["v_max"].unique())
-    chance = float((1.0 / e["num_agents"]).mean())
     with style():
         fig = new_figure(8.0, 3.6, footer)
         ax_w, ax_c = fig.subplots(1, 2, sharey=True)
@@ -119,28 +97,24 @@ def fig_confidence_histograms(episodes: pd.DataFrame, experiment: str, out_dir: 
         paper = f" · paper: {paper_accuracy:.1%}" if paper_accuracy is not None else ""
         fig.suptitle(f"{experiment}: N={'/'.join(map(str, n_agents))}, "
                      f"$v_{{max}}$={'/'.join(f'{v:g}' for v in speeds)} m/s · "
-                     f"accuracy {hit.mean():.1%} ({int(hit.sum())}/{len(e)}){paper}", fontsize=10)
+                     f"accuracy {accuracy:.1%} ({correct}/{len(e)}){paper}", fontsize=10)
     return save_figure(fig, out_dir, experiment, dpi)
 
 
-def fig_reliability_diagram(episodes: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
-                            dpi: int = 150, bins: int = 10) -> Written:
+def fig_reliability_diagram(tables: pd.DataFrame, out_dir: Path | str, *, bins: int, footer: str | None = None,
+                            dpi: int = 150) -> Written:
     """Accuracy per confidence bin against the diagonal, with count bars, one column per experiment.
 
-    episodes: the learned prober's episodes with experiment, confidence, correct. ECE in each title.
+    tables: isli.report.figure_tables.reliability_by_experiment (the summary's bins, with experiment, ece, n).
     """
-    e = episodes.dropna(subset=["confidence"])
-    experiments = list(dict.fromkeys(e["experiment"]))
+    experiments = list(dict.fromkeys(tables["experiment"]))
     width = 1.0 / bins
     with style():
         fig = new_figure(3.6 * len(experiments) + 0.6, 4.8, footer)
         axes = fig.subplots(2, len(experiments), sharex=True, squeeze=False,
                             gridspec_kw={"height_ratios": [3, 1]})
         for j, exp in enumerate(experiments):
-            d = e[e["experiment"] == exp]
-            # the summary's own table and ECE (bins [lo, hi), 1.0 in the last), so figure and summary agree
-            table = reliability_table(d["confidence"], d["correct"], bins)
-            ece = expected_calibration_error(d["confidence"], d["correct"], bins)
+            table = tables[tables["experiment"] == exp]
             top, bottom = axes[0, j], axes[1, j]
             centres = table["lower"] + width / 2
             top.bar(centres, table["accuracy"].fillna(0), width=width * 0.95, color="tab:blue",
@@ -148,7 +122,8 @@ def fig_reliability_diagram(episodes: pd.DataFrame, out_dir: Path | str, *, foot
             top.hlines(table["mean_confidence"], table["lower"] + 0.1 * width, table["upper"] - 0.1 * width,
                        colors="tab:red", lw=2.2, label="mean confidence in bin")
             top.plot([0, 1], [0, 1], "--", color="0.3", lw=1, label="perfect calibration")
-            top.set(xlim=(0, 1), ylim=(0, 1), title=f"{exp} · ECE {ece:.3f} · n={len(d)}")
+            top.set(xlim=(0, 1), ylim=(0, 1),
+                    title=f"{exp} · ECE {table['ece'].iloc[0]:.3f} · n={int(table['n'].iloc[0])}")
             bottom.bar(centres, table["count"], width=width * 0.95, color="0.5")
             bottom.set(xlabel="confidence", ylabel="count" if j == 0 else "")
             if j == 0:
@@ -163,10 +138,13 @@ def _ordered(values, order) -> list:
     return [v for v in order if v in present] + [v for v in present if v not in order]
 
 
-def fig_baseline_comparison(episodes: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
+def fig_baseline_comparison(table: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
                             dpi: int = 150) -> Written:
-    """Leader-identification accuracy per prober and env setting, 95% Wilson intervals, chance 1/N."""
-    t = baseline_table(episodes)
+    """Leader-identification accuracy per prober and env setting, 95% Wilson intervals, chance 1/N.
+
+    table: isli.report.figure_tables.baseline_accuracy (env_setting, prober, accuracy, ci_lo, ci_hi, chance).
+    """
+    t = table
     settings = _ordered(t["env_setting"], SETTING_ORDER)
     probers = _ordered(t["prober"], PROBER_ORDER)
     colors = dict(zip(probers, sns.color_palette("colorblind", len(probers))))
@@ -182,7 +160,7 @@ def fig_baseline_comparison(episodes: pd.DataFrame, out_dir: Path | str, *, foot
             ax.bar(x, d["accuracy"], width=bar * 0.95, color=colors[prober], label=prober)
             ax.errorbar(x, d["accuracy"], yerr=err, fmt="none", ecolor="0.15", capsize=2, lw=1)
         for k, setting in enumerate(settings):
-            chance = t.loc[t["env_setting"] == setting, "chance"].mean()
+            chance = t.loc[t["env_setting"] == setting, "chance"].iloc[0]  # mean(1/N) of the setting, per prober alike
             ax.hlines(chance, k - group / 2, k + group / 2, colors="black", linestyles="--", lw=1.2,
                       label="chance 1/N" if k == 0 else None)
         ax.set_xticks(range(len(settings)), settings)

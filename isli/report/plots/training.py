@@ -1,52 +1,35 @@
 """Figures from train runs: return curves per architecture (paper Fig. mean_return_plot) and Table I."""
 from __future__ import annotations
 
-from collections import Counter
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
 import seaborn as sns
 
 from isli.report.plots.common import Written, new_figure, save_figure, style
-from isli.report.frames import bootstrap_mean_ci, final_returns, markdown_table
+from isli.report.frames import markdown_table
 
 ARCH_LABELS = {"ds": "DS", "gat_ds": "GAT+DS", "gat_ds_rn": "GAT+(DS+RN)", "tgr": "TGR (ours)"}
-HPARAMS = {"ppo.clip_eps": "clip", "ppo.ent_coef": "entropy", "model.d_model": "d_model",
-           "model.n_layers": "n_layers"}
 
 
-def _seed_units(metrics: pd.DataFrame) -> pd.Series:
-    """One label per independent seed: (run_id, seed), since a run may vmap several seeds."""
-    run = metrics["run_id"].astype(str) if "run_id" in metrics else ""
-    return run + "/" + metrics["seed"].astype(str)
-
-
-def fig_return_curves(metrics: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
-                      source: str = "sweep arch_comparison", dpi: int = 150,
-                      n_boot: int = 1000) -> Written:
+def fig_return_curves(bands: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
+                      source: str = "sweep arch_comparison", dpi: int = 150) -> Written:
     """Mean episode return vs env steps per architecture, with a 95% bootstrap CI band across seeds.
 
-    metrics: one row per (run, seed, update) with arch, seed, update, env_steps, episode_return
-    (run_id optional). Curves are aligned on `update`; x is the mean env_steps at that update.
+    bands: isli.report.figure_tables.return_bands (arch, env_steps, mean, lo, hi, seeds).
     """
-    df = metrics.dropna(subset=["episode_return"]).assign(unit=_seed_units)
-    archs = sorted(df["arch"].unique(), key=lambda a: (a == "tgr", str(a)))  # ours last, on top
+    archs = sorted(bands["arch"].unique(), key=lambda a: (a == "tgr", str(a)))  # ours last, on top
     colors = dict(zip(archs, sns.color_palette("colorblind", len(archs))))
-    seeds = {a: df.loc[df["arch"] == a, "unit"].nunique() for a in archs}
+    seeds = {a: int(bands.loc[bands["arch"] == a, "seeds"].iloc[0]) for a in archs}
     with style():
         fig = new_figure(6.4, 4.2, footer)
         ax = fig.add_subplot()
         for arch in archs:
-            d = df[df["arch"] == arch]
-            wide = d.pivot_table(index="update", columns="unit", values="episode_return", aggfunc="mean")
-            x = d.groupby("update")["env_steps"].mean().reindex(wide.index).to_numpy()
-            mean = wide.mean(axis=1).to_numpy()
+            d = bands[bands["arch"] == arch]
             label = f"{ARCH_LABELS.get(arch, arch)} (n={seeds[arch]})"
-            ax.plot(x, mean, color=colors[arch], lw=1.8, label=label)
+            ax.plot(d["env_steps"], d["mean"], color=colors[arch], lw=1.8, label=label)
             if seeds[arch] > 1:
-                lo, hi = bootstrap_mean_ci(wide.to_numpy(), n_boot=n_boot)
-                ax.fill_between(x, lo, hi, color=colors[arch], alpha=0.25, lw=0)
+                ax.fill_between(d["env_steps"], d["lo"], d["hi"], color=colors[arch], alpha=0.25, lw=0)
         ax.set_xlabel("environment steps")
         ax.set_ylabel("episode return")
         ax.legend(title="encoder", loc="best")
@@ -59,36 +42,9 @@ def fig_return_curves(metrics: pd.DataFrame, out_dir: Path | str, *, footer: str
     return save_figure(fig, out_dir, "return_curves", dpi)
 
 
-def _status_summary(statuses: pd.Series) -> str:
-    counts = Counter(statuses.fillna("?"))
-    if len(counts) == 1:
-        return next(iter(counts))
-    return ", ".join(f"{n} {s}" for s, n in sorted(counts.items()))
-
-
-def fig_grid_search_table(runs: pd.DataFrame, metrics: pd.DataFrame, out_dir: Path | str, *,
+def fig_grid_search_table(table: pd.DataFrame, out_dir: Path | str, *,
                           footer: str | None = None, dpi: int = 150) -> Written:
-    """Table I with results: final return mean ± s.d. over seeds per (clip, entropy, d_model, n_layers).
-
-    runs: index rows of the grid-search train runs (run_id, status, the swept columns).
-    metrics: their metrics.parquet rows, with run_id. Writes grid_search.md and grid_search.csv.
-    """
-    runs = runs.copy()
-    for col in HPARAMS:
-        if col not in runs:
-            runs[col] = np.nan
-    empty = pd.DataFrame(columns=["run_id", "seed", "final_return", "env_steps"])
-    final = final_returns(metrics) if len(metrics) else empty
-    joined = runs[["run_id", "status", *HPARAMS]].merge(final, on="run_id", how="left")
-    table = (joined.groupby(list(HPARAMS), dropna=False, sort=False)
-             .agg(final_return_mean=("final_return", "mean"), final_return_sd=("final_return", "std"),
-                  seeds=("final_return", "count"), env_steps=("env_steps", "max"),
-                  runs=("run_id", lambda r: " ".join(sorted(set(map(str, r))))))
-             .reset_index())
-    status = runs.groupby(list(HPARAMS), dropna=False, sort=False)["status"].agg(_status_summary)
-    table = table.merge(status.rename("status").reset_index(), on=list(HPARAMS), how="left")
-    table = table.rename(columns=HPARAMS).sort_values("final_return_mean", ascending=False,
-                                                      na_position="last").reset_index(drop=True)
+    """Table I with results (isli.report.figure_tables.grid_search_results): writes grid_search.md and .csv."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     csv, md = out / "grid_search.csv", out / "grid_search.md"
@@ -122,28 +78,22 @@ def _grid_markdown(table: pd.DataFrame, footer: str | None) -> str:
             f"{markdown_table(shown)}\n\n_{footer or 'preset ?'}_\n")
 
 
-def fig_targeting_curves(metrics: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
-                         dpi: int = 150, window: int = 20) -> Written:
-    """Does the prober learn to target the leader? Per run: the leader's share of its interactions and
-    the estimator-free accuracy (the most-touched agent is the leader), over the episodes that ended in
-    each update, averaged over the episodes of `window` updates, beside chance 1/N.
+def fig_targeting_curves(curves: pd.DataFrame, out_dir: Path | str, *, chance: float, window: int,
+                         footer: str | None = None, dpi: int = 150) -> Written:
+    """Does the prober learn to target the leader? Per run: the leader's share of its interactions and the
+    estimator-free accuracy (the most-touched agent is the leader) beside chance 1/N.
 
-    metrics: one row per (run, seed, update) with run_id, label, num_agents, env_steps, leader_share,
-    argmax_correct, episodes_done.
+    curves: isli.report.figure_tables.targeting_curves (label, env_steps, leader_share, argmax_correct).
     """
-    df = metrics[metrics["episodes_done"] > 0]
     with style():
         fig = new_figure(8.4, 4.0, footer)
         axes = fig.subplots(1, 2, sharex=True)
-        colors = sns.color_palette("colorblind", max(df["label"].nunique(), 1))
-        for color, (label, d) in zip(colors, df.groupby("label", sort=False)):
-            d = d.groupby("update").mean(numeric_only=True)
-            n = d["episodes_done"].rolling(window, min_periods=1).sum()
+        labels = list(dict.fromkeys(curves["label"]))
+        colors = sns.color_palette("colorblind", max(len(labels), 1))
+        for color, label in zip(colors, labels):
+            d = curves[curves["label"] == label]
             for ax, col in zip(axes, ("leader_share", "argmax_correct")):
-                # weighted by the episodes behind each update's mean: an update where one episode ended counts once
-                mean = (d[col] * d["episodes_done"]).rolling(window, min_periods=1).sum() / n
-                ax.plot(d["env_steps"], mean, color=color, lw=1.5, label=label)
-        chance = 1.0 / float(df["num_agents"].iloc[0]) if len(df) else np.nan
+                ax.plot(d["env_steps"], d[col], color=color, lw=1.5, label=label)
         for ax, title in zip(axes, ("leader's share of interactions", "most-touched agent is the leader")):
             ax.axhline(chance, color="0.4", ls=":", lw=1, label=f"chance 1/N = {chance:.3f}")
             ax.set_xlabel("environment steps")

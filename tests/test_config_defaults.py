@@ -1,0 +1,82 @@
+"""A default lives once, in the schema: no YAML file under conf/ restates a schema default (issue 14).
+
+The schemas are isli/config.py (training: IsliConfig, with the env's EnvConfig derived from EnvParams) and
+isli/evaluate/schema.py (EvaluateConfig). A file states a key only to change it; the few exceptions below
+set a value that another file of the same composition may have changed, and say so.
+"""
+from __future__ import annotations
+
+from pathlib import Path
+
+import pytest
+from omegaconf import OmegaConf
+
+from isli import CONF_DIR
+from isli.config import IsliConfig
+from isli.evaluate.schema import EvaluateConfig, env_overlay
+
+RESTATED_ON_PURPOSE = {
+    # every preset names itself, the default one too: the run record and the figures read the name
+    ("preset/cpu.yaml", "preset_name"),
+    # the paper's training point whatever preset it is composed with (preset=cpu_n6 trains at N = 6)
+    ("experiment/paper_train.yaml", "env.num_agents"),
+    ("experiment/paper_train.yaml", "env.v_max"),
+}
+
+
+def _leaves(node: dict, prefix: tuple = ()):
+    for key, value in node.items():
+        if isinstance(value, dict) and value:
+            yield from _leaves(value, prefix + (key,))
+        else:
+            yield prefix + (key,), value
+
+
+def _schema_value(schema: dict, path: tuple):
+    node = schema
+    for key in path:
+        if not isinstance(node, dict) or key not in node:
+            return KeyError
+        node = node[key]
+    return node
+
+
+def _restated(path: Path, root: Path = Path(CONF_DIR)) -> list[str]:
+    """The keys of one file of the conf tree `root` whose value is the schema's default at that place."""
+    text = path.read_text()
+    values = OmegaConf.to_container(OmegaConf.load(path))
+    values.pop("defaults", None)
+    values.pop("hydra", None)
+    rel = path.relative_to(root)
+    prefix = () if "@package _global_" in text or len(rel.parts) == 1 else (rel.parts[0],)
+    is_eval = "eval" in values or rel.name == "evaluate.yaml"
+    schema = OmegaConf.to_container(OmegaConf.structured(EvaluateConfig if is_eval else IsliConfig))
+    found = []
+    for key, value in _leaves(values):
+        where = ".".join(prefix + key)
+        if _schema_value(schema, prefix + key) == value and (str(rel), where) not in RESTATED_ON_PURPOSE:
+            found.append(f"{rel}: {where} = {value!r}")
+    return found
+
+
+CONF_FILES = sorted(p for p in Path(CONF_DIR).rglob("*.yaml") if "hydra" not in p.relative_to(CONF_DIR).parts)
+
+
+@pytest.mark.parametrize("path", CONF_FILES, ids=lambda p: str(p.relative_to(CONF_DIR)))
+def test_no_conf_file_restates_a_schema_default(path):
+    assert _restated(path) == []
+
+
+def test_the_detector_finds_a_restated_default(tmp_path):
+    """The check above can fail: a group file that repeats the schema's lr is caught, a changed value is not."""
+    probe = tmp_path / "ppo" / "probe.yaml"
+    probe.parent.mkdir()
+    probe.write_text("defaults:\n  - base_ppo\n  - _self_\nlr: 3.0e-4\nnum_steps: 64\n")
+    assert _restated(probe, tmp_path) == ["ppo/probe.yaml: ppo.lr = 0.0003"]
+
+
+def test_the_env_settings_of_the_evaluation_are_the_env_groups_overlays():
+    """set_a and set B have one home each, conf/env/<overlay>.yaml, for training and evaluation alike."""
+    settings = EvaluateConfig().eval.settings
+    assert settings["set_a"] == env_overlay("isli_set_a") == {"r_p": 0.3, "push_cap": None}
+    assert settings["isli_strong_leader"] == env_overlay("isli_strong_leader") == {"w_L": 25.0, "K_La": 0.0}
