@@ -33,12 +33,13 @@ def _episodes(n_correct, n, num_agents=19, v_max=0.3, prober="learned"):
         "episode_length_s": 20.0})
 
 
-def _eval_run(root, experiment, episodes, paper=None):
-    rec = RunRecord(root / "evals" / f"{experiment}-x")
+def _eval_run(root, experiment, episodes, paper=None, name="x", overrides=""):
+    rec = RunRecord(root / "evals" / f"{experiment}-{name}")
     rec.write_table("accuracy.parquet", accuracy_table(episodes))
     rec.write_table("surface.parquet", surface_table(episodes, 6, 0.3))
     prim = episodes[episodes["prober"] == "learned"]
-    rec.update_summary(run_id=f"{experiment}-x", job_type="eval", experiment=experiment, status="completed",
+    rec.update_summary(run_id=f"{experiment}-{name}", job_type="eval", experiment=experiment, status="completed",
+                       overrides=overrides,
                        arch="tgr", preset="cpu", created=2.0, source_run="tgr-x", paper_accuracy=paper,
                        machine="2-core CPU", **headline(prim, 10), conditions=conditions_summary(episodes, 10))
 
@@ -82,6 +83,24 @@ def test_report_tables_from_run_records(tmp_path):
     assert "75.0% [" in page and "75.8%" in page and "2-core CPU" in page
     assert "generalization: no completed eval run" in page  # what is missing is named, with its command
     assert "make generalize" in page
+
+
+def test_report_tables_of_named_eval_records_keep_each_variant(tmp_path, capsys):
+    """--evals: exactly the records named, several of one experiment side by side, each row labelled with the
+    estimator's posterior and what else its command changed; an unknown record is one clear line."""
+    root, out = tmp_path / "outputs", tmp_path / "results"
+    _eval_run(root, "confidence_n19", _episodes(30, 40), name="rec", overrides="run=R output_root=O eval.episodes=40")
+    _eval_run(root, "confidence_n19", _episodes(36, 40), name="snap",
+              overrides="run=R +experiment=confidence_n19 eval.estimator.mode=snapshot")
+    report.build(root, out, log=lambda *_: None, evals=["confidence_n19-snap", "confidence_n19-rec"])
+    ident = pd.read_csv(out / "identification.csv", keep_default_na=False)
+    assert list(ident["eval_run"]) == ["confidence_n19-snap", "confidence_n19-rec"]
+    assert list(ident["estimator_mode"]) == ["snapshot", "recursive"]
+    assert list(ident["variant"]) == ["eval.estimator.mode=snapshot", "eval.episodes=40"]
+    assert list(ident["accuracy"]) == [pytest.approx(0.9), pytest.approx(0.75)]
+    assert report.main(["--root", str(root), "--out", str(out), "--evals", "confidence_n19-nope"]) == 2
+    err = capsys.readouterr().err
+    assert "confidence_n19-nope" in err and "confidence_n19-rec" in err and "Traceback" not in err
 
 
 def test_report_on_an_empty_root_names_what_to_run(tmp_path, capsys):

@@ -87,21 +87,50 @@ def arch_table(metrics: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("final_return_mean", ascending=False, ignore_index=True)
 
 
-def identification_tables(index: pd.DataFrame) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, list[str]]:
-    """(headline per condition, accuracy per point, generalization surface, skipped-experiment lines)."""
-    heads, points, skipped, surface = [], [], [], pd.DataFrame()
+SESSION_KEYS = ("run=", "output_root=", "progress=", "+experiment=", "eval.probers=")
+"""Overrides that say where an evaluation ran, not what it measured (left out of a row's `variant`)."""
+
+
+def _eval_runs(index: pd.DataFrame, evals) -> tuple[list[tuple[str, pd.Series]], list[str]]:
+    """(experiment, index row) of the latest completed record of each experiment, or of exactly the records
+    `evals` names (several per experiment allowed), and the lines of what was skipped."""
+    if evals:
+        rows = index.set_index("run_id", drop=False)
+        missing = [e for e in evals if e not in rows.index]
+        if missing:
+            raise MissingInputs(f"no eval record {missing} in the index; found: {', '.join(index['run_id'])}")
+        return [(str(rows.loc[e, "experiment"]), rows.loc[e]) for e in evals], []
+    found, skipped = [], []
     for experiment in EXPERIMENTS:
         try:
-            run = latest_eval_run(index, experiment, "accuracy.parquet")
+            found.append((experiment, latest_eval_run(index, experiment, "accuracy.parquet")))
         except MissingInputs as err:
             skipped.append(f"{experiment}: {err}")
-            continue
+    return found, skipped
+
+
+def _variant(summary) -> tuple[str, str]:
+    """(the estimator's posterior mode, the overrides that set this record apart from its experiment file)."""
+    words = str(summary.get("overrides") or "").split()
+    mode = next((w.split("=", 1)[1] for w in words if w.startswith("eval.estimator.mode=")), "recursive")
+    return mode, " ".join(w for w in words if not w.startswith(SESSION_KEYS))
+
+
+def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, list[str]]:
+    """(headline per condition, accuracy per point, generalization surface, skipped-experiment lines) of the
+    latest record of each experiment, or of the eval records `evals` names."""
+    heads, points, surface = [], [], pd.DataFrame()
+    found, skipped = _eval_runs(index, evals)
+    for experiment, run in found:
         summary = pd.read_json(Path(run["path"]) / "summary.json", typ="series")
+        mode, variant = _variant(summary)
         for c in summary.get("conditions") or []:
             ci = c.get("accuracy_ci") or [math.nan, math.nan]
-            heads.append({"experiment": experiment, "prober": c["prober"], "env_setting": c["env_setting"],
+            heads.append({"experiment": experiment, "variant": variant, "estimator_mode": mode, "prober": c["prober"],
+                          "env_setting": c["env_setting"],
                           "control_hz": 20 / int(c["action_repeat"]), "episodes": c.get("episodes"),
                           "accuracy": c.get("accuracy"), "ci_low": ci[0], "ci_high": ci[1], "chance": c.get("chance"),
+                          "argmax_q": c.get("argmax_accuracy"), "leader_share": c.get("mean_leader_share"),
                           "paper_accuracy": summary.get("paper_accuracy") if c is summary["conditions"][0] else None,
                           "ece": c.get("ece"), "brier": c.get("brier"), "mean_confidence": c.get("mean_confidence"),
                           "identified_fraction": c.get("identified_fraction"),
@@ -141,10 +170,13 @@ def headline_markdown(head: pd.DataFrame) -> str:
     if head.empty:
         return "(none)"
     view = pd.DataFrame({
-        "experiment": head["experiment"], "prober": head["prober"], "setting": head["env_setting"],
+        "experiment": head["experiment"], "variant": head["variant"], "posterior": head["estimator_mode"],
+        "prober": head["prober"], "setting": head["env_setting"],
         "Hz": head["control_hz"].map(lambda h: f"{h:g}"), "episodes": head["episodes"],
         "accuracy [95% CI]": [f"{_pct(a)} [{_pct(lo)}, {_pct(hi)}]"
                               for a, lo, hi in zip(head["accuracy"], head["ci_low"], head["ci_high"])],
+        "argmax q": head["argmax_q"].map(_pct), "leader share": head["leader_share"].map(
+            lambda x: f"{x:.2f}" if pd.notna(x) else "–"),
         "chance": head["chance"].map(_pct), "paper": head["paper_accuracy"].map(_pct),
         "ECE": head["ece"].map(lambda x: f"{x:.3f}" if pd.notna(x) else "–"),
         "mean conf.": head["mean_confidence"].map(lambda x: f"{x:.2f}" if pd.notna(x) else "–"),
@@ -155,8 +187,9 @@ def headline_markdown(head: pd.DataFrame) -> str:
     return markdown_table(view)
 
 
-def build(root: str | Path, out: str | Path, log=print) -> list[Path]:
-    """Write every table that has its inputs; return the files written."""
+def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path]:
+    """Write every table that has its inputs (the identification tables of exactly `evals`, when given); return
+    the files written."""
     root, out = Path(root), Path(out)
     out.mkdir(parents=True, exist_ok=True)
     index = run_index(root)
@@ -179,7 +212,7 @@ def build(root: str | Path, out: str | Path, log=print) -> list[Path]:
     except MissingInputs as err:
         lines += ["## Architecture comparison", "", f"Skipped: {err}", ""]
         log(f"[report] skipped arch_comparison: {err}")
-    head, point, surface, skipped = identification_tables(index)
+    head, point, surface, skipped = identification_tables(index, evals)
     for name, frame in (("identification.csv", head), ("accuracy_by_point.csv", point),
                         ("generalization_surface.csv", surface)):
         if len(frame):
@@ -207,11 +240,18 @@ def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(prog="python -m isli.report.tables", description=__doc__.split("\n")[0])
     parser.add_argument("--root", default="outputs", help="output_root holding the runs (default: outputs)")
     parser.add_argument("--out", default="results", help="where the tables go (default: results)")
+    parser.add_argument("--evals", nargs="+", metavar="EVAL_ID",
+                        help="the identification tables of exactly these eval records (default: the latest of each "
+                             "experiment)")
     args = parser.parse_args(argv)
     if not Path(args.root).is_dir():
         print(f"[report] no folder {args.root!r}: nothing has been run there (make paper-cpu)", file=sys.stderr)
         return 2
-    build(args.root, args.out)
+    try:
+        build(args.root, args.out, evals=args.evals)
+    except MissingInputs as err:
+        print(f"[report] {err}", file=sys.stderr)
+        return 2
     return 0
 
 
