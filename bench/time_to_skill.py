@@ -28,6 +28,7 @@ def probe_curve(metrics: pd.DataFrame) -> pd.DataFrame:
     averaged over seeds."""
     m = metrics.sort_values(["update", "seed"])
     per_update = m.groupby("update").agg(env_steps=("env_steps", "max"), train_s=("wall_time_s", "max"),
+                                         load=("load_avg_1m", "mean"),
                                          probe_s=("heldout_s", "max"), argmax_q=("heldout_argmax_q", "mean"),
                                          leader_share=("heldout_leader_share", "mean"))
     per_update["wall_s"] = per_update["train_s"] + per_update["probe_s"].fillna(0.0).cumsum()
@@ -46,15 +47,16 @@ def main() -> None:
     args = ap.parse_args()
     record = RunRecord(args.run)
     metrics, summary = record.read_metrics(), record.read_summary()
-    if metrics is None or "heldout_argmax_q" not in metrics:
-        raise SystemExit(f"{args.run} logged no held-out probe: train it with train.heldout_every_updates > 0")
+    if metrics is None or "heldout_argmax_q" not in metrics or "load_avg_1m" not in metrics:
+        raise SystemExit(f"{args.run} logged no held-out probe or no load average: train it with "
+                         "train.heldout_every_updates > 0")
     curve = probe_curve(metrics)
     print(f"# run {summary.get('run_id')} ({summary.get('status')}), machine: {summary.get('machine')}; "
           f"now: {platform.processor() or platform.machine()}, load {os.getloadavg()[0]:.2f}")
-    print("| update | env steps | wall s (train + probes) | held-out argmax q | leader share |")
-    print("|---|---|---|---|---|")
+    print("| update | env steps | wall s (train + probes) | load (1 min) | held-out argmax q | leader share |")
+    print("|---|---|---|---|---|---|")
     for r in curve.itertuples():
-        print(f"| {r.update} | {r.env_steps:,} | {r.wall_s:.0f} | {r.argmax_q:.1%} | {r.leader_share:.3f} |")
+        print(f"| {r.update} | {r.env_steps:,} | {r.wall_s:.0f} | {r.load:.2f} | {r.argmax_q:.1%} | {r.leader_share:.3f} |")
     for threshold in THRESHOLDS:
         hit = first_crossing(curve, threshold)
         where = ("not reached" if hit is None else

@@ -39,7 +39,7 @@ def test_smoke_run_leaves_a_complete_record(tmp_path):
     assert len(metrics) == num_updates * 2
     assert sorted(metrics["update"].unique()) == list(range(num_updates))
     for column in ("episode_return", "episode_length", "r_mli", "r_ld", "r_as", "leader_share", "loss_total",
-                   "loss_actor", "loss_value", "entropy", "steps_per_sec", "env_steps"):
+                   "loss_actor", "loss_value", "entropy", "steps_per_sec", "env_steps", "load_avg_1m"):
         assert column in metrics.columns
     assert np.isfinite(metrics[["loss_total", "loss_value", "entropy", "r_ld"]].to_numpy()).all()
     assert (record.path / "config.yaml").exists() and record.checkpoint_dir.exists()

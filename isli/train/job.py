@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import logging
 import math
+import os
 import sys
 import time
 from pathlib import Path
@@ -44,6 +45,7 @@ def chunk_rows(metrics: dict, first_update: int, steps_per_update: int, elapsed:
     frame.insert(2, "env_steps", (updates + 1) * steps_per_update)
     frame["steps_per_sec"] = num_seeds * num_updates * steps_per_update / max(elapsed, 1e-9)
     frame["wall_time_s"] = wall_start + elapsed
+    frame["load_avg_1m"] = os.getloadavg()[0]  # every speed figure is read beside the load it ran under
     return frame
 
 
