@@ -80,3 +80,15 @@ def test_the_env_settings_of_the_evaluation_are_the_env_groups_overlays():
     settings = EvaluateConfig().eval.settings
     assert settings["set_a"] == env_overlay("isli_set_a") == {"r_p": 0.3, "push_cap": None}
     assert settings["isli_strong_leader"] == env_overlay("isli_strong_leader") == {"w_L": 25.0, "K_La": 0.0}
+
+
+def test_make_train_composes_the_shipped_run():
+    """`make train` (+arch=tgr at the cpu preset) is the run shipped in trained/runs: the same config hash, so the
+    README's figures describe what a fresh clone trains (and `output_root=trained` resumes it)."""
+    from conftest import compose_train
+    from isli.config import to_container
+    from isli.runs.record import SHIPPED_ROOT, RunRecord, run_id_for
+
+    run_id = run_id_for(to_container(compose_train(["+arch=tgr"])))
+    shipped = RunRecord(SHIPPED_ROOT / "runs" / run_id)
+    assert shipped.read_summary().get("status") == "completed", run_id
