@@ -29,11 +29,12 @@ from isli.estimator.kde import fit_likelihood
 from isli.estimator.metrics import expected_calibration_error
 from isli.estimator.posterior import posterior_batch
 from isli.evaluate.rollout import evaluate_policy
+from isli.evaluate.schema import EstimatorConfig
 from isli.evaluate.source import load_source
 from isli.probers.registry import make_policy
 from isli.runs.record import RunRecord
 
-FIT_NS = (6, 10, 15, 19)
+FIT_NS = tuple(EstimatorConfig().fit_num_agents)  # the evaluation's calibration sizes
 
 
 def rollouts(source, n: int, episodes: int, key: int):

@@ -12,7 +12,7 @@ from conftest import compose_train
 from isli import env as isli_env
 from isli.probers.registry import make_policy
 from isli.runs.record import RunRecord
-from isli.train.heldout import make_heldout, probe_due
+from isli.train.heldout import HELDOUT_KEY, make_heldout, probe_due
 from isli.train.job import run_training
 from isli.train.ppo import make_train
 from isli.train.setup import seed_keys
@@ -53,7 +53,6 @@ def test_the_probe_scores_what_a_step_by_step_rollout_scores(tmp_path):
     setup, init, chunk = make_train(cfg)
     runners, _ = chunk(init(seed_keys(0, 2)), 2)
     scores = jax.device_get(make_heldout(setup, 0, 4, 0.3, 6)(runners.train_state.params))
-    from isli.train.heldout import HELDOUT_KEY
     keys = jax.random.split(jax.random.fold_in(jax.random.PRNGKey(0), HELDOUT_KEY), 6)
     env_params = setup.env_params.replace(num_agents=4, v_max=0.3, hide_mask=None)
     for s in range(2):

@@ -33,8 +33,10 @@ def _episodes(n_correct, n, num_agents=19, v_max=0.3, prober="learned"):
         "episode_length_s": 20.0})
 
 
-def _eval_run(root, experiment, episodes, paper=None, name="x", overrides=""):
+def _eval_run(root, experiment, episodes, paper=None, name="x", overrides="", mode=None):
     rec = RunRecord(root / "evals" / f"{experiment}-{name}")
+    if mode is not None:
+        rec.write_config({"eval": {"name": experiment, "estimator": {"mode": mode}}})
     rec.write_table("accuracy.parquet", accuracy_table(episodes))
     rec.write_table("surface.parquet", surface_table(episodes, 6, 0.3))
     prim = episodes[episodes["prober"] == "learned"]
@@ -90,7 +92,7 @@ def test_report_tables_of_named_eval_records_keep_each_variant(tmp_path, capsys)
     estimator's posterior and what else its command changed; an unknown record is one clear line."""
     root, out = tmp_path / "outputs", tmp_path / "results"
     _eval_run(root, "confidence_n19", _episodes(30, 40), name="rec", overrides="run=R output_root=O eval.episodes=40")
-    _eval_run(root, "confidence_n19", _episodes(36, 40), name="snap",
+    _eval_run(root, "confidence_n19", _episodes(36, 40), name="snap", mode="snapshot",
               overrides="run=R +experiment=confidence_n19 eval.estimator.mode=snapshot")
     report.build(root, out, log=lambda *_: None, evals=["confidence_n19-snap", "confidence_n19-rec"])
     ident = pd.read_csv(out / "identification.csv", keep_default_na=False)

@@ -33,7 +33,7 @@ from isli.evaluate.config import EVAL_EXPERIMENTS
 from isli.report.loaders import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves,
                                  machine_of)
 
-from isli.runs.record import read_parquet_file, run_index
+from isli.runs.record import RunRecord, read_parquet_file, run_index
 from isli.train.job import FINAL_FRACTION, final_window
 from isli.report.frames import markdown_table
 
@@ -109,10 +109,12 @@ def _eval_runs(index: pd.DataFrame, evals) -> tuple[list[tuple[str, pd.Series]],
     return found, skipped
 
 
-def _variant(summary) -> tuple[str, str]:
-    """(the estimator's posterior mode, the overrides that set this record apart from its experiment file)."""
+def _variant(run, summary) -> tuple[str, str]:
+    """(the estimator's posterior mode, from the record's resolved config; the overrides that set this record
+    apart from its experiment file). A record from before the mode existed ran the paper's recursion."""
+    config = RunRecord(run["path"]).read_config() if (Path(run["path"]) / "config.yaml").exists() else {}
+    mode = ((config.get("eval") or {}).get("estimator") or {}).get("mode", "recursive")
     words = str(summary.get("overrides") or "").split()
-    mode = next((w.split("=", 1)[1] for w in words if w.startswith("eval.estimator.mode=")), "recursive")
     return mode, " ".join(w for w in words if not w.startswith(SESSION_KEYS))
 
 
@@ -123,7 +125,7 @@ def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame
     found, skipped = _eval_runs(index, evals)
     for experiment, run in found:
         summary = pd.read_json(Path(run["path"]) / "summary.json", typ="series")
-        mode, variant = _variant(summary)
+        mode, variant = _variant(run, summary)
         for c in summary.get("conditions") or []:
             ci = c.get("accuracy_ci") or [math.nan, math.nan]
             heads.append({"experiment": experiment, "variant": variant, "estimator_mode": mode, "prober": c["prober"],

@@ -47,7 +47,7 @@ def make_heldout(setup, seed: int, num_agents: int, v_max: float, episodes: int)
             return (carry, obs, state, jnp.zeros_like(first), ended | done, (hit, share)), None
 
         init = (policy.init_carry(episodes), obs, state, first, ended, score)
-        (_, _, state, _, ended, (hit, share)), _ = jax.lax.scan(body, init, jnp.arange(steps))
+        (*_, (hit, share)), _ = jax.lax.scan(body, init, jnp.arange(steps))
         return {"heldout_argmax_q": jnp.mean(hit), "heldout_leader_share": jnp.mean(share)}
 
     return jax.jit(jax.vmap(one_seed))
