@@ -12,7 +12,6 @@ from __future__ import annotations
 import argparse
 
 import jax
-import numpy as np
 
 from isli import env as isli_env
 from isli.estimator.batch import posterior_to_end

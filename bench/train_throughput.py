@@ -10,7 +10,6 @@ from __future__ import annotations
 import argparse
 import os
 import sys
-import time
 from pathlib import Path
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
@@ -20,6 +19,7 @@ import jax  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 
 from isli.config import register_configs  # noqa: E402
+from ppo_timing import time_chunks  # noqa: E402
 from isli.train.ppo import make_train  # noqa: E402
 from isli.train.setup import seed_keys  # noqa: E402
 
@@ -32,18 +32,8 @@ def measure(overrides: list[str], updates: int, repeats: int) -> dict:
     """Compile, then time `repeats` chunks of `updates` PPO updates; best chunk wins."""
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
         cfg = compose("config", overrides=["logger=none", *overrides])
-    setup, init, chunk = make_train(cfg)
-    start = time.perf_counter()
-    runners = init(seed_keys(0, cfg.num_seeds))
-    runners, _ = chunk(runners, updates)
-    jax.block_until_ready(runners)
-    compile_s = time.perf_counter() - start
-    best = float("inf")
-    for _ in range(repeats):
-        start = time.perf_counter()
-        runners, metrics = chunk(runners, updates)
-        jax.block_until_ready(metrics)
-        best = min(best, time.perf_counter() - start)
+    _, init, chunk = make_train(cfg)
+    compile_s, best = time_chunks(init, chunk, seed_keys(0, cfg.num_seeds), updates, repeats)
     steps = cfg.num_seeds * cfg.ppo.num_envs * cfg.ppo.num_steps * updates
     return {"steps_per_s": steps / best, "compile_s": compile_s, "envs": cfg.ppo.num_envs,
             "seq": cfg.ppo.num_steps, "seeds": cfg.num_seeds, "d_model": cfg.model.d_model,
