@@ -30,6 +30,9 @@ import jax.numpy as jnp  # noqa: E402
 import numpy as np  # noqa: E402
 from machine import machine  # noqa: E402
 
+from omegaconf import OmegaConf  # noqa: E402
+
+from isli import CONF_DIR  # noqa: E402
 from isli.models.encoders import get_encoder  # noqa: E402
 from isli.models.synthetic import random_graph  # noqa: E402
 
@@ -40,6 +43,15 @@ _HOST = ("$", "ThunkExecutor", "Pjit", "SlinkyThreadPool")
 def kernel_sources(hlo_text: str) -> dict[str, str]:
     """HLO instruction name -> the jax op_name it was lowered from (without the jit(...) prefix)."""
     return {name: re.sub(r"^jit\([^)]*\)/", "", op) for name, op in _INSTR.findall(hlo_text)}
+
+
+def encoder_minibatch(arch: str, T: int = 64, B: int = 16, N: int = 15):
+    """(encoder, params, obs): `arch` at the cpu preset's widths on random graphs of shape (T, B) at N; the
+    defaults are one PPO minibatch of the default training preset."""
+    model = OmegaConf.load(Path(CONF_DIR) / "preset" / "cpu.yaml").model
+    enc = get_encoder(arch)(model.d_model, model.hidden, model.gat_heads, model.t2v_dim)
+    obs = jax.tree.map(jnp.asarray, random_graph(0, (T, B), N))
+    return enc, enc.init(jax.random.PRNGKey(0), obs), obs
 
 
 def trace_kernels(fn, args, calls: int) -> dict[str, float]:
@@ -65,9 +77,7 @@ def main() -> None:
     ap.add_argument("--calls", type=int, default=5)
     ap.add_argument("--top", type=int, default=20)
     args = ap.parse_args()
-    obs = jax.tree.map(jnp.asarray, random_graph(0, (args.T, args.B), args.N))
-    enc = get_encoder(args.arch)(d_model=32, hidden=32, gat_heads=2, t2v_dim=8)
-    params = enc.init(jax.random.PRNGKey(0), obs)
+    enc, params, obs = encoder_minibatch(args.arch, args.T, args.B, args.N)
     fn = jax.jit(jax.value_and_grad(lambda p: jnp.sum(jnp.tanh(enc.apply(p, obs)))))
     sources = kernel_sources(fn.lower(params).compile().as_text())
     jax.block_until_ready(fn(params))

@@ -26,8 +26,7 @@ from machine import machine  # noqa: E402
 
 import isli.models.relation_net as relation_net  # noqa: E402
 from isli.models.activations import relu, step_gt  # noqa: E402
-from isli.models.encoders import get_encoder  # noqa: E402
-from isli.models.synthetic import random_graph  # noqa: E402
+from kernel_profile import encoder_minibatch  # noqa: E402
 
 
 def median_ms(fn, args, calls: int) -> float:
@@ -51,14 +50,12 @@ def kernels(calls: int) -> None:
 
 
 def encoder(calls: int) -> None:
-    obs = jax.tree.map(jnp.asarray, random_graph(0, (64, 16), 15))
     fns, results = {}, {}
     for name, act in {"jax.nn.relu": jax.nn.relu, "isli relu": relu}.items():
         relation_net.relu = act  # read when the module is traced, below
         for arch in ("gat_ds_rn", "tgr"):
-            enc = get_encoder(arch)(d_model=32, hidden=32, gat_heads=2, t2v_dim=8)
-            params = enc.init(jax.random.PRNGKey(0), obs)
-            fn = jax.jit(jax.value_and_grad(lambda p, enc=enc: jnp.sum(jnp.tanh(enc.apply(p, obs)))))
+            enc, params, obs = encoder_minibatch(arch)
+            fn = jax.jit(jax.value_and_grad(lambda p, enc=enc, obs=obs: jnp.sum(jnp.tanh(enc.apply(p, obs)))))
             results[(arch, name)] = jax.block_until_ready(fn(params))
             fns[(arch, name)] = (fn, params)
     relation_net.relu = relu

@@ -19,9 +19,9 @@ import jax  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 
 from isli.config import register_configs  # noqa: E402
-from ppo_timing import time_chunks  # noqa: E402
 from isli.train.ppo import make_train  # noqa: E402
 from isli.train.setup import seed_keys  # noqa: E402
+from ppo_timing import time_chunks  # noqa: E402
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 PAPER_NET = ["model.d_model=256", "model.n_layers=4", "model.ssm_size=256", "model.blocks=8", "model.hidden=128",

@@ -60,7 +60,7 @@ def child(tree: str, updates: int, repeats: int, overrides: list[str]) -> None:
 def run_child(tree: Path, updates: int, repeats: int, overrides: list[str]) -> dict:
     cmd = [sys.executable, __file__, "--child", str(tree), "--updates", str(updates), "--repeats", str(repeats),
            "--", *overrides]
-    out = subprocess.run(cmd, cwd=tree, capture_output=True, text=True, env={**os.environ, "PYTHONPATH": str(tree)})
+    out = subprocess.run(cmd, cwd=tree, capture_output=True, text=True)  # the child puts `tree` first on sys.path
     if out.returncode != 0:
         raise SystemExit(f"child on {tree} with {overrides} failed:\n{out.stderr[-3000:]}")
     return json.loads(out.stdout.strip().splitlines()[-1])

@@ -16,6 +16,7 @@ def test_step_is_the_indicator_of_positive_values_by_hand():
     x = np.array([-2.0, -0.0, 0.0, 1e-37, 0.3, 1.0, 2.5, 1e38, np.inf, -np.inf], np.float32)
     np.testing.assert_array_equal(np.asarray(step_gt(x)), [0, 0, 0, 1, 1, 1, 1, 1, 1, 0])
     # XLA:CPU flushes subnormals to zero, so 1e-45 counts as 0 here, as it does in jax.nn.relu's compare
+    assert np.isnan(np.asarray(step_gt(np.array([np.nan], np.float32)))).all()  # NaN is not hidden as 0 or 1
 
 
 def test_relu_value_and_derivative_equal_jax_relu_bit_for_bit():
