@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from isli.report import tables as report
+from isli.estimator.metrics import t_interval
 from isli.evaluate.tables import accuracy_table, conditions_summary, headline, surface_table
 from isli.runs.record import RunRecord
 
@@ -47,10 +48,10 @@ def _eval_run(root, experiment, episodes, paper=None, name="x", overrides="", mo
 
 
 def test_t_interval_by_hand():
-    lo, hi = report.t_interval(np.array([1.0, 2.0, 3.0]))
+    lo, hi = t_interval(np.array([1.0, 2.0, 3.0]))
     half = 4.302652729911275 * 1.0 / math.sqrt(3)  # t_{0.975, 2} x s / sqrt(n), s = 1
     assert lo == pytest.approx(2.0 - half) and hi == pytest.approx(2.0 + half)
-    assert all(math.isnan(x) for x in report.t_interval(np.array([5.0])))
+    assert all(math.isnan(x) for x in t_interval(np.array([5.0])))
 
 
 def test_report_tables_from_run_records(tmp_path):
@@ -103,6 +104,47 @@ def test_report_tables_of_named_eval_records_keep_each_variant(tmp_path, capsys)
     assert report.main(["--root", str(root), "--out", str(out), "--evals", "confidence_n19-nope"]) == 2
     err = capsys.readouterr().err
     assert "confidence_n19-nope" in err and "confidence_n19-rec" in err and "Traceback" not in err
+
+
+def _seed_episodes(accuracy_per_seed, n=40, prober="learned"):
+    """n episodes per seed index s, the first accuracy_per_seed[s] * n of them correct."""
+    frames = []
+    for s, acc in enumerate(accuracy_per_seed):
+        e = _episodes(int(round(acc * n)), n, prober=prober)
+        frames.append(e.assign(seed=s, argmax_correct=e["correct"]))
+    return pd.concat(frames, ignore_index=True)
+
+
+def test_seed_spread_pools_the_seeds_of_one_recipe_across_runs(tmp_path):
+    """Seeds of one recipe from two training runs (one seed; two vmapped) make one row: accuracies 0.8, 0.9, 0.7
+    -> mean 0.8, s.d. 0.1, t_{0.975, 2} x 0.1 / sqrt 3 either side. A run of another recipe is its own row, and
+    scripted probers (no trained seeds) are left out."""
+    root, out = tmp_path / "outputs", tmp_path / "results"
+    recipe = {"env": {"num_agents": 15}, "ppo": {"lr": 3e-4}, "output_root": "x"}
+    sources = {"one": dict(recipe, seed=0, num_seeds=1), "two": dict(recipe, seed=1, num_seeds=2, output_root="y"),
+               "other": dict(recipe, seed=0, num_seeds=1, ppo={"lr": 1e-3})}
+    for name, config in sources.items():
+        RunRecord(tmp_path / "trained" / name).write_config(config)
+    for name, accs in (("one", [0.8]), ("two", [0.9, 0.7]), ("other", [0.5])):
+        episodes = pd.concat([_seed_episodes(accs), _seed_episodes([0.25] * len(accs), prober="oracle_station")])
+        _eval_run(root, "confidence_n19", episodes, name=name)
+        rec = RunRecord(root / "evals" / f"confidence_n19-{name}")
+        rec.write_table("episodes.parquet", episodes)
+        rec.update_summary(source_path=str(tmp_path / "trained" / name), source_run=name)
+    report.build(root, out, log=lambda *_: None,
+                 evals=["confidence_n19-one", "confidence_n19-two", "confidence_n19-other"])
+    spread = pd.read_csv(out / "identification_seeds.csv")
+    assert set(spread["prober"]) == {"learned"}
+    pooled = spread[spread["seeds"] == 3].iloc[0]
+    assert pooled["accuracy_mean"] == pytest.approx(0.8) and pooled["accuracy_sd"] == pytest.approx(0.1)
+    half = 4.302652729911275 * 0.1 / math.sqrt(3)
+    assert (pooled["ci_low"], pooled["ci_high"]) == (pytest.approx(0.8 - half), pytest.approx(0.8 + half))
+    assert pooled["per_seed"] == "one/0: 80.0%, two/0: 90.0%, two/1: 70.0%"
+    assert pooled["argmax_q_mean"] == pytest.approx(0.8) and pooled["episodes_per_seed"] == 40
+    alone = spread[spread["seeds"] == 1].iloc[0]
+    assert alone["accuracy_mean"] == pytest.approx(0.5) and math.isnan(alone["ci_low"])
+    page = (out / "RESULTS.md").read_text()
+    assert "## Spread over trained seeds" in page and "80.0% [" in page
 
 
 def test_report_on_an_empty_root_names_what_to_run(tmp_path, capsys):

@@ -1,12 +1,13 @@
 """The identification metrics, each written once (paper, sim_results.tex "Leader identification"): the leader's
 share of the interactions and "argmax q = leader" (the estimator-free accuracy), accuracy
-with its Wilson interval, the multiclass Brier score, the reliability table and the expected calibration
+with its Wilson interval (over episodes) and the Student-t interval of a mean (over trained seeds), the multiclass Brier score, the reliability table and the expected calibration
 error over equal-width bins [lo, hi) (1.0 in the last), and the time to identification (the first step
 from which the true leader's posterior stays above a threshold). The evaluation's tables and the figures
 both call these, so a summary and its figure cannot disagree.
 """
 from __future__ import annotations
 
+import math
 from typing import NamedTuple
 
 import numpy as np
@@ -57,6 +58,16 @@ class Accuracy(NamedTuple):
     high: float
     correct: int
     n: int
+
+
+def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
+    """Student-t interval of the mean of `values` (NaN with fewer than two values)."""
+    values = np.asarray(values, float)
+    values = values[np.isfinite(values)]
+    if values.size < 2:
+        return math.nan, math.nan
+    half = stats.t.ppf(0.5 + level / 2, values.size - 1) * values.std(ddof=1) / math.sqrt(values.size)
+    return float(values.mean() - half), float(values.mean() + half)
 
 
 def accuracy(predictions, leaders, level: float = 0.95) -> Accuracy:

@@ -14,6 +14,8 @@ Reads the run index (never wandb) like `isli.report.figures`, and writes into --
   and the paper's accuracy where the paper gives one.
 * ``accuracy_by_point.csv``: the same per (N, v_max) point, pooled over trained seeds.
 * ``generalization_surface.csv``: the learned prober's surface, mean and s.d. over trained seeds.
+* ``identification_seeds.csv``: per condition of a learned prober, each trained seed's accuracy and their
+  spread (mean, s.d., Student-t 95% interval over seeds; `isli.report.seeds`).
 * ``RESULTS.md``: those tables in markdown, with the machine and preset that made them.
 
 A table whose runs do not exist yet is left out with one line naming the command that makes it.
@@ -25,10 +27,9 @@ import math
 import sys
 from pathlib import Path
 
-import numpy as np
 import pandas as pd
-from scipy import stats
 
+from isli.estimator.metrics import t_interval
 from isli.evaluate.config import EVAL_EXPERIMENTS
 from isli.report.loaders import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves,
                                  machine_of)
@@ -36,18 +37,9 @@ from isli.report.loaders import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, l
 from isli.runs.record import RunRecord, read_parquet_file, run_index
 from isli.train.job import FINAL_FRACTION, final_window
 from isli.report.frames import markdown_table
+from isli.report.seeds import per_seed_rows, seed_spread
 
 EXPERIMENTS = EVAL_EXPERIMENTS
-
-
-def t_interval(values: np.ndarray, level: float = 0.95) -> tuple[float, float]:
-    """Student-t interval of the mean of `values` (NaN with fewer than two values)."""
-    values = np.asarray(values, float)
-    values = values[np.isfinite(values)]
-    if values.size < 2:
-        return math.nan, math.nan
-    half = stats.t.ppf(0.5 + level / 2, values.size - 1) * values.std(ddof=1) / math.sqrt(values.size)
-    return float(values.mean() - half), float(values.mean() + half)
 
 
 def seed_final_returns(metrics: pd.DataFrame) -> pd.DataFrame:
@@ -118,14 +110,16 @@ def _variant(run, summary) -> tuple[str, str]:
     return mode, " ".join(w for w in words if not w.startswith(SESSION_KEYS))
 
 
-def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame, list[str]]:
-    """(headline per condition, accuracy per point, generalization surface, skipped-experiment lines) of the
-    latest record of each experiment, or of the eval records `evals` names."""
-    heads, points, surface = [], [], pd.DataFrame()
+def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame,
+                                                                   pd.DataFrame, list[str]]:
+    """(headline per condition, accuracy per point, generalization surface, spread over trained seeds,
+    skipped-experiment lines) of the latest record of each experiment, or of the eval records `evals` names."""
+    heads, points, surface, seeds = [], [], pd.DataFrame(), []
     found, skipped = _eval_runs(index, evals)
     for experiment, run in found:
         summary = pd.read_json(Path(run["path"]) / "summary.json", typ="series")
         mode, variant = _variant(run, summary)
+        seeds.append(per_seed_rows(experiment, run, summary, mode, variant))
         for c in summary.get("conditions") or []:
             ci = c.get("accuracy_ci") or [math.nan, math.nan]
             heads.append({"experiment": experiment, "variant": variant, "estimator_mode": mode, "prober": c["prober"],
@@ -152,7 +146,7 @@ def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame
                        .reset_index())
     head = pd.DataFrame(heads)
     point = pd.concat(points, ignore_index=True) if points else pd.DataFrame()
-    return head, point, surface, skipped
+    return head, point, surface, seed_spread(pd.concat(seeds, ignore_index=True) if seeds else pd.DataFrame()), skipped
 
 
 def _markdown(frame: pd.DataFrame, digits: int = 4) -> str:
@@ -189,6 +183,18 @@ def headline_markdown(head: pd.DataFrame) -> str:
     return markdown_table(view)
 
 
+def seed_spread_markdown(spread: pd.DataFrame) -> str:
+    view = pd.DataFrame({
+        "experiment": spread["experiment"], "variant": spread["variant"], "posterior": spread["estimator_mode"],
+        "prober": spread["prober"], "setting": spread["env_setting"], "seeds": spread["seeds"],
+        "episodes / seed": spread["episodes_per_seed"],
+        "mean accuracy [95% CI over seeds]": [f"{_pct(a)} [{_pct(lo)}, {_pct(hi)}]" for a, lo, hi
+                                              in zip(spread["accuracy_mean"], spread["ci_low"], spread["ci_high"])],
+        "s.d.": spread["accuracy_sd"].map(_pct), "per seed (source run / seed index)": spread["per_seed"],
+        "mean argmax q": spread["argmax_q_mean"].map(_pct)})
+    return markdown_table(view)
+
+
 def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path]:
     """Write every table that has its inputs (the identification tables of exactly `evals`, when given); return
     the files written."""
@@ -215,13 +221,16 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
     except MissingInputs as err:
         lines += ["## Architecture comparison", "", f"Skipped: {err}", ""]
         log(f"[report] skipped arch_comparison: {err}")
-    head, point, surface, skipped = identification_tables(index, evals)
+    head, point, surface, spread, skipped = identification_tables(index, evals)
     for name, frame in (("identification.csv", head), ("accuracy_by_point.csv", point),
-                        ("generalization_surface.csv", surface)):
+                        ("generalization_surface.csv", surface), ("identification_seeds.csv", spread)):
         if len(frame):
             frame.to_csv(out / name, index=False)
             written.append(out / name)
     lines += ["## Leader identification (Bayesian KDE estimator; Wilson 95% intervals)", "", headline_markdown(head), ""]
+    if len(spread) and (spread["seeds"] > 1).any():
+        lines += ["## Spread over trained seeds (learned probers; Student-t 95% interval of the mean over seeds)", "",
+                  seed_spread_markdown(spread[spread["seeds"] > 1]), ""]
     if len(surface):
         lines += ["## Generalization surface of the learned prober (accuracy, mean over trained seeds)", "",
                   _markdown(surface.pivot(index="num_agents", columns="v_max", values="accuracy")

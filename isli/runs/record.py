@@ -44,6 +44,15 @@ def config_hash(container: dict) -> str:
     return hashlib.sha256(text.encode()).hexdigest()
 
 
+# keys that pick seeds of a training recipe, not the recipe: left out of `recipe_hash`
+SEED_KEYS = ("seed", "num_seeds")
+
+
+def recipe_hash(container: dict) -> str:
+    """`config_hash` without the seed keys: training runs that differ only in their seeds share it."""
+    return config_hash({k: v for k, v in container.items() if k not in SEED_KEYS})
+
+
 def run_id_for(container: dict, prefix: str | None = None) -> str:
     """`<arch>-<10 hex of the config hash>`, readable in listings and unique per config."""
     arch = prefix or (container.get("arch") or {}).get("name", "run")
