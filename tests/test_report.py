@@ -127,7 +127,8 @@ def test_seed_spread_pools_the_seeds_of_one_recipe_across_runs(tmp_path):
         RunRecord(tmp_path / "trained" / name).write_config(config)
     for name, accs in (("one", [0.8]), ("two", [0.9, 0.7]), ("other", [0.5])):
         episodes = pd.concat([_seed_episodes(accs), _seed_episodes([0.25] * len(accs), prober="oracle_station")])
-        _eval_run(root, "confidence_n19", episodes, name=name)
+        _eval_run(root, "confidence_n19", episodes, name=name, overrides=f"run={name} eval.env_settings=[isli]"
+                  if name == "two" else f"run={name}")  # picks rows only: still the same variant
         rec = RunRecord(root / "evals" / f"confidence_n19-{name}")
         rec.write_table("episodes.parquet", episodes)
         rec.update_summary(source_path=str(tmp_path / "trained" / name), source_run=name)

@@ -79,8 +79,9 @@ def arch_table(metrics: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("final_return_mean", ascending=False, ignore_index=True)
 
 
-SESSION_KEYS = ("run=", "output_root=", "progress=", "+experiment=", "eval.probers=")
-"""Overrides that say where an evaluation ran, not what it measured (left out of a row's `variant`)."""
+SESSION_KEYS = ("run=", "output_root=", "progress=", "+experiment=", "eval.probers=", "eval.env_settings=")
+"""Overrides that say where an evaluation ran or which of its rows it holds, not what a row measured (each row names
+its prober and setting): left out of a row's `variant`, so records that differ only in these pool over seeds."""
 
 
 def _eval_runs(index: pd.DataFrame, evals) -> tuple[list[tuple[str, pd.Series]], list[str]]:
