@@ -92,3 +92,15 @@ def test_make_train_composes_the_shipped_run():
     run_id = run_id_for(to_container(compose_train(["+arch=tgr"])))
     shipped = RunRecord(SHIPPED_ROOT / "runs" / run_id)
     assert shipped.read_summary().get("status") == "completed", run_id
+
+
+def test_a_fresh_clone_evaluates_the_run_make_train_trains():
+    """With nothing under outputs/, `make evaluate` and `make figures` take the best TGR run of trained/ (the one
+    rule, best_train_run); every other committed run (earlier aids, the v 0.5 option, more seeds of the same
+    recipe in trained/seeds/) must leave that choice on the run `make train` composes."""
+    from conftest import compose_train
+    from isli.config import to_container
+    from isli.evaluate.every import best_tgr_run
+    from isli.runs.record import SHIPPED_ROOT, run_id_for
+
+    assert best_tgr_run(SHIPPED_ROOT)["run_id"] == run_id_for(to_container(compose_train(["+arch=tgr"])))

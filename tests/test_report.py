@@ -117,7 +117,7 @@ def _seed_episodes(accuracy_per_seed, n=40, prober="learned"):
 
 def test_seed_spread_pools_the_seeds_of_one_recipe_across_runs(tmp_path):
     """Seeds of one recipe from two training runs (one seed; two vmapped) make one row: accuracies 0.8, 0.9, 0.7
-    -> mean 0.8, s.d. 0.1, t_{0.975, 2} x 0.1 / sqrt 3 either side. A run of another recipe is its own row, and
+    -> mean 0.8, s.d. 0.1, t_{0.975, 2} x 0.1 / sqrt 3 = 0.248 either side (the top clipped at 1). A run of another recipe is its own row, and
     scripted probers (no trained seeds) are left out."""
     root, out = tmp_path / "outputs", tmp_path / "results"
     recipe = {"env": {"num_agents": 15}, "ppo": {"lr": 3e-4}, "output_root": "x"}
@@ -139,7 +139,7 @@ def test_seed_spread_pools_the_seeds_of_one_recipe_across_runs(tmp_path):
     pooled = spread[spread["seeds"] == 3].iloc[0]
     assert pooled["accuracy_mean"] == pytest.approx(0.8) and pooled["accuracy_sd"] == pytest.approx(0.1)
     half = 4.302652729911275 * 0.1 / math.sqrt(3)
-    assert (pooled["ci_low"], pooled["ci_high"]) == (pytest.approx(0.8 - half), pytest.approx(0.8 + half))
+    assert (pooled["ci_low"], pooled["ci_high"]) == (pytest.approx(0.8 - half), 1.0)  # 0.8 + 0.248 clipped
     assert pooled["per_seed"] == "one/0: 80.0%, two/0: 90.0%, two/1: 70.0%"
     assert pooled["argmax_q_mean"] == pytest.approx(0.8) and pooled["episodes_per_seed"] == 40
     alone = spread[spread["seeds"] == 1].iloc[0]
@@ -169,3 +169,18 @@ def test_the_identifiability_table_has_a_row_per_setting_with_every_measure():
     assert (frame["oracle_station_contact"] > 0).all()  # spawned 1 m ahead, an oracle always reaches the leader
     with pytest.raises(SystemExit):
         main(["--episodes", "1"])
+
+
+def test_seed_spread_clips_its_interval_to_where_an_accuracy_can_be():
+    """Seeds at 0.9, 0.3, 0.9: mean 0.7, s.d. sqrt(0.12), t_{0.975, 2} x s.d. / sqrt 3 = 0.861 either side, so the
+    raw interval [-0.16, 1.56] is reported as [0, 1]."""
+    from isli.report.seeds import seed_spread
+
+    rows = pd.DataFrame({"experiment": "e", "estimator_mode": "recursive", "variant": "", "prober": "learned",
+                         "env_setting": "isli", "control_hz": 20.0, "recipe": "r", "source_run": ["a", "b", "b"],
+                         "seed": [0, 0, 1], "episodes": 100, "accuracy": [0.9, 0.3, 0.9], "argmax_q": 0.5,
+                         "eval_run": "x"})
+    row = seed_spread(rows).iloc[0]
+    assert row["accuracy_mean"] == pytest.approx(0.7) and row["accuracy_sd"] == pytest.approx(math.sqrt(0.12))
+    assert 4.302652729911275 * math.sqrt(0.12) / math.sqrt(3) > 0.7  # the raw interval does pass both ends
+    assert (row["ci_low"], row["ci_high"]) == (0.0, 1.0)

@@ -49,7 +49,8 @@ def per_seed_rows(experiment: str, run, summary, mode: str, variant: str) -> pd.
 
 def seed_spread(rows: pd.DataFrame) -> pd.DataFrame:
     """Per (experiment, posterior, variant, prober, setting, control rate, recipe): the number of trained seeds,
-    each seed's accuracy (`source_run/seed: acc`), their mean, s.d. and Student-t 95% interval of the mean."""
+    each seed's accuracy (`source_run/seed: acc`), their mean, s.d. and Student-t 95% interval of the mean (clipped
+    to [0, 1]: with three seeds it can reach past either end)."""
     if rows.empty:
         return pd.DataFrame()
     rows = rows.drop_duplicates(SPREAD_GROUP + ["source_run", "seed"], keep="last")  # a seed evaluated twice
@@ -57,6 +58,7 @@ def seed_spread(rows: pd.DataFrame) -> pd.DataFrame:
     for key, g in rows.groupby(SPREAD_GROUP, sort=False):
         acc = g["accuracy"].to_numpy(float)
         lo, hi = t_interval(acc)
+        lo, hi = max(lo, 0.0), min(hi, 1.0)  # an accuracy's interval, clipped to where an accuracy can be (NaN stays)
         out.append({**dict(zip(SPREAD_GROUP, key)), "seeds": len(g), "episodes_per_seed": int(g["episodes"].min()),
                     "per_seed": ", ".join(f"{r.source_run}/{r.seed}: {100 * r.accuracy:.1f}%"
                                           for r in g.itertuples()),
