@@ -1,9 +1,9 @@
 """The identification metrics, each written once (paper, sim_results.tex "Leader identification"): the leader's
 share of the interactions and "argmax q = leader" (the estimator-free accuracy), accuracy
-with its Wilson interval (over episodes) and the Student-t interval of a mean (over trained seeds), the multiclass Brier score, the reliability table and the expected calibration
-error over equal-width bins [lo, hi) (1.0 in the last), and the time to identification (the first step
-from which the true leader's posterior stays above a threshold). The evaluation's tables and the figures
-both call these, so a summary and its figure cannot disagree.
+with its Wilson interval (over episodes), the Student-t interval of a mean (over trained seeds), the multiclass
+Brier score, the reliability table and the expected calibration error over equal-width bins [lo, hi) (1.0 in
+the last), and the time to identification (the first step from which the true leader's posterior stays above a
+threshold). The evaluation's tables and the figures both call these, so a summary and its figure cannot disagree.
 """
 from __future__ import annotations
 

@@ -30,18 +30,18 @@ def _recipe(summary) -> str:
 
 def per_seed_rows(experiment: str, run, summary, mode: str, variant: str) -> pd.DataFrame:
     """One row per (learned prober, env setting, control rate, trained seed) of one eval record: episodes,
-    accuracy and argmax q of that seed's episodes, with its source run and recipe."""
+    accuracy, argmax q and chance (the mean of 1/N) of that seed's episodes, with its source run and recipe."""
     path = Path(run["path"]) / "episodes.parquet"
     if not path.exists():
         return pd.DataFrame()
     episodes = read_parquet_file(path)
     episodes = episodes[episodes["prober"].map(lambda p: p in KINDS and KINDS[p].seeded)]
-    rows = []
+    recipe, rows = _recipe(summary), []
     for (prober, setting, repeat, seed), g in episodes.groupby(["prober", "env_setting", "action_repeat", "seed"]):
         rows.append({"experiment": experiment, "estimator_mode": mode, "variant": variant, "prober": prober,
-                     "env_setting": setting, "control_hz": 20 / int(repeat), "recipe": _recipe(summary),
+                     "env_setting": setting, "control_hz": 20 / int(repeat), "recipe": recipe,
                      "source_run": summary.get("source_run"), "seed": int(seed), "episodes": len(g),
-                     "accuracy": float(g["correct"].mean()),
+                     "accuracy": float(g["correct"].mean()), "chance": float((1.0 / g["num_agents"]).mean()),
                      "argmax_q": float(g["argmax_correct"].mean()) if "argmax_correct" in g else math.nan,
                      "eval_run": run["run_id"]})
     return pd.DataFrame(rows)
@@ -64,5 +64,6 @@ def seed_spread(rows: pd.DataFrame) -> pd.DataFrame:
                                           for r in g.itertuples()),
                     "accuracy_mean": float(acc.mean()), "accuracy_sd": float(acc.std(ddof=1)) if acc.size > 1
                     else math.nan, "ci_low": lo, "ci_high": hi, "accuracy_min": float(acc.min()),
-                    "accuracy_max": float(acc.max()), "argmax_q_mean": float(g["argmax_q"].mean())})
+                    "accuracy_max": float(acc.max()), "argmax_q_mean": float(g["argmax_q"].mean()),
+                    "chance": float(g["chance"].mean())})
     return pd.DataFrame(out)

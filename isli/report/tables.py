@@ -192,7 +192,7 @@ def seed_spread_markdown(spread: pd.DataFrame) -> str:
         "mean accuracy [95% CI over seeds]": [f"{_pct(a)} [{_pct(lo)}, {_pct(hi)}]" for a, lo, hi
                                               in zip(spread["accuracy_mean"], spread["ci_low"], spread["ci_high"])],
         "s.d.": spread["accuracy_sd"].map(_pct), "per seed (source run / seed index)": spread["per_seed"],
-        "mean argmax q": spread["argmax_q_mean"].map(_pct)})
+        "mean argmax q": spread["argmax_q_mean"].map(_pct), "chance": spread["chance"].map(_pct)})
     return markdown_table(view)
 
 
@@ -230,7 +230,8 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
             written.append(out / name)
     lines += ["## Leader identification (Bayesian KDE estimator; Wilson 95% intervals)", "", headline_markdown(head), ""]
     if len(spread) and (spread["seeds"] > 1).any():
-        lines += ["## Spread over trained seeds (learned probers; Student-t 95% interval of the mean over seeds)", "",
+        lines += ["## Spread over trained seeds (learned probers; Student-t 95% interval of the mean over seeds; "
+                  "their oracle bound and the passive classifier are in the identification table above)", "",
                   seed_spread_markdown(spread[spread["seeds"] > 1]), ""]
     if len(surface):
         lines += ["## Generalization surface of the learned prober (accuracy, mean over trained seeds)", "",
