@@ -11,7 +11,7 @@ export JAX_PLATFORMS ?= cpu
 export WANDB_MODE ?= offline
 export WANDB_SILENT ?= true
 
-.PHONY: install test train sweep-grid sweep-arch evaluate generalize figures report paper-cpu bench runs lock clean
+.PHONY: install test train select sweep-grid sweep-arch evaluate generalize figures report paper-cpu bench runs lock clean
 
 install: $(STAMP)
 
@@ -32,6 +32,9 @@ test: install  ## the layering contract (pyproject.toml [tool.importlinter]), th
 
 train: install  ## train a TGR prober at the cpu preset (python -m isli.train +arch=tgr)
 	$(PY) -m isli.train +arch=tgr $(ARGS)
+
+select: install  ## each seed's best kept checkpoint of a run (ARGS="RUN --criterion heldout|validation")
+	$(PY) -m isli.train.select $(ARGS)
 
 sweep-grid: install  ## paper Table I: 16 TGR runs (clip x entropy x d_model x layers)
 	$(PY) -m isli.train -m +sweep=grid_search $(ARGS)

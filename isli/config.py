@@ -76,6 +76,9 @@ class TrainLoopConfig:
     updates_per_chunk: int = 10  # PPO updates per jitted chunk; progress, logging and checkpoints happen between chunks
     checkpoint_every_chunks: int = 1  # orbax checkpoint cadence, in chunks
     keep_checkpoints: int = 2  # checkpoints kept on disk
+    # also keep every checkpoint whose update count is a multiple of this (0: none): the candidates of the
+    # checkpoint selection (isli/train/select.py); a multiple of updates_per_chunk x checkpoint_every_chunks
+    keep_every_updates: int = 0
     progress_every_s: float = 30.0  # without a terminal, one progress line per this many seconds (and one at the end)
     # the held-out identification probe (isli/train/heldout.py), logged in metrics.parquet; 0: off. Not part of a
     # run's identity (nothing it measures feeds back into training)

@@ -31,3 +31,5 @@ model:
 train:
   heldout_every_updates: 100  # chosen: the held-out probe (200 greedy episodes, N = 19) every 100 updates (~4-5 min of
                               # training here); bench/time_to_skill.py reads it
+  keep_every_updates: 100     # chosen: keep the checkpoint of every held-out probe (1.3 MB each for 2 seeds), the
+                              # candidates of isli.train.select (README "Checkpoint selection")

@@ -84,7 +84,7 @@ def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunReco
 
         enable_compilation_cache()
     t0 = time.perf_counter()
-    source = load_source(source_record, ev["seeds"])
+    source = load_source(source_record, ev["seeds"], ev["checkpoint"])
     shown = log if cfg.progress else (lambda *_: None)  # progress=false: only the first and last lines
 
     def log_and_beat(line: str) -> None:  # the evaluation logs once per fit and per swarm size
@@ -101,7 +101,7 @@ def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunReco
         run_id=eval_id, job_type="eval", experiment=ev["name"], source_run=source_run,
         source_path=str(source_record.path), arch=source.arch, preset=source.preset,
         created=previous.get("created", time.time()), machine=machine_description(), overrides=overrides,
-        num_seeds=len(source.seeds), seeds=source.seeds, num_agents=evaluation.ns, v_max=evaluation.vs,
+        num_seeds=len(source.seeds), seeds=source.seeds, checkpoint=ev["checkpoint"], num_agents=evaluation.ns, v_max=evaluation.vs,
         episodes_per_point=ev["episodes"], episode_steps=evaluation.max_steps, dt=evaluation.dt,
         train_num_agents=source.train_num_agents, train_v_max=source.train_v_max,
         paper_accuracy=ev["paper_accuracy"], merge_group=group, source_status=source_summary.get("status"))

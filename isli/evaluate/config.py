@@ -163,8 +163,13 @@ def validate_eval(ev) -> None:
         raise EvalConfigError(f"eval.record.posterior_episodes = {ev.record.posterior_episodes} must be >= 0")
 
 
+IDENTITY_DEFAULTS = {"checkpoint": "last"}
+"""Keys added after eval records existed: left out of the identity at these values, so older records keep their ids."""
+
+
 def eval_identity(source_run: str, ev: dict, drop=()) -> str:
-    """10 hex of sha256(source run id + the resolved eval config, less `drop` keys)."""
-    body = {k: v for k, v in ev.items() if k not in drop}
+    """10 hex of sha256(source run id + the resolved eval config, less `drop` keys and IDENTITY_DEFAULTS)."""
+    body = {k: v for k, v in ev.items()
+            if k not in drop and not (k in IDENTITY_DEFAULTS and v == IDENTITY_DEFAULTS[k])}
     text = json.dumps({"source_run": source_run, "eval": body}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:10]

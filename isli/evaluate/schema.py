@@ -107,6 +107,9 @@ class EvalConfig:
     num_speeds: int = 12  # chosen: 12 speeds over v_range when v_max is None
     episodes: int = 16  # test episodes per (N, v_max) point and trained seed (paper: 1000; chosen: CPU-sized)
     seeds: Optional[List[int]] = None  # trained seeds to evaluate (indices into the checkpoint's seed axis); None: all
+    # which parameters: "last" = the run's last checkpoint; an update count ("600") = that kept checkpoint; a
+    # criterion of isli.train.select (validation, heldout) = the checkpoint it chose per seed (select first)
+    checkpoint: str = "last"
     # isli.probers.names.PROBERS: the first is the headline; the oracle (upper bound) and the passive classifier
     # stand beside it
     probers: List[str] = field(default_factory=lambda: ["learned", "oracle_station", "motion_classifier"])

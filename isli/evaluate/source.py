@@ -80,12 +80,33 @@ def check_params(params, net, env_config) -> None:
             raise ValueError(f"{jax.tree_util.keystr(path)}: shape {tuple(have.shape[1:])}, the network's {tuple(w.shape)}")
 
 
-def load_source(record: RunRecord, seeds=None) -> Source:
+def checkpoint_for(record: RunRecord, checkpoint: str) -> tuple[Path, int | None]:
+    """(folder, step) of what eval.checkpoint names: the run's last checkpoint ("last"), one kept update count
+    of it ("600"), or a selection of isli.train.select (its criterion's name)."""
+    checkpoint = str(checkpoint)
+    kept = sorted(int(p.name) for p in record.checkpoint_dir.iterdir()
+                  if p.is_dir() and p.name.isdigit()) if record.checkpoint_dir.is_dir() else []
+    if checkpoint == "last":
+        return record.checkpoint_dir, None
+    if checkpoint.isdigit():
+        if int(checkpoint) not in kept:
+            raise EvalError(f"eval.checkpoint = {checkpoint}: run {record.path.name} kept no checkpoint at that update; "
+                            f"kept: {', '.join(map(str, kept)) or 'none'}")
+        return record.checkpoint_dir, int(checkpoint)
+    made = sorted(p.stem for p in record.selected_dir.glob("*.json")) if record.selected_dir.is_dir() else []
+    if checkpoint not in made:
+        raise EvalError(f"eval.checkpoint = {checkpoint!r}: run {record.path.name} has no such selection; allowed: "
+                        f"last, a kept update ({', '.join(map(str, kept)) or 'none'}){''.join(', ' + m for m in made)} "
+                        f"(make a selection with python -m isli.train.select {record.path} --criterion NAME)")
+    return record.selected_dir / checkpoint, None
+
+
+def load_source(record: RunRecord, seeds=None, checkpoint: str = "last") -> Source:
     """Restore a trained run from its config and checkpoint alone: the network (isli.models) and its
-    parameters for the chosen seeds; the trainer is not rebuilt."""
+    parameters for the chosen seeds (`checkpoint`: eval.checkpoint); the trainer is not rebuilt."""
     if not record.config_path.exists():
         raise EvalError(f"run folder {record.path} has no config.yaml: it is not a run record")
-    ckpt_dir = record.checkpoint_dir
+    ckpt_dir, step = checkpoint_for(record, checkpoint)
     steps = [p for p in ckpt_dir.iterdir() if p.is_dir() and p.name.isdigit()] if ckpt_dir.is_dir() else []
     if not steps:
         raise EvalError(f"run {record.path.name} has no checkpoints under {ckpt_dir}: train it first "
@@ -103,7 +124,7 @@ def load_source(record: RunRecord, seeds=None) -> Source:
     net = make_actor_critic(cfg.arch, cfg.model)
     ckpt = Checkpoints(ckpt_dir)
     try:
-        params = ckpt.restore_raw()["train_state"]["params"]
+        params = ckpt.restore_raw(step)["train_state"]["params"]
         check_params(params, net, cfg.env)
     except Exception as err:  # a checkpoint of another code version or config
         raise EvalError(f"run {record.path.name}: its checkpoint does not restore into the network its "

@@ -23,15 +23,20 @@ logging.getLogger("absl").addFilter(_NoSaveWaitWarning())
 
 
 class Checkpoints:
-    """Save and restore a pytree under `directory`; keeps the newest `keep` steps."""
+    """Save and restore a pytree under `directory`; keeps the newest `keep` steps, and every step that is a
+    multiple of `keep_every` (0: none), the candidates isli.train.select chooses among."""
 
-    def __init__(self, directory: str | Path, keep: int = 2):
+    def __init__(self, directory: str | Path, keep: int = 2, keep_every: int = 0):
         self.directory = Path(directory).absolute()
-        options = ocp.CheckpointManagerOptions(max_to_keep=max(1, keep), create=True)
+        options = ocp.CheckpointManagerOptions(max_to_keep=max(1, keep), create=True,
+                                               keep_period=int(keep_every) if keep_every > 0 else None)
         self._manager = ocp.CheckpointManager(self.directory, options=options)
 
     def latest_step(self) -> int | None:
         return self._manager.latest_step()
+
+    def all_steps(self) -> list[int]:
+        return sorted(int(s) for s in self._manager.all_steps())
 
     def save(self, step: int, tree: Any) -> None:
         """Write synchronously: a checkpoint that returns is on disk."""

@@ -124,6 +124,12 @@ class RunRecord:
     def checkpoint_dir(self) -> Path:
         return self.path / "checkpoints"
 
+    @property
+    def selected_dir(self) -> Path:
+        """isli.train.select's output: <criterion>/ (one checkpoint per seed stitched into one tree) and
+        <criterion>.json (what it compared and chose)."""
+        return self.path / "selected"
+
     # ---- summary
     def read_summary(self) -> dict:
         if not self.summary_path.exists():

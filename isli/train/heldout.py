@@ -22,11 +22,14 @@ from isli.probers.registry import make_policy
 HELDOUT_KEY = 0x5EED  # folded into the run's seed: probe episodes never share keys with training
 
 
-def make_heldout(setup, seed: int, num_agents: int, v_max: float, episodes: int):
-    """probe(params with a leading seed axis) -> {"heldout_argmax_q": (S,), "heldout_leader_share": (S,)}."""
+def make_heldout(setup, seed: int, num_agents: int, v_max: float, episodes: int, stream: int = HELDOUT_KEY):
+    """probe(params with a leading seed axis) -> {"heldout_argmax_q": (S,), "heldout_leader_share": (S,)}.
+
+    `stream` is folded into the seed for the episodes' keys: another stream gives other episodes (the
+    checkpoint selection's validation episodes, isli.train.select)."""
     env_params = setup.env_params.replace(num_agents=int(num_agents), v_max=float(v_max), hide_mask=None)
     policy = make_policy("learned", env_params, net=setup.net, greedy=True)
-    keys = jax.random.split(jax.random.fold_in(jax.random.PRNGKey(seed), HELDOUT_KEY), episodes)
+    keys = jax.random.split(jax.random.fold_in(jax.random.PRNGKey(seed), int(stream)), episodes)
     steps = int(env_params.max_steps)
 
     def one_seed(params):

@@ -98,6 +98,11 @@ def validate_run_config(cfg) -> None:
                         ("train.keep_checkpoints", cfg.train.keep_checkpoints)):
         if value < 1:
             raise ValueError(f"{name}={value!r} must be >= 1")
+    saved_every = cfg.train.updates_per_chunk * cfg.train.checkpoint_every_chunks
+    if cfg.train.keep_every_updates < 0 or cfg.train.keep_every_updates % saved_every:
+        raise ValueError(f"train.keep_every_updates={cfg.train.keep_every_updates!r} must be 0 or a multiple of "
+                         f"{saved_every} (train.updates_per_chunk x train.checkpoint_every_chunks: the updates "
+                         "at which checkpoints are saved)")
     if not cfg.train.progress_every_s >= 0:
         raise ValueError(f"train.progress_every_s={cfg.train.progress_every_s!r} must be >= 0 (seconds between lines)")
     validate_heldout(cfg.train)
@@ -206,7 +211,8 @@ def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -
             cfg.logger, record.path, run_id, "train", cfg.sweep_name,
             [cfg.arch.name, cfg.preset_name] + [o for o in overrides.split() if "=" in o], container,
         )
-        checkpoints = Checkpoints(record.checkpoint_dir, keep=cfg.train.keep_checkpoints)
+        checkpoints = Checkpoints(record.checkpoint_dir, keep=cfg.train.keep_checkpoints,
+                                  keep_every=cfg.train.keep_every_updates)
         runners, done, metrics, wall = _resume(cfg, record, checkpoints, init(seed_keys(cfg.seed, cfg.num_seeds)),
                                                setup.num_updates)
         progress = Progress(cfg.progress, setup.num_updates * steps_per_update, done * steps_per_update, run_id,

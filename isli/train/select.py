@@ -1,0 +1,178 @@
+"""Checkpoint selection: for each trained seed, the kept checkpoint whose prober finds the leader most often.
+
+Why: the default recipe's held-out accuracy swings by 30-50 points between probes 100 updates apart, and one
+seed of three lost its skill in the last fifth of training (trained/seeds/runs/tgr-86ebb30574: 0.89 at update
+899, 0.33-0.54 from 1199 on), so the last checkpoint is a lottery ticket. Training keeps every
+`train.keep_every_updates`-th checkpoint (isli.runs.checkpoint); this picks one per seed and stitches them into
+`<run>/selected/<criterion>/` beside `<run>/selected/<criterion>.json`, which lists every candidate's score.
+`python -m isli.evaluate run=<run> eval.checkpoint=<criterion>` evaluates it.
+
+Criteria (CRITERIA), each a function (setup, cfg, record, steps, episodes) -> {"argmax_q": (steps, seeds), ...}:
+- `validation`: greedy episodes at the run's own training point (its N, v_max and env: set C by default), on a key
+  stream of their own. Nothing of the test size N = 19 is seen, so the test stays zero-shot. Measured: it is
+  saturated late in training (96-98.5% at N = 15 for every checkpoint from update 600 of tgr-2be9820757, and 96.8%
+  for the last checkpoint of the seed that scores 54% at N = 19), so it cannot see a zero-shot collapse.
+- `heldout`: the held-out probe logged while training (train.heldout_*, N = 19 by default): free, and it sees
+  the zero-shot skill, but it chooses on the test's swarm size (other episodes than the evaluation's); a report
+  must say so.
+
+The score is argmax q (the estimator-free identification); ties go to the later checkpoint. The selection
+reads the run and writes only under selected/: the run's checkpoints and metrics are never touched.
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+
+from isli.runs.exit_codes import ExitCode
+from isli.runs.record import RunRecord
+
+VALIDATION_KEY = 0x7A11D  # the validation episodes' key stream (the held-out probe's is heldout.HELDOUT_KEY)
+
+
+class CheckpointSelectionError(ValueError):
+    """A run the selection cannot use; the message names the run and what is needed."""
+
+
+def choose(scores: np.ndarray, steps: list[int]) -> list[int]:
+    """Per seed, the step of the highest score; ties go to the later step. scores: (len(steps), seeds)."""
+    scores = np.asarray(scores, float)
+    if scores.ndim != 2 or scores.shape[0] != len(steps) or not len(steps):
+        raise ValueError(f"scores of shape {scores.shape} do not match {len(steps)} steps")
+    if np.isnan(scores).any():
+        raise ValueError("a candidate's score is NaN: every kept checkpoint needs a score")
+    flipped = scores[::-1]  # argmax returns the first maximum; reversed, that is the latest step
+    return [steps[len(steps) - 1 - int(i)] for i in np.argmax(flipped, axis=0)]
+
+
+def _validation_scores(setup, cfg, record, steps, episodes) -> dict:
+    """Greedy episodes at the run's training point for every kept step."""
+    import jax
+
+    from isli.runs.checkpoint import Checkpoints
+    from isli.train.heldout import make_heldout
+
+    probe = make_heldout(setup, cfg.seed, int(cfg.env.num_agents), float(cfg.env.v_max), episodes,
+                         stream=VALIDATION_KEY)
+    ckpt = Checkpoints(record.checkpoint_dir)
+    try:
+        rows = [jax.device_get(probe(ckpt.restore_raw(step)["train_state"]["params"])) for step in steps]
+    finally:
+        ckpt.close()
+    return {"argmax_q": np.stack([np.asarray(r["heldout_argmax_q"]) for r in rows]),
+            "leader_share": np.stack([np.asarray(r["heldout_leader_share"]) for r in rows]),
+            "num_agents": int(cfg.env.num_agents), "v_max": float(cfg.env.v_max), "episodes": int(episodes)}
+
+
+def _heldout_scores(setup, cfg, record, steps, episodes) -> dict:
+    """The held-out probe's logged numbers on the update each step's checkpoint ends (step - 1)."""
+    metrics = record.read_metrics()
+    if metrics is None or "heldout_argmax_q" not in metrics:
+        raise CheckpointSelectionError(f"run {record.path.name} logged no held-out probe (train.heldout_every_updates=0): "
+                             "use --criterion validation")
+    probes = metrics.dropna(subset=["heldout_argmax_q"])
+    table = {name: probes.pivot_table(index="update", columns="seed", values=f"heldout_{name}")
+             for name in ("argmax_q", "leader_share")}
+    missing = [s for s in steps if s - 1 not in table["argmax_q"].index]
+    if missing:
+        raise CheckpointSelectionError(f"run {record.path.name}: no held-out probe on the updates of checkpoints {missing}; "
+                             "use --criterion validation")
+    out = {name: t.loc[[s - 1 for s in steps]].to_numpy() for name, t in table.items()}
+    return out | {"num_agents": int(cfg.train.heldout_num_agents), "v_max": float(cfg.train.heldout_v_max),
+                  "episodes": int(cfg.train.heldout_episodes)}
+
+
+CRITERIA = {"validation": _validation_scores, "heldout": _heldout_scores}
+
+
+def _stitch(record: RunRecord, chosen: list[int]):
+    """One parameter tree whose seed s is seed s of checkpoint chosen[s]."""
+    import jax
+
+    from isli.runs.checkpoint import Checkpoints
+
+    ckpt = Checkpoints(record.checkpoint_dir)
+    try:
+        trees = {step: ckpt.restore_raw(step)["train_state"]["params"] for step in sorted(set(chosen))}
+    finally:
+        ckpt.close()
+    per_seed = [jax.tree_util.tree_map(lambda x: np.asarray(x)[s], trees[step]) for s, step in enumerate(chosen)]
+    return jax.tree_util.tree_map(lambda *xs: np.stack(xs), *per_seed)
+
+
+def select(run: str | Path, criterion: str, episodes: int = 200, log=print) -> dict:
+    """Score every kept checkpoint of a completed run by `criterion`, write the chosen parameters; return the
+    selection record (also in <run>/selected/<criterion>.json)."""
+    if criterion not in CRITERIA:
+        raise CheckpointSelectionError(f"criterion {criterion!r} is unknown; allowed: {', '.join(CRITERIA)}")
+    if episodes < 1:
+        raise CheckpointSelectionError(f"episodes={episodes!r} must be >= 1")
+    record = RunRecord(Path(run))
+    if not record.config_path.exists():
+        raise CheckpointSelectionError(f"{run}: not a run folder (it needs config.yaml and checkpoints/)")
+    status = record.read_summary().get("status")
+    if status != "completed":
+        raise CheckpointSelectionError(f"run {record.path.name} is {status or 'not started'}: select once training completed")
+    out_json = record.selected_dir / f"{criterion}.json"
+    if out_json.exists():
+        log(f"[select] {record.path.name}: already selected by {criterion} ({out_json})")
+        return json.loads(out_json.read_text())
+    steps = sorted(int(p.name) for p in record.checkpoint_dir.iterdir() if p.is_dir() and p.name.isdigit())
+    if len(steps) < 2:
+        raise CheckpointSelectionError(f"run {record.path.name} kept {len(steps)} checkpoint(s): nothing to choose among; "
+                             "train with train.keep_every_updates > 0")
+    from isli.config import typed
+    from isli.runs.checkpoint import Checkpoints
+    from isli.train.setup import make_setup
+
+    cfg = typed(record.read_config())
+    log(f"[select] {record.path.name}: scoring {len(steps)} checkpoints by {criterion}")
+    scores = CRITERIA[criterion](make_setup(cfg), cfg, record, steps, episodes)
+    chosen = choose(scores["argmax_q"], steps)
+    target = record.selected_dir / criterion
+    saver = Checkpoints(target, keep=1)
+    try:
+        saver.save(0, {"train_state": {"params": _stitch(record, chosen)}})
+    finally:
+        saver.close()
+    seeds = range(len(chosen))
+    result = {
+        "run_id": record.path.name, "criterion": criterion, "score": "argmax q",
+        "num_agents": scores["num_agents"], "v_max": scores["v_max"], "episodes": scores["episodes"],
+        "chosen": [{"seed": s, "update": chosen[s], "argmax_q": float(scores["argmax_q"][steps.index(chosen[s]), s]),
+                    "last_argmax_q": float(scores["argmax_q"][-1, s])} for s in seeds],
+        "candidates": [{"update": step, "seed": s, "argmax_q": float(scores["argmax_q"][i, s]),
+                        "leader_share": float(scores["leader_share"][i, s])}
+                       for i, step in enumerate(steps) for s in seeds],
+    }
+    tmp = out_json.with_suffix(".json.tmp")
+    tmp.write_text(json.dumps(result, indent=2))
+    os.replace(tmp, out_json)  # written last: a selection whose json exists is complete
+    for c in result["chosen"]:
+        log(f"[select]   seed {c['seed']}: update {c['update']} (argmax q {c['argmax_q']:.1%} at N = "
+            f"{result['num_agents']}, v {result['v_max']}; the last checkpoint {c['last_argmax_q']:.1%})")
+    return result
+
+
+def main(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="python -m isli.train.select", description=__doc__.split("\n")[0])
+    parser.add_argument("run", help="the trained run's folder (outputs/runs/<id> or trained/runs/<id>)")
+    # no default: the two criteria answer different questions (the module docstring), the user names one
+    parser.add_argument("--criterion", required=True, help=f"one of {', '.join(CRITERIA)}")
+    parser.add_argument("--episodes", type=int, default=200, help="validation episodes per checkpoint")
+    args = parser.parse_args(argv)
+    try:
+        select(args.run, args.criterion, args.episodes)
+    except CheckpointSelectionError as err:
+        print(f"error: {err}", file=sys.stderr)
+        return int(ExitCode.USAGE)
+    return int(ExitCode.OK)
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:]))

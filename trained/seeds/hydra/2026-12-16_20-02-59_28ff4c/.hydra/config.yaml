@@ -1,0 +1,108 @@
+seed: 3
+num_seeds: 2
+sweep_name: null
+preset_name: cpu
+output_root: /work/main/trained/seeds
+resume: true
+progress: false
+wait: false
+env:
+  num_agents: 15
+  num_substeps: 4
+  leader_rule: boid
+  forces: by_hand
+  v_max: 0.3
+  w_coh: 2.0
+  w_al: 2.3
+  w_sep: 1.0
+  d_coh: 2.2
+  d_al: 1.8
+  d_sep: 0.5
+  alpha: 3.0
+  w_L: 12.0
+  w_F: 1.0
+  K_p: 0.5
+  K_i: 0.1
+  K_La: 0.75
+  w_goal: 9.0
+  r_p: 0.15
+  push_cap: 0.5
+  dt: 0.05
+  prober_v_max: 0.3
+  max_steps: 2000
+  term_dist: 10.0
+  goal_tol: 1.0
+  spawn_radius: 0.8
+  spawn_ref_agents: 15.0
+  spawn_heading_spread: 0.7853981633974483
+  goal_dist_min: 8.0
+  goal_dist_max: 15.0
+  prober_dist_min: 3.0
+  prober_dist_max: 5.0
+  prober_bearing_spread: 0.7853981633974483
+  w_mli: 2.0
+  w_ld: 0.05
+  w_as: 0.05
+  mask_factor: 0.25
+  obs_noise_std: 0.0
+  sensing_radius: null
+  hide_step: -1
+  hide_agents: ''
+ppo:
+  lr: 0.001
+  anneal_lr: true
+  num_envs: 64
+  num_steps: 64
+  total_timesteps: 6000000
+  update_epochs: 4
+  num_minibatches: 4
+  gamma: 0.99
+  gae_lambda: 0.95
+  clip_eps: 0.2
+  clip_value: true
+  vf_coef: 0.5
+  ent_coef: 0.01
+  max_grad_norm: 10.0
+  bootstrap_truncation: true
+  bootstrap_lost: true
+  leader_coef: 1.0
+  imitation_coef: 1.0
+  reward_scale: 0.05
+  stagger_starts: true
+model:
+  d_model: 32
+  n_layers: 2
+  ssm_size: 32
+  blocks: 1
+  hidden: 32
+  gat_heads: 2
+  t2v_dim: 8
+  head_hidden: 64
+  head_layers: 2
+  dt_min: 0.001
+  dt_max: 0.1
+  leader_head: true
+arch:
+  name: tgr
+train:
+  updates_per_chunk: 10
+  checkpoint_every_chunks: 10
+  keep_checkpoints: 20
+  progress_every_s: 30.0
+  heldout_every_updates: 100
+  heldout_episodes: 200
+  heldout_num_agents: 19
+  heldout_v_max: 0.3
+curriculum:
+  fade_fraction: 0.5
+  r_p: 0.3
+  w_ld: 0.5
+  prober_dist_min: 1.0
+  prober_dist_max: 2.0
+logger:
+  name: none
+  mode: disabled
+  project: isli
+  entity: null
+  init_timeout_s: 0.0
+notes: null

@@ -1,0 +1,8 @@
+- +arch=tgr
+- seed=3
+- num_seeds=2
+- output_root=/work/main/trained/seeds
+- logger=none
+- progress=false
+- train.checkpoint_every_chunks=10
+- train.keep_checkpoints=20
