@@ -31,8 +31,9 @@ def test_checkpoints_keep_the_newest_and_every_multiple_of_keep_every(tmp_path):
     ckpt = Checkpoints(tmp_path / "c", keep=2, keep_every=30)
     for step in range(10, 101, 10):
         ckpt.save(step, {"x": np.full(2, step)})
-    assert ckpt.all_steps() == [30, 60, 90, 100]  # the newest two (90, 100) and the multiples of 30
     ckpt.close()
+    # the newest two (90, 100) and the multiples of 30
+    assert RunRecord(tmp_path).saved_steps(tmp_path / "c") == [30, 60, 90, 100]
 
 
 def test_a_keep_every_that_misses_the_saved_updates_is_one_clear_error(smoke_cfg):
@@ -64,13 +65,9 @@ def _two_step_run(root):
 
 
 def _params_at(record, step):
-    from isli.runs.checkpoint import Checkpoints
+    from isli.runs.checkpoint import restore_params
 
-    ckpt = Checkpoints(record.checkpoint_dir)
-    try:
-        return ckpt.restore_raw(step)["train_state"]["params"]
-    finally:
-        ckpt.close()
+    return restore_params(record.checkpoint_dir, step)
 
 
 def _assert_seed_params(tree, seed, expected_tree):

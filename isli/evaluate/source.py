@@ -84,8 +84,7 @@ def checkpoint_for(record: RunRecord, checkpoint: str) -> tuple[Path, int | None
     """(folder, step) of what eval.checkpoint names: the run's last checkpoint ("last"), one kept update count
     of it ("600"), or a selection of isli.train.select (its criterion's name)."""
     checkpoint = str(checkpoint)
-    kept = sorted(int(p.name) for p in record.checkpoint_dir.iterdir()
-                  if p.is_dir() and p.name.isdigit()) if record.checkpoint_dir.is_dir() else []
+    kept = record.saved_steps()
     if checkpoint == "last":
         return record.checkpoint_dir, None
     if checkpoint.isdigit():
@@ -107,30 +106,26 @@ def load_source(record: RunRecord, seeds=None, checkpoint: str = "last") -> Sour
     if not record.config_path.exists():
         raise EvalError(f"run folder {record.path} has no config.yaml: it is not a run record")
     ckpt_dir, step = checkpoint_for(record, checkpoint)
-    steps = [p for p in ckpt_dir.iterdir() if p.is_dir() and p.name.isdigit()] if ckpt_dir.is_dir() else []
-    if not steps:
+    if not record.saved_steps(ckpt_dir):
         raise EvalError(f"run {record.path.name} has no checkpoints under {ckpt_dir}: train it first "
                         f"(python -m isli.train ...), or pick a run whose checkpoints/ holds a saved step")
     import jax  # lazy, like every JAX-side import of the command line: a bad input fails before JAX loads
 
     from isli.config import typed
     from isli.models import make_actor_critic
-    from isli.runs.checkpoint import Checkpoints
+    from isli.runs.checkpoint import restore_params
 
     container = record.read_config()
     cfg = typed(container)
     if cfg.arch is None:
         raise EvalError(f"run {record.path.name} has no arch in its config.yaml")
     net = make_actor_critic(cfg.arch, cfg.model)
-    ckpt = Checkpoints(ckpt_dir)
     try:
-        params = ckpt.restore_raw(step)["train_state"]["params"]
+        params = restore_params(ckpt_dir, step)
         check_params(params, net, cfg.env)
     except Exception as err:  # a checkpoint of another code version or config
         raise EvalError(f"run {record.path.name}: its checkpoint does not restore into the network its "
                         f"config.yaml describes ({type(err).__name__}: {str(err)[:300]})") from None
-    finally:
-        ckpt.close()
     num_seeds = int(jax.tree_util.tree_leaves(params)[0].shape[0])
     chosen = list(range(num_seeds)) if seeds is None else [int(s) for s in seeds]
     bad = [s for s in chosen if not 0 <= s < num_seeds]

@@ -35,9 +35,6 @@ class Checkpoints:
     def latest_step(self) -> int | None:
         return self._manager.latest_step()
 
-    def all_steps(self) -> list[int]:
-        return sorted(int(s) for s in self._manager.all_steps())
-
     def save(self, step: int, tree: Any) -> None:
         """Write synchronously: a checkpoint that returns is on disk."""
         self._manager.save(int(step), args=ocp.args.StandardSave(tree), force=True)
@@ -60,3 +57,13 @@ class Checkpoints:
 
     def close(self) -> None:
         self._manager.close()
+
+
+def restore_params(directory: str | Path, step: int | None = None) -> Any:
+    """The network parameters (leading seed axis) saved at `step` (default: the latest) under `directory`: the
+    train_state.params of a runner checkpoint, or of a selection (isli.train.select)."""
+    ckpt = Checkpoints(directory)
+    try:
+        return ckpt.restore_raw(step)["train_state"]["params"]
+    finally:
+        ckpt.close()

@@ -124,6 +124,14 @@ class RunRecord:
     def checkpoint_dir(self) -> Path:
         return self.path / "checkpoints"
 
+    def saved_steps(self, directory: Path | None = None) -> list[int]:
+        """The update counts saved under `directory` (default: checkpoint_dir), oldest first; read from the folder
+        names alone, so that a bad eval.checkpoint fails before JAX loads."""
+        directory = self.checkpoint_dir if directory is None else Path(directory)
+        if not directory.is_dir():
+            return []
+        return sorted(int(p.name) for p in directory.iterdir() if p.is_dir() and p.name.isdigit())
+
     @property
     def selected_dir(self) -> Path:
         """isli.train.select's output: <criterion>/ (one checkpoint per seed stitched into one tree) and

@@ -1,7 +1,7 @@
 """Checkpoint selection: for each trained seed, the kept checkpoint whose prober finds the leader most often.
 
 Why: the default recipe's held-out accuracy swings by 30-50 points between probes 100 updates apart, and one
-seed of three lost its skill in the last fifth of training (trained/seeds/runs/tgr-86ebb30574: 0.89 at update
+seed of five lost its skill in the last fifth of training (trained/seeds/runs/tgr-86ebb30574: 0.89 at update
 899, 0.33-0.54 from 1199 on), so the last checkpoint is a lottery ticket. Training keeps every
 `train.keep_every_updates`-th checkpoint (isli.runs.checkpoint); this picks one per seed and stitches them into
 `<run>/selected/<criterion>/` beside `<run>/selected/<criterion>.json`, which lists every candidate's score.
@@ -54,16 +54,12 @@ def _validation_scores(setup, cfg, record, steps, episodes) -> dict:
     """Greedy episodes at the run's training point for every kept step."""
     import jax
 
-    from isli.runs.checkpoint import Checkpoints
+    from isli.runs.checkpoint import restore_params
     from isli.train.heldout import make_heldout
 
     probe = make_heldout(setup, cfg.seed, int(cfg.env.num_agents), float(cfg.env.v_max), episodes,
                          stream=VALIDATION_KEY)
-    ckpt = Checkpoints(record.checkpoint_dir)
-    try:
-        rows = [jax.device_get(probe(ckpt.restore_raw(step)["train_state"]["params"])) for step in steps]
-    finally:
-        ckpt.close()
+    rows = [jax.device_get(probe(restore_params(record.checkpoint_dir, step))) for step in steps]
     return {"argmax_q": np.stack([np.asarray(r["heldout_argmax_q"]) for r in rows]),
             "leader_share": np.stack([np.asarray(r["heldout_leader_share"]) for r in rows]),
             "num_agents": int(cfg.env.num_agents), "v_max": float(cfg.env.v_max), "episodes": int(episodes)}
@@ -94,13 +90,9 @@ def _stitch(record: RunRecord, chosen: list[int]):
     """One parameter tree whose seed s is seed s of checkpoint chosen[s]."""
     import jax
 
-    from isli.runs.checkpoint import Checkpoints
+    from isli.runs.checkpoint import restore_params
 
-    ckpt = Checkpoints(record.checkpoint_dir)
-    try:
-        trees = {step: ckpt.restore_raw(step)["train_state"]["params"] for step in sorted(set(chosen))}
-    finally:
-        ckpt.close()
+    trees = {step: restore_params(record.checkpoint_dir, step) for step in sorted(set(chosen))}
     per_seed = [jax.tree_util.tree_map(lambda x: np.asarray(x)[s], trees[step]) for s, step in enumerate(chosen)]
     return jax.tree_util.tree_map(lambda *xs: np.stack(xs), *per_seed)
 
@@ -122,7 +114,7 @@ def select(run: str | Path, criterion: str, episodes: int = 200, log=print) -> d
     if out_json.exists():
         log(f"[select] {record.path.name}: already selected by {criterion} ({out_json})")
         return json.loads(out_json.read_text())
-    steps = sorted(int(p.name) for p in record.checkpoint_dir.iterdir() if p.is_dir() and p.name.isdigit())
+    steps = record.saved_steps()
     if len(steps) < 2:
         raise CheckpointSelectionError(f"run {record.path.name} kept {len(steps)} checkpoint(s): nothing to choose among; "
                              "train with train.keep_every_updates > 0")
