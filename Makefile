@@ -33,7 +33,7 @@ test: install  ## the layering contract (pyproject.toml [tool.importlinter]), th
 train: install  ## train a TGR prober at the cpu preset (python -m isli.train +arch=tgr)
 	$(PY) -m isli.train +arch=tgr $(ARGS)
 
-select: install  ## each seed's best kept checkpoint of a run (ARGS="RUN --criterion heldout|validation")
+select: install  ## each seed's best kept checkpoint of a run (ARGS="RUN --criterion validation|midway|heldout")
 	$(PY) -m isli.train.select $(ARGS)
 
 sweep-grid: install  ## paper Table I: 16 TGR runs (clip x entropy x d_model x layers)

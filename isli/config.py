@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import uuid
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any, List, Optional
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
@@ -79,6 +79,10 @@ class TrainLoopConfig:
     # also keep every checkpoint whose update count is a multiple of this (0: none): the candidates of the
     # checkpoint selection (isli/train/select.py); a multiple of updates_per_chunk x checkpoint_every_chunks
     keep_every_updates: int = 0
+    # criteria of isli.train.select run on the kept checkpoints once training completes (e.g. [midway]; empty:
+    # none), each with select_episodes greedy episodes per checkpoint; `python -m isli.train.select` does the same later
+    select_after: List[str] = field(default_factory=list)
+    select_episodes: int = 200
     progress_every_s: float = 30.0  # without a terminal, one progress line per this many seconds (and one at the end)
     # the held-out identification probe (isli/train/heldout.py), logged in metrics.parquet; 0: off. Not part of a
     # run's identity (nothing it measures feeds back into training)

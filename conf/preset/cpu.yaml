@@ -33,3 +33,6 @@ train:
                               # training here); bench/time_to_skill.py reads it
   keep_every_updates: 100     # chosen: keep the checkpoint of every held-out probe (1.3 MB each for 2 seeds), the
                               # candidates of isli.train.select (README "Checkpoint selection")
+  select_after: [midway]      # chosen: once trained, each seed's checkpoint by 200 greedy episodes at N = 17 (between the
+                              # training 15 and the test 19); its rank correlation with the N = 19 probe over the second
+                              # half's checkpoints was 0.93 against 0.15 at N = 15 (tgr-86ebb30574, bench/selection_criteria.py)

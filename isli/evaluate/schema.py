@@ -108,7 +108,7 @@ class EvalConfig:
     episodes: int = 16  # test episodes per (N, v_max) point and trained seed (paper: 1000; chosen: CPU-sized)
     seeds: Optional[List[int]] = None  # trained seeds to evaluate (indices into the checkpoint's seed axis); None: all
     # which parameters: "last" = the run's last checkpoint; an update count ("600") = that kept checkpoint; a
-    # criterion of isli.train.select (validation, heldout) = the checkpoint it chose per seed (select first)
+    # criterion of isli.train.select (validation, midway, heldout) = the checkpoint it chose per seed (select first)
     checkpoint: str = "last"
     # isli.probers.names.PROBERS: the first is the headline; the oracle (upper bound) and the passive classifier
     # stand beside it

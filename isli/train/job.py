@@ -106,6 +106,7 @@ def validate_run_config(cfg) -> None:
     if not cfg.train.progress_every_s >= 0:
         raise ValueError(f"train.progress_every_s={cfg.train.progress_every_s!r} must be >= 0 (seconds between lines)")
     validate_heldout(cfg.train)
+    validate_select_after(cfg.train, int(cfg.env.num_agents))
     make_setup(cfg)
 
 
@@ -127,12 +128,43 @@ def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | N
                 raise ValueError(f"resume=false, but run {run_id} is already completed in {record.path}; "
                                  "delete that folder to train it again, or change the seed")
             print(f"[isli] run {run_id} is already completed: nothing to train ({record.path})", flush=True)
-            return previous
-        record.write_config(container)
-        life.start(run_id=run_id, job_type="train", arch=cfg.arch.name, sweep=cfg.sweep_name,
-                   preset=cfg.preset_name, num_seeds=cfg.num_seeds, overrides=overrides,
-                   created=previous.get("created", time.time()), machine=machine_description(), hydra_dir=hydra_dir)
-        return _train(cfg, container, life, run_id, overrides)
+            summary = previous
+        else:
+            record.write_config(container)
+            life.start(run_id=run_id, job_type="train", arch=cfg.arch.name, sweep=cfg.sweep_name,
+                       preset=cfg.preset_name, num_seeds=cfg.num_seeds, overrides=overrides,
+                       created=previous.get("created", time.time()), machine=machine_description(), hydra_dir=hydra_dir)
+            summary = _train(cfg, container, life, run_id, overrides)
+    _select_after(cfg, record)  # outside the lifecycle: a selection that fails cannot mark the finished run failed
+    return summary
+
+
+def validate_select_after(train, num_agents: int) -> None:
+    """One clear error for train.select_after / select_episodes that the selection could not carry out."""
+    from isli.train.select import CRITERIA, midway_num_agents
+
+    unknown = [c for c in train.select_after if c not in CRITERIA]
+    if unknown:
+        raise ValueError(f"train.select_after={list(train.select_after)!r}: {unknown[0]!r} is no criterion; allowed: "
+                         f"{', '.join(CRITERIA)}")
+    if train.select_after and train.keep_every_updates <= 0:
+        raise ValueError(f"train.select_after={list(train.select_after)!r} needs kept checkpoints to choose among: "
+                         "set train.keep_every_updates > 0")
+    if train.select_episodes < 1:
+        raise ValueError(f"train.select_episodes={train.select_episodes!r} must be >= 1")
+    if "midway" in train.select_after:
+        midway_num_agents(num_agents, train.heldout_num_agents)
+
+
+def _select_after(cfg, record) -> None:
+    """Each criterion of train.select_after on the completed run (already-made selections are kept as they are)."""
+    from isli.train.select import CheckpointSelectionError, select
+
+    for criterion in cfg.train.select_after:
+        try:
+            select(record.path, criterion, cfg.train.select_episodes)
+        except CheckpointSelectionError as err:  # the run is complete and kept; say why there is no selection
+            print(f"[isli] no {criterion} selection for run {record.path.name}: {err}", flush=True)
 
 
 def _resume(cfg, record, checkpoints, fresh, num_updates: int):

@@ -12,6 +12,13 @@ Criteria (CRITERIA), each a function (setup, cfg, record, steps, episodes) -> {"
   stream of their own. Nothing of the test size N = 19 is seen, so the test stays zero-shot. Measured: it is
   saturated late in training (96-98.5% at N = 15 for every checkpoint from update 600 of tgr-2be9820757, and 96.8%
   for the last checkpoint of the seed that scores 54% at N = 19), so it cannot see a zero-shot collapse.
+- `midway`: the same greedy episodes at the swarm size halfway between the training N and the held-out probe's
+  (the test's) N, rounded down: 17 for the default run (trained at 15, tested at 19). It sees neither size, so the
+  test stays zero-shot, but it asks the question the test asks, whether the skill carries to a larger swarm.
+  Measured on the 15 kept checkpoints x 2 seeds of tgr-86ebb30574 (bench/selection_criteria.py): rank correlation
+  with the N = 19 probe 0.93 over the second half's checkpoints (`validation`: 0.15), and the same choice as the
+  N = 19 probe for both seeds (updates 600 and 1300; `validation` took 1300 for the seed whose probe reads 49.5%
+  there). The cpu preset runs it once training completes (train.select_after).
 - `heldout`: the held-out probe logged while training (train.heldout_*, N = 19 by default): free, and it sees
   the zero-shot skill, but it chooses on the test's swarm size (other episodes than the evaluation's); a report
   must say so.
@@ -24,6 +31,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import shutil
 import sys
 from pathlib import Path
 
@@ -50,19 +58,38 @@ def choose(scores: np.ndarray, steps: list[int]) -> list[int]:
     return [steps[len(steps) - 1 - int(i)] for i in np.argmax(flipped, axis=0)]
 
 
-def _validation_scores(setup, cfg, record, steps, episodes) -> dict:
-    """Greedy episodes at the run's training point for every kept step."""
+def _greedy_scores(setup, cfg, record, steps, episodes, num_agents: int) -> dict:
+    """Greedy validation episodes at N = num_agents and the run's v_max and env, for every kept step."""
     import jax
 
     from isli.runs.checkpoint import restore_params
     from isli.train.heldout import make_heldout
 
-    probe = make_heldout(setup, cfg.seed, int(cfg.env.num_agents), float(cfg.env.v_max), episodes,
-                         stream=VALIDATION_KEY)
+    probe = make_heldout(setup, cfg.seed, num_agents, float(cfg.env.v_max), episodes, stream=VALIDATION_KEY)
     rows = [jax.device_get(probe(restore_params(record.checkpoint_dir, step))) for step in steps]
     return {"argmax_q": np.stack([np.asarray(r["heldout_argmax_q"]) for r in rows]),
             "leader_share": np.stack([np.asarray(r["heldout_leader_share"]) for r in rows]),
-            "num_agents": int(cfg.env.num_agents), "v_max": float(cfg.env.v_max), "episodes": int(episodes)}
+            "num_agents": int(num_agents), "v_max": float(cfg.env.v_max), "episodes": int(episodes)}
+
+
+def _validation_scores(setup, cfg, record, steps, episodes) -> dict:
+    """Greedy episodes at the run's training point."""
+    return _greedy_scores(setup, cfg, record, steps, episodes, int(cfg.env.num_agents))
+
+
+def midway_num_agents(train_n: int, test_n: int) -> int:
+    """The swarm size halfway between training and test, rounded down; one that is neither, or an error."""
+    n = (int(train_n) + int(test_n)) // 2
+    if n in (train_n, test_n):
+        raise CheckpointSelectionError(f"no swarm size lies between the training N = {train_n} and the held-out "
+                                       f"probe's N = {test_n} (train.heldout_num_agents): use --criterion validation")
+    return n
+
+
+def _midway_scores(setup, cfg, record, steps, episodes) -> dict:
+    """Greedy episodes halfway between the training N and the test's N (neither is seen)."""
+    n = midway_num_agents(int(cfg.env.num_agents), int(cfg.train.heldout_num_agents))
+    return _greedy_scores(setup, cfg, record, steps, episodes, n)
 
 
 def _heldout_scores(setup, cfg, record, steps, episodes) -> dict:
@@ -83,7 +110,7 @@ def _heldout_scores(setup, cfg, record, steps, episodes) -> dict:
                   "episodes": int(cfg.train.heldout_episodes)}
 
 
-CRITERIA = {"validation": _validation_scores, "heldout": _heldout_scores}
+CRITERIA = {"validation": _validation_scores, "midway": _midway_scores, "heldout": _heldout_scores}
 
 
 def _stitch(record: RunRecord, chosen: list[int]):
@@ -127,6 +154,7 @@ def select(run: str | Path, criterion: str, episodes: int = 200, log=print) -> d
     scores = CRITERIA[criterion](make_setup(cfg), cfg, record, steps, episodes)
     chosen = choose(scores["argmax_q"], steps)
     target = record.selected_dir / criterion
+    shutil.rmtree(target, ignore_errors=True)  # without its json, a folder there is an interrupted selection
     saver = Checkpoints(target, keep=1)
     try:
         saver.save(0, {"train_state": {"params": _stitch(record, chosen)}})
@@ -154,7 +182,7 @@ def select(run: str | Path, criterion: str, episodes: int = 200, log=print) -> d
 def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="python -m isli.train.select", description=__doc__.split("\n")[0])
     parser.add_argument("run", help="the trained run's folder (outputs/runs/<id> or trained/runs/<id>)")
-    # no default: the two criteria answer different questions (the module docstring), the user names one
+    # no default: the criteria answer different questions (the module docstring), the user names one
     parser.add_argument("--criterion", required=True, help=f"one of {', '.join(CRITERIA)}")
     parser.add_argument("--episodes", type=int, default=200, help="validation episodes per checkpoint")
     args = parser.parse_args(argv)
