@@ -35,4 +35,5 @@ train:
                               # candidates of isli.train.select (README "Checkpoint selection")
   select_after: [midway]      # chosen: once trained, each seed's checkpoint by 200 greedy episodes at N = 17 (between the
                               # training 15 and the test 19); its rank correlation with the N = 19 probe over the second
-                              # half's checkpoints was 0.93 against 0.15 at N = 15 (tgr-86ebb30574, bench/selection_criteria.py)
+                              # half's checkpoints was 0.93 / 0.79 against 0.15 / 0.06 at N = 15 (tgr-86ebb30574 / tgr-2be9820757,
+                              # bench/selection_criteria.py)
