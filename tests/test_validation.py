@@ -40,7 +40,7 @@ from isli.train.job import run_training
     ("train.heldout_episodes=0", "train.heldout_episodes=0 must be >= 1"),
     ("train.heldout_num_agents=1", "train.heldout_num_agents=1 must be >= 2"),
     ("train.heldout_v_max=0", "train.heldout_v_max=0.0 must be > 0 m/s"),
-    ("train.select_after=[best]", "train.select_after=['best']: 'best' is no criterion; allowed: validation, midway"),
+    ("train.select_after=[best]", "criterion 'best' is unknown; allowed: validation, midway, heldout"),
     ("train.select_after=[validation]", "needs kept checkpoints to choose among: set train.keep_every_updates > 0"),
     ("train.select_episodes=0", "train.select_episodes=0 must be >= 1"),
     ("train.select_after=[midway] train.keep_every_updates=2 train.heldout_num_agents=16", "no swarm size lies between the training N = 15 and the held-out probe's N = 16"),

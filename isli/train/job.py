@@ -24,6 +24,7 @@ from isli.runs.lifecycle import Lifecycle, run_lifecycle
 from isli.runs.progress import Progress
 from isli.runs.record import RunRecord, machine_description, run_id_for
 from isli.train.heldout import probe_due, validate_heldout
+from isli.train.select import select_after, validate_select_after
 
 FINAL_FRACTION = 0.1  # final metrics average the last 10% of updates (at least one)
 logging.getLogger("absl").setLevel(logging.WARNING)  # orbax logs every save at INFO
@@ -135,36 +136,8 @@ def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | N
                        preset=cfg.preset_name, num_seeds=cfg.num_seeds, overrides=overrides,
                        created=previous.get("created", time.time()), machine=machine_description(), hydra_dir=hydra_dir)
             summary = _train(cfg, container, life, run_id, overrides)
-    _select_after(cfg, record)  # outside the lifecycle: a selection that fails cannot mark the finished run failed
+    select_after(cfg, record.path)  # outside the lifecycle: a selection that fails cannot mark the finished run failed
     return summary
-
-
-def validate_select_after(train, num_agents: int) -> None:
-    """One clear error for train.select_after / select_episodes that the selection could not carry out."""
-    from isli.train.select import CRITERIA, midway_num_agents
-
-    unknown = [c for c in train.select_after if c not in CRITERIA]
-    if unknown:
-        raise ValueError(f"train.select_after={list(train.select_after)!r}: {unknown[0]!r} is no criterion; allowed: "
-                         f"{', '.join(CRITERIA)}")
-    if train.select_after and train.keep_every_updates <= 0:
-        raise ValueError(f"train.select_after={list(train.select_after)!r} needs kept checkpoints to choose among: "
-                         "set train.keep_every_updates > 0")
-    if train.select_episodes < 1:
-        raise ValueError(f"train.select_episodes={train.select_episodes!r} must be >= 1")
-    if "midway" in train.select_after:
-        midway_num_agents(num_agents, train.heldout_num_agents)
-
-
-def _select_after(cfg, record) -> None:
-    """Each criterion of train.select_after on the completed run (already-made selections are kept as they are)."""
-    from isli.train.select import CheckpointSelectionError, select
-
-    for criterion in cfg.train.select_after:
-        try:
-            select(record.path, criterion, cfg.train.select_episodes)
-        except CheckpointSelectionError as err:  # the run is complete and kept; say why there is no selection
-            print(f"[isli] no {criterion} selection for run {record.path.name}: {err}", flush=True)
 
 
 def _resume(cfg, record, checkpoints, fresh, num_updates: int):

@@ -124,11 +124,38 @@ def _stitch(record: RunRecord, chosen: list[int]):
     return jax.tree_util.tree_map(lambda *xs: np.stack(xs), *per_seed)
 
 
+def check_criterion(criterion: str) -> None:
+    """One clear error for a name that is not in CRITERIA."""
+    if criterion not in CRITERIA:
+        raise CheckpointSelectionError(f"criterion {criterion!r} is unknown; allowed: {', '.join(CRITERIA)}")
+
+
+def validate_select_after(train, num_agents: int) -> None:
+    """One clear error for train.select_after / select_episodes that the selection could not carry out."""
+    for criterion in train.select_after:
+        check_criterion(criterion)
+    if train.select_after and train.keep_every_updates <= 0:
+        raise CheckpointSelectionError(f"train.select_after={list(train.select_after)!r} needs kept checkpoints to "
+                                       "choose among: set train.keep_every_updates > 0")
+    if train.select_episodes < 1:
+        raise CheckpointSelectionError(f"train.select_episodes={train.select_episodes!r} must be >= 1")
+    if "midway" in train.select_after:
+        midway_num_agents(num_agents, train.heldout_num_agents)
+
+
+def select_after(cfg, run: Path) -> None:
+    """Each criterion of train.select_after on a completed run (already-made selections are kept as they are)."""
+    for criterion in cfg.train.select_after:
+        try:
+            select(run, criterion, cfg.train.select_episodes)
+        except CheckpointSelectionError as err:  # the run is complete and kept; say why there is no selection
+            print(f"[isli] no {criterion} selection for run {Path(run).name}: {err}", flush=True)
+
+
 def select(run: str | Path, criterion: str, episodes: int = 200, log=print) -> dict:
     """Score every kept checkpoint of a completed run by `criterion`, write the chosen parameters; return the
     selection record (also in <run>/selected/<criterion>.json)."""
-    if criterion not in CRITERIA:
-        raise CheckpointSelectionError(f"criterion {criterion!r} is unknown; allowed: {', '.join(CRITERIA)}")
+    check_criterion(criterion)
     if episodes < 1:
         raise CheckpointSelectionError(f"episodes={episodes!r} must be >= 1")
     record = RunRecord(Path(run))
