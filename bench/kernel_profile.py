@@ -2,12 +2,15 @@
 the source operation each kernel came from.
 
     .venv/bin/python bench/kernel_profile.py [--arch tgr] [--T 64] [--B 16] [--N 15] [--top 20]
+    .venv/bin/python bench/kernel_profile.py --env [--T 5] [--B 4096] [--N 15] [--top 20]
 
 The shape defaults to one PPO minibatch of the default training preset (64 steps x 16 envs, N = 15, the cpu
 widths). The loss is sum(tanh(g)), so the backward pass is that of every encoder parameter. Kernel times are
 summed over XLA's worker threads (so they may exceed the wall time) and averaged over `--calls` calls; each
 kernel is named by the jax operation its HLO metadata records (op_name), which says which module and which
 pass (jvp: forward, transpose(jvp): backward) it belongs to.
+--env profiles the env instead: T auto-reset steps of B vmapped envs (bench/env_throughput.py's rollout, the
+default contact model set C and force path), the issue's B = 4096 at N = 15 unless told otherwise.
 """
 from __future__ import annotations
 
@@ -37,12 +40,20 @@ from isli.models.encoders import get_encoder  # noqa: E402
 from isli.models.synthetic import random_graph  # noqa: E402
 
 _INSTR = re.compile(r"^\s*%?([\w.\-]+) = .*?op_name=\"([^\"]+)\"", re.M)
+_SHAPE = re.compile(r"^\s*%?([\w.\-]+) = (\(?[a-z]+\d*\[[\d,]*\])", re.M)
+_CONTAINERS = ("while", "conditional", "call")  # their trace events span the kernels nested in them
 _HOST = ("$", "ThunkExecutor", "Pjit", "SlinkyThreadPool")
 
 
 def kernel_sources(hlo_text: str) -> dict[str, str]:
     """HLO instruction name -> the jax op_name it was lowered from (without the jit(...) prefix)."""
     return {name: re.sub(r"^jit\([^)]*\)/", "", op) for name, op in _INSTR.findall(hlo_text)}
+
+
+def kernel_shapes(hlo_text: str) -> dict[str, str]:
+    """HLO instruction name -> its (first) output shape, e.g. f32[4096,105]: in the env's loops, whose op_names
+    are all `closed_call`, the shape says which array a kernel works on (pairs, agents, graph)."""
+    return {name: shape.lstrip("(") for name, shape in _SHAPE.findall(hlo_text)}
 
 
 def encoder_minibatch(arch: str, T: int = 64, B: int = 16, N: int = 15):
@@ -68,6 +79,16 @@ def trace_kernels(fn, args, calls: int) -> dict[str, float]:
     return dict(total)
 
 
+def env_rollout(T: int, B: int, N: int):
+    """(jitted rollout, (state, key)): bench/env_throughput.py's auto-reset rollout of T steps x B envs at N."""
+    from env_throughput import jax_rollout_fn
+    from isli.env import make_params, reset
+
+    params = make_params({"num_agents": N})
+    _, state = jax.jit(jax.vmap(reset, in_axes=(0, None)))(jax.random.split(jax.random.PRNGKey(0), B), params)
+    return jax_rollout_fn(params, B, T), (state, jax.random.PRNGKey(1))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--arch", default="tgr")
@@ -76,24 +97,40 @@ def main() -> None:
     ap.add_argument("--N", type=int, default=15)
     ap.add_argument("--calls", type=int, default=5)
     ap.add_argument("--top", type=int, default=20)
+    ap.add_argument("--env", action="store_true", help="profile the env rollout instead of an encoder")
     args = ap.parse_args()
-    enc, params, obs = encoder_minibatch(args.arch, args.T, args.B, args.N)
-    fn = jax.jit(jax.value_and_grad(lambda p: jnp.sum(jnp.tanh(enc.apply(p, obs)))))
-    sources = kernel_sources(fn.lower(params).compile().as_text())
-    jax.block_until_ready(fn(params))
+    if args.env:
+        T, B = (args.T, args.B) if "--T" in sys.argv or "--B" in sys.argv else (5, 4096)
+        fn, fn_args = env_rollout(T, B, args.N)
+        what = f"env, {T} auto-reset steps x B = {B} envs at N = {args.N}"
+    else:
+        enc, params, obs = encoder_minibatch(args.arch, args.T, args.B, args.N)
+        fn = jax.jit(jax.value_and_grad(lambda p: jnp.sum(jnp.tanh(enc.apply(p, obs)))))
+        fn_args, what = (params,), f"{args.arch} forward + backward, obs ({args.T}, {args.B}) at N = {args.N}"
+    hlo = fn.lower(*fn_args).compile().as_text()
+    sources, shapes = kernel_sources(hlo), kernel_shapes(hlo)
+    jax.block_until_ready(fn(*fn_args))
     walls = []
     for _ in range(args.calls):
         start = time.perf_counter()
-        jax.block_until_ready(fn(params))
+        jax.block_until_ready(fn(*fn_args))
         walls.append(time.perf_counter() - start)
-    kernels = trace_kernels(fn, (params,), args.calls)
+    kernels = trace_kernels(fn, fn_args, args.calls)
+    if args.env:
+        kernels = {k: v for k, v in kernels.items() if not k.startswith(_CONTAINERS) and not k.startswith("Common")}
     print(f"machine: {machine()}; jax {jax.__version__}")
-    print(f"{args.arch}, obs ({args.T}, {args.B}) at N = {args.N}: wall {1e3 * np.median(walls):.1f} ms per "
-          f"forward + backward (median of {args.calls}); kernels {1e-3 * sum(kernels.values()):.1f} ms summed "
-          f"over threads, {len(kernels)} distinct")
-    print("| ms | kernel | from |\n|---:|---|---|")
+    print(f"{what}: wall {1e3 * np.median(walls):.1f} ms per call (median of {args.calls}); kernels "
+          f"{1e-3 * sum(kernels.values()):.1f} ms summed over threads, {len(kernels)} distinct")
+    print("| ms | kernel | output | from |\n|---:|---|---|---|")
     for name, us in sorted(kernels.items(), key=lambda kv: -kv[1])[: args.top]:
-        print(f"| {1e-3 * us:.2f} | {name} | {sources.get(name, '?')} |")
+        print(f"| {1e-3 * us:.2f} | {name} | {shapes.get(name, '?')} | {sources.get(name, '?')} |")
+    if args.env:
+        by_shape: collections.Counter = collections.Counter()
+        for name, us in kernels.items():
+            by_shape[shapes.get(name, "?")] += us
+        print("\nby output shape (ms, share of the kernels):")
+        for shape, us in by_shape.most_common(args.top):
+            print(f"  {shape:<24} {1e-3 * us:8.2f}  {100 * us / sum(kernels.values()):5.1f}%")
 
 
 if __name__ == "__main__":

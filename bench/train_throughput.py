@@ -1,15 +1,19 @@
 """End-to-end PPO throughput (env steps/s, all seeds together), measured side by side in one run.
 
     .venv/bin/python bench/train_throughput.py [--quick] [--arch tgr]
+    .venv/bin/python bench/train_throughput.py --seeds 1 2 5 [--rounds 3] [--updates 2]
 
 Prints: the cpu preset; the paper's network size (S5 256x4, same envs as the cpu preset); 5 vmapped
 seeds against 1; steps/s as the number of envs grows. Compile time is reported apart and excluded.
+--seeds: only the cost of vmapped seeds at the default training preset, each count compiled once and then
+timed in alternating rounds (so every count sees the same load), best round per count.
 """
 from __future__ import annotations
 
 import argparse
 import os
 import sys
+import time
 from pathlib import Path
 
 os.environ.setdefault("JAX_PLATFORMS", "cpu")
@@ -21,6 +25,7 @@ from hydra import compose, initialize_config_dir  # noqa: E402
 from isli.config import register_configs  # noqa: E402
 from isli.train.ppo import make_train  # noqa: E402
 from isli.train.setup import seed_keys  # noqa: E402
+from machine import machine  # noqa: E402
 from ppo_timing import time_chunks  # noqa: E402
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -40,6 +45,39 @@ def measure(overrides: list[str], updates: int, repeats: int) -> dict:
             "layers": cfg.model.n_layers}
 
 
+def seed_scaling(base: list[str], counts: list[int], updates: int, rounds: int) -> None:
+    """Time `updates` PPO updates for every seed count, alternating counts within each round; print the best
+    round per count and its cost against one seed (time for the counts' seeds over the time for one seed)."""
+    programs = {}
+    for n in counts:
+        with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
+            cfg = compose("config", overrides=["logger=none", *base, f"num_seeds={n}"])
+        _, init, chunk = make_train(cfg)
+        start = time.perf_counter()
+        runners, _ = chunk(init(seed_keys(0, n)), updates)
+        jax.block_until_ready(runners)
+        compile_s = time.perf_counter() - start  # the compile and one first chunk
+        programs[n] = (chunk, runners, n * cfg.ppo.num_envs * cfg.ppo.num_steps * updates)
+        print(f"compiled {n} seed(s) in {compile_s:.1f} s (N = {cfg.env.num_agents}, {cfg.ppo.num_envs} envs x "
+              f"{cfg.ppo.num_steps} steps per seed and update)", flush=True)
+    best = {n: float("inf") for n in counts}
+    for r in range(rounds):
+        for n in counts:
+            chunk, runners, _ = programs[n]
+            start = time.perf_counter()
+            runners, metrics = chunk(runners, updates)
+            jax.block_until_ready(metrics)
+            seconds = time.perf_counter() - start
+            best[n] = min(best[n], seconds)
+            programs[n] = (chunk, runners, programs[n][2])
+            print(f"round {r}: {n} seed(s) {seconds:.2f} s for {updates} update(s); load "
+                  f"{os.getloadavg()[0]:.2f}", flush=True)
+    print(f"| seeds | best s per chunk | env steps/s, all seeds | cost against {counts[0]} seed(s) |")
+    print("|---|---|---|---|")
+    for n in counts:
+        print(f"| {n} | {best[n]:.2f} | {programs[n][2] / best[n]:,.0f} | {best[n] / best[counts[0]]:.2f}x |")
+
+
 def row(label: str, r: dict) -> str:
     return (f"| {label} | {r['seeds']} | {r['envs']} | {r['seq']} | {r['d_model']}x{r['layers']} | "
             f"{r['steps_per_s']:,.0f} | {r['compile_s']:.1f} |")
@@ -49,8 +87,17 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--quick", action="store_true", help="fewer updates and configurations")
     parser.add_argument("--arch", default="tgr")
+    parser.add_argument("--seeds", type=int, nargs="+", help="only the vmapped-seed cost, for these seed counts")
+    parser.add_argument("--rounds", type=int, default=3)
+    parser.add_argument("--updates", type=int, default=2)
     args = parser.parse_args()
     register_configs()
+    if args.seeds:
+        print(f"# vmapped seeds at the default training preset, arch={args.arch}, jax {jax.__version__}; "
+              f"machine (start): {machine()}", flush=True)
+        seed_scaling([f"+arch={args.arch}"], sorted(set(args.seeds)), args.updates, args.rounds)
+        print(f"machine (end): {machine()}")
+        return
     updates, repeats = (1, 1) if args.quick else (2, 2)
     base = [f"+arch={args.arch}", "preset=cpu"]
     print(f"# PPO end-to-end throughput, arch={args.arch}, {os.cpu_count()} CPU cores, jax {jax.__version__}")

@@ -143,10 +143,12 @@ def test_seed_spread_pools_the_seeds_of_one_recipe_across_runs(tmp_path):
     assert pooled["per_seed"] == "one/0: 80.0%, two/0: 90.0%, two/1: 70.0%"
     assert pooled["argmax_q_mean"] == pytest.approx(0.8) and pooled["episodes_per_seed"] == 40
     assert pooled["chance"] == pytest.approx(1 / 19)
+    # every episode's confidence is 0.5, in one bin: each seed's ECE is |accuracy - 0.5| = 0.3, 0.4, 0.2
+    assert (pooled["ece_mean"], pooled["ece_max"]) == (pytest.approx(0.3), pytest.approx(0.4))
     alone = spread[spread["seeds"] == 1].iloc[0]
     assert alone["accuracy_mean"] == pytest.approx(0.5) and math.isnan(alone["ci_low"])
     page = (out / "RESULTS.md").read_text()
-    assert "## Spread over trained seeds" in page and "80.0% [" in page
+    assert "## Spread over trained seeds" in page and "80.0% [" in page and "0.300 / 0.400" in page
 
 
 def test_report_on_an_empty_root_names_what_to_run(tmp_path, capsys):
@@ -180,7 +182,7 @@ def test_seed_spread_clips_its_interval_to_where_an_accuracy_can_be():
     rows = pd.DataFrame({"experiment": "e", "estimator_mode": "recursive", "variant": "", "prober": "learned",
                          "env_setting": "isli", "control_hz": 20.0, "recipe": "r", "source_run": ["a", "b", "b"],
                          "seed": [0, 0, 1], "episodes": 100, "accuracy": [0.9, 0.3, 0.9], "argmax_q": 0.5, "chance": 0.1,
-                         "eval_run": "x"})
+                         "ece": 0.05, "eval_run": "x"})
     row = seed_spread(rows).iloc[0]
     assert row["accuracy_mean"] == pytest.approx(0.7) and row["accuracy_sd"] == pytest.approx(math.sqrt(0.12))
     assert 4.302652729911275 * math.sqrt(0.12) / math.sqrt(3) > 0.7  # the raw interval does pass both ends

@@ -13,7 +13,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from isli.estimator.metrics import t_interval
+from isli.estimator.metrics import expected_calibration_error, t_interval
 from isli.probers.policy import KINDS
 from isli.runs.record import RunRecord, read_parquet_file, recipe_hash
 
@@ -30,7 +30,7 @@ def _recipe(summary) -> str:
 
 def per_seed_rows(experiment: str, run, summary, mode: str, variant: str) -> pd.DataFrame:
     """One row per (learned prober, env setting, control rate, trained seed) of one eval record: episodes,
-    accuracy, argmax q and chance (the mean of 1/N) of that seed's episodes, with its source run and recipe."""
+    accuracy, argmax q, ECE and chance (the mean of 1/N) of that seed's episodes, with its source run and recipe."""
     path = Path(run["path"]) / "episodes.parquet"
     if not path.exists():
         return pd.DataFrame()
@@ -43,6 +43,7 @@ def per_seed_rows(experiment: str, run, summary, mode: str, variant: str) -> pd.
                      "source_run": summary.get("source_run"), "seed": int(seed), "episodes": len(g),
                      "accuracy": float(g["correct"].mean()), "chance": float((1.0 / g["num_agents"]).mean()),
                      "argmax_q": float(g["argmax_correct"].mean()) if "argmax_correct" in g else math.nan,
+                     "ece": expected_calibration_error(g["confidence"], g["correct"]),
                      "eval_run": run["run_id"]})
     return pd.DataFrame(rows)
 
@@ -50,7 +51,8 @@ def per_seed_rows(experiment: str, run, summary, mode: str, variant: str) -> pd.
 def seed_spread(rows: pd.DataFrame) -> pd.DataFrame:
     """Per (experiment, posterior, variant, prober, setting, control rate, recipe): the number of trained seeds,
     each seed's accuracy (`source_run/seed: acc`), their mean, s.d. and Student-t 95% interval of the mean (clipped
-    to [0, 1]: with three seeds it can reach past either end)."""
+    to [0, 1]: with three seeds it can reach past either end), and the mean and worst of the seeds' ECEs (a
+    calibration goal holds for a recipe only if it holds for its worst seed)."""
     if rows.empty:
         return pd.DataFrame()
     rows = rows.drop_duplicates(SPREAD_GROUP + ["source_run", "seed"], keep="last")  # a seed evaluated twice
@@ -65,5 +67,6 @@ def seed_spread(rows: pd.DataFrame) -> pd.DataFrame:
                     "accuracy_mean": float(acc.mean()), "accuracy_sd": float(acc.std(ddof=1)) if acc.size > 1
                     else math.nan, "ci_low": lo, "ci_high": hi, "accuracy_min": float(acc.min()),
                     "accuracy_max": float(acc.max()), "argmax_q_mean": float(g["argmax_q"].mean()),
+                    "ece_mean": float(g["ece"].mean()), "ece_max": float(g["ece"].max()),
                     "chance": float(g["chance"].mean())})
     return pd.DataFrame(out)

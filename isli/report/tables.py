@@ -192,7 +192,9 @@ def seed_spread_markdown(spread: pd.DataFrame) -> str:
         "mean accuracy [95% CI over seeds]": [f"{_pct(a)} [{_pct(lo)}, {_pct(hi)}]" for a, lo, hi
                                               in zip(spread["accuracy_mean"], spread["ci_low"], spread["ci_high"])],
         "s.d.": spread["accuracy_sd"].map(_pct), "per seed (source run / seed index)": spread["per_seed"],
-        "mean argmax q": spread["argmax_q_mean"].map(_pct), "chance": spread["chance"].map(_pct)})
+        "mean argmax q": spread["argmax_q_mean"].map(_pct),
+        "ECE mean / worst seed": [f"{m:.3f} / {w:.3f}" for m, w in zip(spread["ece_mean"], spread["ece_max"])],
+        "chance": spread["chance"].map(_pct)})
     return markdown_table(view)
 
 
