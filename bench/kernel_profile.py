@@ -92,18 +92,19 @@ def env_rollout(T: int, B: int, N: int):
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--arch", default="tgr")
-    ap.add_argument("--T", type=int, default=64)
-    ap.add_argument("--B", type=int, default=16)
+    ap.add_argument("--T", type=int, help="steps (default: 64 for an encoder, 5 with --env)")
+    ap.add_argument("--B", type=int, help="envs (default: 16 for an encoder, 4096 with --env)")
     ap.add_argument("--N", type=int, default=15)
     ap.add_argument("--calls", type=int, default=5)
     ap.add_argument("--top", type=int, default=20)
     ap.add_argument("--env", action="store_true", help="profile the env rollout instead of an encoder")
     args = ap.parse_args()
     if args.env:
-        T, B = (args.T, args.B) if "--T" in sys.argv or "--B" in sys.argv else (5, 4096)
+        T, B = args.T or 5, args.B or 4096
         fn, fn_args = env_rollout(T, B, args.N)
         what = f"env, {T} auto-reset steps x B = {B} envs at N = {args.N}"
     else:
+        args.T, args.B = args.T or 64, args.B or 16
         enc, params, obs = encoder_minibatch(args.arch, args.T, args.B, args.N)
         fn = jax.jit(jax.value_and_grad(lambda p: jnp.sum(jnp.tanh(enc.apply(p, obs)))))
         fn_args, what = (params,), f"{args.arch} forward + backward, obs ({args.T}, {args.B}) at N = {args.N}"
