@@ -1,10 +1,14 @@
 """The learning test: a short PPO run must beat a random prober on the same evaluation seeds.
 
 It trains two DS probers (vmapped seeds) at N=6, set A, for 300k env steps (about a minute on 2 cores) and
-compares their mean per-step reward with uniform random actions over the same 32 episodes. Measured
-(2026-12-16, Intel Xeon): random -0.111 per step, the two trained seeds -0.047 on average. The test asks for a margin of 0.03 — less
-than half the measured gain — and a trained prober that is closer to the leader. With learning broken
-(e.g. ppo.lr=0) the policy stays at its near-uniform initialisation and the test fails.
+compares their mean per-step reward, acting on their argmax action as the evaluation's learned prober does
+(`eval.baselines.greedy`), with uniform random actions over the same 32 episodes. The argmax, because the
+sampled policy still carries 4-5 nats of entropy after 300k steps and how much of the skill it shows depends on
+the host's numerics. Measured (2026-12-17, "Intel(R) Xeon(R) Processor @ 2.00GHz", AVX-512): random -0.111
+per step, the two trained seeds on their argmax -0.023 and -0.033 (sampled: -0.173 and -0.136, below random;
+on the earlier Xeon host the sampled seeds averaged -0.047), the untrained network on its argmax -0.165. The test
+asks for a margin of 0.03 and a trained prober that is closer to the leader. With learning broken (e.g.
+ppo.lr=0) the network stays at its initialisation, whose argmax is worse than random, and the test fails.
 """
 from __future__ import annotations
 
@@ -14,7 +18,7 @@ import pytest
 
 from conftest import compose_train
 from isli import env as isli_env
-from isli.train.ppo import make_train, policy_step
+from isli.train.ppo import make_train
 from isli.train.setup import seed_keys
 
 MARGIN = 0.03  # per-step reward the trained prober must gain over random
@@ -26,7 +30,8 @@ OVERRIDES = [  # the plain paper PPO in set A at N = 6, as measured when written
 
 
 def rollout(setup, params, key, random_actions: bool):
-    """Mean per-step reward and prober-leader distance over EVAL_EPISODES full episodes."""
+    """Mean per-step reward and prober-leader distance over EVAL_EPISODES full episodes, on the network's argmax
+    action (or uniform random actions)."""
     steps = setup.env_params.max_steps
     k_reset, k_run = jax.random.split(key)
     obs, state = jax.vmap(isli_env.reset, in_axes=(0, None))(jax.random.split(k_reset, EVAL_EPISODES), setup.env_params)
@@ -36,7 +41,9 @@ def rollout(setup, params, key, random_actions: bool):
     def body(loop, key_t):
         obs, state, carry, reset = loop
         k_act, k_env = jax.random.split(key_t)
-        carry, action, _, _ = policy_step(setup, params, carry, obs, reset, k_act)
+        seq = jax.tree_util.tree_map(lambda x: x[None], obs)
+        carry, (logits, _) = setup.net.apply(params, carry, seq, reset[None])
+        action = jnp.argmax(logits[0], axis=-1).astype(jnp.int32)
         if random_actions:
             action = jax.random.randint(k_act, action.shape, 0, isli_env.NUM_ACTIONS)
         step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
