@@ -18,6 +18,7 @@ import pytest
 
 from conftest import compose_train
 from isli import env as isli_env
+from isli.probers.policy import learned_policy
 from isli.train.ppo import make_train
 from isli.train.setup import seed_keys
 
@@ -33,6 +34,7 @@ def rollout(setup, params, key, random_actions: bool):
     """Mean per-step reward and prober-leader distance over EVAL_EPISODES full episodes, on the network's argmax
     action (or uniform random actions)."""
     steps = setup.env_params.max_steps
+    greedy = learned_policy(setup.net, greedy=True)  # the evaluation's learned prober
     k_reset, k_run = jax.random.split(key)
     obs, state = jax.vmap(isli_env.reset, in_axes=(0, None))(jax.random.split(k_reset, EVAL_EPISODES), setup.env_params)
     carry = setup.net.initialize_carry(EVAL_EPISODES)
@@ -41,9 +43,7 @@ def rollout(setup, params, key, random_actions: bool):
     def body(loop, key_t):
         obs, state, carry, reset = loop
         k_act, k_env = jax.random.split(key_t)
-        seq = jax.tree_util.tree_map(lambda x: x[None], obs)
-        carry, (logits, _) = setup.net.apply(params, carry, seq, reset[None])
-        action = jnp.argmax(logits[0], axis=-1).astype(jnp.int32)
+        carry, action = greedy.act(params, carry, obs, reset, jax.random.split(k_act, EVAL_EPISODES))
         if random_actions:
             action = jax.random.randint(k_act, action.shape, 0, isli_env.NUM_ACTIONS)
         step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
