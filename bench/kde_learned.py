@@ -35,6 +35,7 @@ from isli.probers.registry import make_policy
 from isli.runs.record import RunRecord
 
 FIT_NS = tuple(EstimatorConfig().fit_num_agents)  # the evaluation's calibration sizes
+TEST_N = 19  # the paper's zero-shot test size
 
 
 def rollouts(source, n: int, episodes: int, key: int):
@@ -70,12 +71,12 @@ def main() -> None:
     args = ap.parse_args()
     source = load_source(RunRecord(args.run))
     fit = [rollouts(source, n, args.fit, 1000 + n) for n in FIT_NS]
-    val = rollouts(source, 19, args.test, 2000)
-    test = rollouts(source, 19, args.test, 3000)
+    val = rollouts(source, TEST_N, args.test, 2000)
+    test = rollouts(source, TEST_N, args.test, 3000)
     lead, q = test[2], test[4]
-    chance = 1 / 19
+    chance = 1 / q.shape[-1]
     print(f"# {platform.processor() or platform.machine()}, load {os.getloadavg()[0]:.2f}; run {source.run_id}; "
-          f"greedy prober, set C, 100 s; fit {args.fit} episodes x N {FIT_NS}, validation and test {args.test} at N = 19")
+          f"greedy prober, set C, 100 s; fit {args.fit} episodes x N {FIT_NS}, validation and test {args.test} at N = {TEST_N}")
     hit_q = (q.argmax(-1) == lead) & (q.max(-1) > 0)
     print(f"argmax q (no estimator): {hit_q.mean():.1%}; chance {chance:.1%}\n")
     print("| feature | posterior | temperature | accuracy | ECE | mean confidence |")

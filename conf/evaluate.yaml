@@ -33,7 +33,7 @@ hydra:
 
       Main overrides
         run=ID|PATH                      a run id in the index under output_root, or a run folder
-                                         (the shipped prober: run=trained/runs/tgr-18e946ae1b)
+                                         (the shipped prober: run=trained/runs/tgr-a81e9c31f3)
         +experiment=confidence_n19|confidence_n19_fast|generalization|disconnection|control_rate_5hz|baselines
         eval.episodes=K  eval.num_agents=[N,...]  eval.v_max=[V,...]  eval.seeds=[0,...]
         eval.probers=[learned,oracle_station,motion_classifier,...]  eval.env_settings=[isli,set_a,...]

@@ -97,8 +97,8 @@ class LoggerConfig:
     """Experiment tracking; local metric files are always written, wandb is optional (conf/logger/wandb.yaml is
     these defaults: offline, no account and no network needed; `wandb sync <run>/wandb/offline-run-*` uploads later)."""
 
-    name: str = "wandb"  # wandb | none (local files only)
-    mode: str = "offline"  # offline | online | disabled
+    name: str = "wandb"  # LOGGER_NAMES: wandb | none (local files only)
+    mode: str = "offline"  # LOGGER_MODES: offline | online | disabled
     project: str = "isli"  # wandb project
     entity: Optional[str] = None  # wandb entity (team); null = your default
     init_timeout_s: float = 30.0  # if wandb cannot start in this time, training goes on with local files and one warning
@@ -125,6 +125,20 @@ class IsliConfig:
     logger: LoggerConfig = field(default_factory=LoggerConfig)
     # free-form notes an experiment file may attach (e.g. which paper figure it reproduces)
     notes: Optional[str] = None
+
+
+LOGGER_NAMES = ("wandb", "none")
+LOGGER_MODES = ("offline", "online", "disabled")
+
+
+def validate_logger(logger) -> None:
+    """ValueError naming a logger value that would otherwise turn into wandb, or fail mid-run."""
+    if logger.name not in LOGGER_NAMES:
+        raise ValueError(f"logger.name={logger.name!r} is unknown; allowed: {', '.join(LOGGER_NAMES)}")
+    if logger.mode not in LOGGER_MODES:
+        raise ValueError(f"logger.mode={logger.mode!r} is unknown; allowed: {', '.join(LOGGER_MODES)}")
+    if not logger.init_timeout_s >= 0 or logger.init_timeout_s == float("inf"):
+        raise ValueError(f"logger.init_timeout_s={logger.init_timeout_s!r} must be a finite number of seconds >= 0")
 
 
 def register_configs() -> None:

@@ -6,9 +6,11 @@ import json
 
 import pytest
 
-from conftest import SMOKE, run_cli
+from conftest import ROOT, SMOKE, run_cli
 from isli.runs.exit_codes import ExitCode
 from isli.runs.record import run_index
+
+SHIPPED = ROOT / "trained" / "runs" / "tgr-a81e9c31f3"
 
 
 @pytest.mark.parametrize("module,needles", [
@@ -35,6 +37,13 @@ def test_help_describes_the_program(tmp_path, module, needles):
     ("isli.train.job", [], ExitCode.USAGE),
     ("isli.train", ["+arch=ds", *SMOKE, "output_root=a_file/runs"], ExitCode.USAGE),
     ("isli.evaluate", ["run=x", "output_root=a_file/runs"], ExitCode.USAGE),
+    ("isli.train", ["+arch=ds", *SMOKE, "env.num_agents=abc"], ExitCode.USAGE),  # Hydra's type error, in one line
+    ("isli.evaluate", ["run=x", "eval.episodes=abc"], ExitCode.USAGE),
+    ("isli.train", ["+arch=ds", *SMOKE, "ppo.lr=nan"], ExitCode.USAGE),  # nan passes every <= 0 check
+    ("isli.train", ["+arch=ds", *SMOKE, "output_root="], ExitCode.USAGE),
+    ("isli.evaluate", [f"run={SHIPPED}", "eval.estimator.grid_size=0"], ExitCode.USAGE),  # was a flat likelihood
+    ("isli.evaluate", [f"run={SHIPPED}", "eval.estimator.feature=nope"], ExitCode.USAGE),
+    ("isli.evaluate", [f"run={SHIPPED}", "eval.v_max=[0]"], ExitCode.USAGE),
 ])
 def test_usage_and_config_errors_exit_2_in_one_line_and_write_nothing(tmp_path, module, args, code):
     (tmp_path / "a_file").write_text("not a folder")
@@ -43,7 +52,8 @@ def test_usage_and_config_errors_exit_2_in_one_line_and_write_nothing(tmp_path, 
     assert "Traceback" not in result.stderr
     if "output_root=a_file/runs" in args:
         assert result.stderr.strip().count("\n") == 0 and "a_file is a file, not a folder" in result.stderr
-    assert not (tmp_path / "outputs" / "runs").exists() and not (tmp_path / "outputs" / "evals").exists()
+    assert result.stderr.strip().count("\n") == 0 and result.stderr.startswith("error: "), result.stderr[-2000:]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["a_file"]  # no outputs/, no Hydra log folder
 
 
 def test_a_sweep_through_the_submitit_local_launcher_leaves_complete_records(tmp_path):

@@ -7,7 +7,7 @@ import pytest
 from hydra.core.override_parser.overrides_parser import OverridesParser
 from hydra._internal.core_plugins.basic_sweeper import BasicSweeper
 from hydra.errors import ConfigCompositionException, MissingConfigException
-from omegaconf.errors import ConfigKeyError, ValidationError
+from omegaconf import OmegaConf
 
 from conftest import CONF, ROOT, compose_eval, compose_train, run_cli
 
@@ -30,8 +30,12 @@ def test_every_group_file_composes(group, name):
     cfg = compose_train(overrides)
     if group == "arch":
         assert cfg.arch.name == name
-    if group == "preset":
+    elif group == "preset":
         assert cfg.preset_name == name
+    else:  # every value the file sets is in the composed group (none is shadowed by the preset)
+        own = OmegaConf.to_container(OmegaConf.load(CONF / group / f"{name}.yaml"))
+        own.pop("defaults", None)
+        assert {k: OmegaConf.select(cfg, f"{group}.{k}") for k in own} == own
 
 
 @pytest.mark.parametrize("name", sorted(p.stem for p in (CONF / "hydra" / "launcher").glob("*.yaml")))

@@ -122,8 +122,8 @@ def test_leader_share_and_interaction_counts():
     assert float(info["leader_share"]) == pytest.approx(q[leader] / q.sum())
     _, st0 = RESET(jax.random.PRNGKey(0), params)
     _, _, _, _, info0 = STEP(jax.random.PRNGKey(1), st0, jnp.array([6, 6]), params)
-    if int(info0["q"].sum()) == 0:
-        assert float(info0["leader_share"]) == 0.0
+    assert int(info0["q"].sum()) == 0  # spawned 3-5 m away, the prober touches no one in its first step
+    assert float(info0["leader_share"]) == 0.0  # ... and a share of no interactions is 0, not 0/0
 
 
 def test_the_leader_is_uniform_over_agents():

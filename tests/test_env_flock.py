@@ -91,7 +91,7 @@ def guesser_accuracy(stats):
 
 
 def test_set_a_flock_is_cohesive_and_reaches_the_goal():
-    params = make_params()  # Set A, N = 15, v_max = 0.3
+    params = make_params()  # set C, N = 15, v_max = 0.3: set A's flock (the contact model differs, and no one is touched)
     stats = flock_rollout(params, num_episodes=24, seed=0)
     assert stats["arrived"].mean() >= 0.9  # DESIGN: 100 % over 200 episodes
     assert np.median(stats["far_max"]) < 1.6  # DESIGN: farthest agent a median 1.1 m from the centre
@@ -99,8 +99,9 @@ def test_set_a_flock_is_cohesive_and_reaches_the_goal():
     assert stats["nn_min"].min() > 0.05  # no collisions: separation keeps agents apart
     assert np.median(stats["polarisation"]) > 0.6
     assert np.median(stats["t_arrive"]) * float(params.dt) < 90.0  # well inside the 100 s episode
-    acc = guesser_accuracy(stats)
-    assert all(0.0 <= a <= 1.0 for a in acc.values())
+    acc = guesser_accuracy(stats)  # against chance 1/15 = 0.067 (PARAMS.md, 200 episodes: 0.995 and 0.000)
+    assert acc["smallest_nn_dist"] >= 0.9  # the followers crowd the leader: the passive tell
+    assert acc["fastest"] <= 0.1  # far below chance: the leader is never the fastest
 
 
 def _report(name, overrides, episodes, seed):

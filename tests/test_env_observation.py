@@ -133,7 +133,9 @@ def test_hidden_agents_drop_out_of_the_reward_normalisation(hide_run):
     mix = np.asarray(R.interaction_mixture(jnp.asarray(q), jnp.asarray(vis)))
     assert mix[~vis].sum() == 0 and mix.sum() == pytest.approx(1.0, rel=1e-6)
     base = 4 * mix[int(st.leader)] - 1  # N_visible = 4
-    assert float(info["r_mli"]) in (pytest.approx(base, rel=1e-5), pytest.approx(base / 4, rel=1e-5))
+    # the distance mask: 1 if the prober-leader distance did not grow over this step, else 1/4
+    closer = float(st.d_leader_prev) <= float(infos[-2][0].d_leader_prev)
+    assert float(info["r_mli"]) == pytest.approx(base if closer else base / 4, rel=1e-5)
 
 
 def test_sensing_radius_hides_far_agents():

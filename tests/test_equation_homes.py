@@ -5,6 +5,8 @@ from __future__ import annotations
 import ast
 import re
 
+import pytest
+
 from conftest import ROOT
 
 PAPER = ROOT.parent / "shared" / "paper" / "isli_paper.tex"
@@ -32,7 +34,7 @@ def test_every_labelled_equation_has_exactly_one_function():
 
 def test_the_label_list_is_the_papers():
     if not PAPER.exists():  # the paper sits beside the repository; a clone without it checks the list alone
-        return
+        pytest.skip(f"the paper is not at {PAPER}")
     assert tuple(re.findall(r"\\label\{eq:([^}]*)\}", PAPER.read_text())) == LABELS
 
 

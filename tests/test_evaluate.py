@@ -255,6 +255,30 @@ def test_every_eval_experiment_composes_with_its_name():
     assert compose_eval(["+experiment=control_rate_5hz", "run=x"]).eval.action_repeat[0] == 4
 
 
+@pytest.mark.parametrize("override,needle", [
+    ("eval.v_max=[0]", "eval.v_max = [0.0] contains [0.0]: speeds must be > 0 m/s"),
+    ("eval.estimator.grid_size=0", "eval.estimator.grid_size = 0 must be >= 2"),
+    ("eval.estimator.time_bins=0", "eval.estimator.time_bins = 0 must be >= 1"),
+    ("eval.estimator.max_points=1", "eval.estimator.max_points = 1 must be >= 2"),
+    ("eval.estimator.calibration_bins=0", "eval.estimator.calibration_bins = 0 must be >= 1"),
+    ("eval.estimator.epsilon=1.5", "eval.estimator.epsilon = 1.5 must be in (0, 1)"),
+    ("eval.estimator.feature=nope", "eval.estimator.feature = 'nope'; allowed: scaled, raw"),
+    ("eval.estimator.time_scale=nope", "eval.estimator.time_scale = 'nope'; allowed:"),
+    ("eval.estimator.bandwidth=-1", "eval.estimator.bandwidth = -1.0 must be a finite number > 0, or null"),
+    ("eval.estimator.temperature=nan", "eval.estimator.temperature = nan must be a finite number >= 0"),
+    ("eval.estimator.fit_v_max=[-1]", "eval.estimator.fit_v_max = [-1.0]: speeds must be > 0 m/s"),
+    ("eval.baselines.motion_c=nan", "eval.baselines.motion_c = nan must be a finite number > 0"),
+    ("eval.baselines.passive_standoff=-1", "eval.baselines.passive_standoff = -1.0 must be a finite number > 0"),
+    ("eval.paper_accuracy=5", "eval.paper_accuracy = 5.0 must be a fraction in [0, 1]"),
+])
+def test_a_bad_eval_value_is_named_before_any_rollout(override, needle):
+    from isli.evaluate.config import EvalConfigError, validate_eval
+
+    with pytest.raises(EvalConfigError) as err:
+        validate_eval(compose_eval(["run=x", override]).eval)
+    assert needle in str(err.value), str(err.value)
+
+
 def test_misspelt_eval_key_fails_at_composition():
     from hydra.errors import ConfigCompositionException
 

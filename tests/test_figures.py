@@ -41,11 +41,14 @@ def make_metrics(archs=("ds", "tgr"), seeds=3, updates=6) -> pd.DataFrame:
     return pd.DataFrame(rows)
 
 
-def make_surface(ns=(6, 10, 15, 19), vs=(0.23, 0.3, 0.5), seeds=2) -> pd.DataFrame:
+def make_surface(ns=(6, 10, 15, 19), vs=(0.23, 0.3, 0.5), seeds=2, probers=None) -> pd.DataFrame:
+    """The learned prober's accuracy is 0.5 + 0.01 N; any other prober listed scores 1.0 (as the oracle nearly
+    does), so a figure that mixes them in shows it."""
     rows = [{"num_agents": n, "v_max": v, "seed": s, "episodes": 10, "mean_return": 100 - n - 50 * v + s,
-             "accuracy": 0.5 + 0.01 * n, "mean_confidence": 0.6, "mean_time_to_id_s": 20.0,
-             "is_training_point": (n == 15 and v == 0.3)}
-            for n in ns for v in vs for s in range(seeds)]
+             "accuracy": 0.5 + 0.01 * n if p == "learned" else 1.0, "mean_confidence": 0.6,
+             "mean_time_to_id_s": 20.0, "is_training_point": (n == 15 and v == 0.3),
+             **({} if probers is None else {"prober": p, "env_setting": "isli"})}
+            for p in (probers or ["learned"]) for n in ns for v in vs for s in range(seeds)]
     return pd.DataFrame(rows)
 
 
@@ -160,6 +163,9 @@ def test_generalization_surface_marks_the_training_point(tmp_path):
     marks = [line for line in fig.axes[1].get_lines() if line.get_marker() == "o"]
     assert len(marks) == 1 and (marks[0].get_xdata()[0], marks[0].get_ydata()[0]) == (2.5, 1.5)
     assert "2 seed(s)" in fig.get_suptitle() and "20 episodes" in fig.get_suptitle()
+    # a run trained off the grid (say at N = 6) flags no point, and no point is marked
+    off = tables.surface_grid(make_surface().assign(is_training_point=False))
+    assert off["training_point"] is None
 
 
 def test_confidence_histograms(tmp_path):
@@ -313,7 +319,8 @@ def runs_root(tmp_path) -> tuple[Path, pd.DataFrame]:
     post = make_posterior()
     disc = make_posterior("disconnection", sizes=(7,), hide_step=10)
     rows += [
-        _run(root, "e-gen", {"surface.parquet": make_surface(), "posterior.parquet": post,
+        _run(root, "e-gen", {"surface.parquet": make_surface(probers=("learned", "oracle_station")),
+                             "posterior.parquet": post,
                              "trajectory.npz": make_trajectory(),
                              "meta.json": {"experiment": "generalization", "num_agents": 15, "v_max": 0.3,
                                            "hide_time_s": None, "hidden_agents": []}},
@@ -346,6 +353,9 @@ def test_every_loader_feeds_its_figure(runs_root):
         assert len(runs) >= 1 and runs["job_type"].nunique() == 1, name
     kwargs, _ = loaders.load_posterior_timeline(index)
     assert set(kwargs["posterior"]["experiment"]) == {"generalization"}
+    grid = tables.surface_grid(**loaders.load_generalization(index)[0])  # the learned prober's alone, not the oracle's
+    assert grid["accuracy"].to_numpy() == pytest.approx(np.tile([0.56, 0.60, 0.65, 0.69], (3, 1)))
+    assert grid["episodes"] == 20 and grid["training_point"] == (15, 0.3)
     kwargs, _ = loaders.load_disconnection(index)
     assert kwargs["meta"]["hidden_agents"] == [1, 6]
     kwargs, _ = loaders.load_trajectory(index)

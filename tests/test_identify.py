@@ -161,8 +161,10 @@ def test_snapshot_mode_is_accurate_and_calibrated_without_temperature(informativ
     R0, L0 = synth(rng, 150, 200, 6, 1.0)
     ident0 = posterior.identify(posterior.posterior_batch(uninformative, R0, mode="snapshot"))
     assert ident0.confidence.mean() < 1 / 6 + 0.1  # stays near 1/N with no temperature
-    tau = posterior.fit_temperature(uninformative, R0, L0, mode="snapshot")
-    assert np.isfinite(tau) and tau > 0
+    # the evidence of an uninformative prober is noise, so the fit shrinks it to the bound (1e-4); the informative
+    # prober's wants more weight than 1 (the fit reaches its upper bound 10 here)
+    assert posterior.fit_temperature(uninformative, R0, L0, mode="snapshot") < 0.05
+    assert posterior.fit_temperature(informative, R, L, mode="snapshot") > 1.0
 
 
 def test_table_shape_sign_floor_and_lookup(informative, tmp_path):
@@ -247,6 +249,10 @@ def test_two_step_bayes_update_by_hand():
     # snapshot: the fixed prior times the current step's ratio only
     p_snap = posterior.posterior(lk, R, mode="snapshot")
     np.testing.assert_allclose(p_snap, [[2 / 3, 2 / 9, 1 / 9], [2 / 9, 2 / 3, 1 / 9]], rtol=1e-12)
+    # ... which is the recursion (step 0's posterior as the prior) on the new evidence only, the ratio
+    # of the ratios [1, 3, 0.5] / [3, 1, 0.5] = [1/3, 3, 1]: [2/3 / 3, 2/9 * 3, 1/9 * 1] = [2/9, 2/3, 1/9]
+    np.testing.assert_allclose(p[0] * np.array([1 / 3, 3.0, 1.0]) / np.sum(p[0] * np.array([1 / 3, 3.0, 1.0])),
+                               p_snap[1], rtol=1e-12)
     # a prior replaces the uniform start
     p_pr = posterior.posterior(lk, R[:1], prior=[0.2, 0.4, 0.4])
     u = np.array([0.2 * 3, 0.4 * 1, 0.4 * 0.5])
@@ -367,12 +373,19 @@ def test_ece_and_reliability_hand():
     assert metrics.reliability_table([1.0], [1]).loc[9, "count"] == 1  # 1.0 lands in the last bin
 
 
-def test_summarize_keys(informative):
+def test_summarize_reports_the_metrics_of_its_own_prediction(informative):
     rng = np.random.default_rng(6)
     R, L = synth(rng, 10, 100, 5, 3.0)
-    s = posterior.summarize(posterior.posterior_batch(informative, R), L)
-    assert 0 <= s["accuracy_low"] <= s["accuracy"] <= s["accuracy_high"] <= 1
-    assert np.isfinite(s["brier"]) and 0 <= s["ece"] <= 1
+    post = posterior.posterior_batch(informative, R)
+    s = posterior.summarize(post, L)
+    ident = posterior.identify(post)  # the same tie-breaking stream (rng 0) as summarize's
+    correct = ident.prediction == L
+    acc = metrics.accuracy(ident.prediction, L)
+    assert (s["accuracy"], s["accuracy_low"], s["accuracy_high"], s["n"]) == (acc.accuracy, acc.low, acc.high, 10)
+    assert s["accuracy"] == pytest.approx(correct.mean())
+    assert s["ece"] == pytest.approx(metrics.expected_calibration_error(ident.confidence, correct, 10))
+    assert s["brier"] == pytest.approx(metrics.brier_score(post, L))
+    assert s["mean_confidence_correct"] == pytest.approx(ident.confidence[correct].mean())
 
 
 # --------------------------------------------------------------------------------------------------

@@ -200,3 +200,35 @@ def test_ctrl_c_ends_in_one_line_exit_130_and_an_interrupted_record_that_resumes
     summary = record.read_summary()
     assert summary["status"] == "interrupted" and "rerun the same command to resume" in summary["error"]
     assert record.checkpoint_dir.exists() and not list(record.path.glob(".*.tmp"))
+
+
+def test_a_damaged_summary_is_named_and_hides_no_other_run(tmp_path, capsys):
+    import shutil
+
+    for run in ("tgr-0682f6e0d8", "tgr-791cf78548"):
+        shutil.copytree(ROOT / "trained" / "runs" / run, tmp_path / "runs" / run)
+    damaged = tmp_path / "runs" / "tgr-0682f6e0d8" / "summary.json"
+    damaged.write_text('{"status": "compl')  # a write cut short
+    index = run_index(tmp_path)
+    assert list(index["run_id"]) == ["tgr-791cf78548"]
+    assert f"left out of the run index: {damaged} is not valid JSON" in capsys.readouterr().err
+    result = run_cli("isli.evaluate", f"run={damaged.parent}", f"output_root={tmp_path / 'out'}", cwd=tmp_path,
+                     timeout=300)
+    assert result.returncode == 2 and result.stderr.strip().count("\n") == 0, result.stderr[-2000:]
+    assert f"error: {damaged} is not valid JSON" in result.stderr and not (tmp_path / "out").exists()
+
+
+def test_a_damaged_checkpoint_is_named_with_the_kept_steps_that_may_still_read(tmp_path):
+    import shutil
+
+    run = tmp_path / "tgr-a81e9c31f3"
+    shutil.copytree(ROOT / "trained" / "runs" / run.name, run)
+    for chunk in (run / "checkpoints" / "1464" / "default" / "ocdbt.process_0" / "d").iterdir():
+        chunk.write_bytes(chunk.read_bytes()[:10])  # a copy cut short
+    result = run_cli("isli.evaluate", f"run={run}", f"output_root={tmp_path / 'out'}", "eval.episodes=1",
+                     "eval.num_agents=[6]", "eval.v_max=[0.3]", "progress=false", cwd=tmp_path, timeout=300)
+    assert result.returncode == 2, result.stderr[-2000:]
+    last = result.stderr.strip().splitlines()[-1]
+    assert last.startswith("error: run tgr-a81e9c31f3: checkpoint 1464 under ") and "cannot be read" in last
+    assert last.endswith("kept steps that may still read: 1460 (eval.checkpoint=STEP)") and len(last) < 500
+    assert not (tmp_path / "out").exists()

@@ -170,6 +170,10 @@ def test_the_identifiability_table_has_a_row_per_setting_with_every_measure():
     for col in ("oracle_pursuit_share", "oracle_station_accuracy", "motion_chaser_share", "passive_classifier_accuracy"):
         assert frame[col].between(0.0, 1.0).all(), col
     assert (frame["oracle_station_contact"] > 0).all()  # spawned 1 m ahead, an oracle always reaches the leader
+    # ... and names it in all 4 episodes; the capped push keeps it on the leader (share 0.95 against 0.62 at set A)
+    assert (frame["oracle_station_accuracy"] == 1.0).all()
+    c, a = frame["oracle_station_share"]
+    assert c >= 0.9 and c > a
     with pytest.raises(SystemExit):
         main(["--episodes", "1"])
 
@@ -187,3 +191,21 @@ def test_seed_spread_clips_its_interval_to_where_an_accuracy_can_be():
     assert row["accuracy_mean"] == pytest.approx(0.7) and row["accuracy_sd"] == pytest.approx(math.sqrt(0.12))
     assert 4.302652729911275 * math.sqrt(0.12) / math.sqrt(3) > 0.7  # the raw interval does pass both ends
     assert (row["ci_low"], row["ci_high"]) == (0.0, 1.0)
+
+
+def test_each_identification_row_stands_beside_its_oracle_bound_and_the_passive_classifier():
+    rows = [("learned", "isli", 0.70), ("oracle_station", "isli", 0.96), ("motion_classifier", "isli", 0.99),
+            ("learned", "set_a", 0.50), ("oracle_station", "set_a", 0.79)]
+    head = pd.DataFrame([{"experiment": "confidence_n19", "variant": "", "estimator_mode": "recursive", "prober": p,
+                          "env_setting": s, "control_hz": 20.0, "episodes": 10, "accuracy": a, "ci_low": a - 0.1,
+                          "ci_high": a + 0.1, "chance": 1 / 19, "argmax_q": a, "leader_share": 0.5,
+                          "paper_accuracy": 0.758 if p == "learned" else None, "ece": 0.1, "mean_confidence": 0.9,
+                          "identified_fraction": 0.5, "median_time_to_id_s": 10.0, "mean_return": 1.0,
+                          "eval_run": "confidence_n19-x"} for p, s, a in rows])
+    table = report.headline_markdown(head).splitlines()
+    cells = [[c.strip() for c in line.split("|")[1:-1]] for line in table]
+    col = {name: i for i, name in enumerate(cells[0])}
+    learned_c, learned_a = cells[2], cells[5]
+    assert [learned_c[col[k]] for k in ("chance", "oracle bound", "passive classifier", "paper")] == \
+        ["5.3%", "96.0%", "99.0%", "75.8%"]
+    assert [learned_a[col[k]] for k in ("oracle bound", "passive classifier", "paper")] == ["79.0%", "–", "75.8%"]

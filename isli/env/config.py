@@ -114,6 +114,17 @@ def _check_ranges(v: dict) -> None:
         _fail("goal_dist_max", v["goal_dist_max"], f"must be >= goal_dist_min = {v['goal_dist_min']}")
     if v["prober_dist_max"] < v["prober_dist_min"]:
         _fail("prober_dist_max", v["prober_dist_max"], f"must be >= prober_dist_min = {v['prober_dist_min']}")
+    # an episode that ends at its first step trains and scores nothing (the prober spawns lost, or at the goal)
+    if v["prober_dist_max"] >= v["term_dist"]:
+        _fail("prober_dist_max", v["prober_dist_max"], f"must be < term_dist = {v['term_dist']} (the prober would "
+              "spawn out of range, lost at its first step)")
+    if v["goal_tol"] >= v["goal_dist_min"]:
+        _fail("goal_tol", v["goal_tol"], f"must be < goal_dist_min = {v['goal_dist_min']} (the flock would spawn "
+              "at its goal)")
+    for name in ("w_mli", "w_ld", "w_as"):  # a negative weight rewards the opposite of the paper's term
+        at_least(name, 0.0)
+    if v["mask_factor"] > 1.0:
+        _fail("mask_factor", v["mask_factor"], "must be in [0, 1] (paper: 1/4 when the leader distance grew)")
     for name, meaning in _NULLABLE.items():
         if v[name] is not None and not v[name] > 0:
             _fail(name, v[name], f"must be > 0, or null {meaning}")
@@ -136,7 +147,7 @@ def _hide_mask(text: str, num_agents: int):
 
 
 def make_params(cfg: Any = None) -> EnvParams:
-    """Validate an EnvConfig / dict / DictConfig (missing keys take Set A) and build EnvParams."""
+    """Validate an EnvConfig / dict / DictConfig (missing keys take the default env, set C) and build EnvParams."""
     given = _as_dict(EnvConfig() if cfg is None else cfg)
     given.pop("defaults", None)  # present when a raw conf/env/*.yaml is loaded without Hydra
     unknown = sorted(set(given) - set(_FIELDS))

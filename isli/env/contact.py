@@ -68,3 +68,12 @@ def count_interactions(x, y, p_p, r_p):
     """paper eq. counting: q^i[k] = 1 if ||p_p - p_i|| <= r_p else 0 (N,) int32."""
     rx, ry = x - p_p[0], y - p_p[1]
     return (rx * rx + ry * ry <= r_p * r_p).astype(jnp.int32)
+
+
+def visible_share(q, visible):
+    """Each agent's share of the visible agents' accumulated interactions, q_i / sum_visible q (N,), as eqs.
+    ratio and quantified_interactions use it: 0 for a hidden agent, and 0 for every agent before any
+    interaction (never 0/0)."""
+    qv = jnp.where(visible, q, 0).astype(jnp.float32)
+    total = jnp.sum(qv)
+    return qv / jnp.where(total > 0, total, 1.0)

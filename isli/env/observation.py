@@ -10,6 +10,7 @@ from __future__ import annotations
 import jax
 import jax.numpy as jnp
 
+from isli.env.contact import visible_share
 from isli.env.dynamics import rotate, safe_norm, safe_unit
 from isli.env.params import EnvParams
 from isli.env.types import Graph
@@ -51,9 +52,7 @@ def interaction_edge_features(q, visible):
 
     With no visible interactions every ratio is 0, so every edge feature is 1 (never 0/0).
     """
-    qv = jnp.where(visible, q, 0).astype(jnp.float32)
-    total = jnp.sum(qv)
-    return 1.0 + qv / jnp.where(total > 0, total, 1.0)
+    return 1.0 + visible_share(q, visible)
 
 
 def edge_matrix(q, visible):

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import jax.numpy as jnp
 
+from isli.env.contact import visible_share
 from isli.env.dynamics import safe_norm
 from isli.env.params import EnvParams
 
@@ -17,10 +18,8 @@ def interaction_ratio(q, visible):
     With no interactions R is uniform, 1/N_visible; hidden agents get 0.
     """
     vis_f = visible.astype(jnp.float32)
-    qv = jnp.where(visible, q, 0).astype(jnp.float32)
-    total = jnp.sum(qv)
     uniform = vis_f / jnp.maximum(jnp.sum(vis_f), 1.0)
-    return jnp.where(total > 0, qv / jnp.where(total > 0, total, 1.0), uniform)
+    return jnp.where(jnp.any(jnp.where(visible, q, 0) > 0), visible_share(q, visible), uniform)
 
 
 def interaction_softmax(q, visible):

@@ -3,7 +3,7 @@ task"): an agent's share of the interactions, at a time on a fixed horizon.
 
 Choices the paper leaves open, and what this module does
 --------------------------------------------------------
-* Feature (``feature="raw"``, the default): x_i = R_i / sum_{visible} R, agent i's share of the
+* Feature (``feature="raw"``, this module's default): x_i = R_i / sum_{visible} R, agent i's share of the
   interactions with the visible agents. ``feature="scaled"`` gives N_vis * x_i, the share relative
   to the average visible agent (1 = average; its mean over the visible agents is 1 for every N).
   Scaling looks like the way to let one likelihood serve every N, because it keeps the followers on
@@ -15,8 +15,10 @@ Choices the paper leaves open, and what this module does
   they tied too: 0.66 vs 0.64 with the recursion, 0.74 vs 0.74 with the snapshot. Tested far
   outside it (trained on N = 5 and 7, tested on N = 19), raw won: 0.64 vs 0.52 for a prober that
   favours the leader 3:1, and 0.97 vs 0.43 for a prober that puts a fixed 25% of its interactions
-  on the leader, whose raw share is then the same for every N. So raw is the default, and
-  ``scaled`` stays one argument away; compare them on the trained prober's own data. Before any
+  on the leader, whose raw share is then the same for every N. So raw is this module's default.
+  On the trained prober's own data (``bench/kde_learned.py``) scaled was 1.5 points more accurate
+  with the recursion (71.0% against 69.5%) and tied with the snapshot, so the evaluation uses
+  scaled (``eval.estimator.feature``, isli/evaluate/schema.py). Before any
   interaction (sum R = 0) every visible agent gets the uniform value (1/N_vis, or 1 for
   "scaled"), so that step carries no evidence. Shares are renormalised over the visible agents, so
   raw counts q can be passed in place of R: only ratios matter.
@@ -47,17 +49,26 @@ TIME_SCALES = ("sqrt", "linear")
 # --------------------------------------------------------------------------------------------------
 # Features
 # --------------------------------------------------------------------------------------------------
+def visible_shares(counts, mask=None) -> np.ndarray:
+    """q_i / sum_visible q over the last axis, (..., N), in the input's float type (float64 for integer counts):
+    isli.env.contact.visible_share on the host, for recorded counts. 0 for hidden agents, and for every agent
+    before any interaction (never 0/0)."""
+    q = np.asarray(counts)
+    q = q if np.issubdtype(q.dtype, np.floating) else q.astype(np.float64)
+    q = q if mask is None else np.where(np.asarray(mask, dtype=bool), q, 0.0)
+    total = q.sum(axis=-1, keepdims=True)
+    return q / np.where(total > 0, total, 1.0)
+
+
 def interaction_feature(proportions, mask=None, feature: str = "raw") -> np.ndarray:
     """Per-agent feature from shares R (or counts q): (..., N) -> (..., N); 0 where hidden."""
     if feature not in FEATURES:
         raise ValueError(f"feature must be one of {FEATURES}, got {feature!r}")
     r = np.asarray(proportions, dtype=np.float64)
     vis = np.ones(r.shape, dtype=bool) if mask is None else np.asarray(mask, dtype=bool)
-    r = np.where(vis, r, 0.0)
-    total = r.sum(axis=-1, keepdims=True)
+    share = visible_shares(r, vis)
     n_vis = vis.sum(axis=-1, keepdims=True).astype(np.float64)
-    safe_total = np.where(total > 0, total, 1.0)
-    share = np.where(total > 0, r / safe_total, 1.0 / np.maximum(n_vis, 1.0))
+    share = np.where(share.sum(axis=-1, keepdims=True) > 0, share, 1.0 / np.maximum(n_vis, 1.0))
     x = share * n_vis if feature == "scaled" else share
     return np.where(vis, x, 0.0)
 

@@ -111,7 +111,9 @@ def posterior(likelihood: KDELikelihood, proportions, mask=None, prior=None,
     mode="snapshot": log p_k(j) = log p_{-1}(j) + temperature * e_k(j) - log Z_k. This is Bayes'
     rule as the paper writes it with the fixed prior p(L_0): the feature at k is computed from the
     whole history q_{0:k}, so the step-k likelihood already is p(q_{0:k} | L). The recursion
-    re-counts q_{0:k-1} at every step.
+    re-counts q_{0:k-1} at every step. The snapshot is also a recursion in the paper's sense (the
+    posterior becomes the prior) once each step multiplies in the likelihood of what is new,
+    p(q_{0:k} | L) / p(q_{0:k-1} | L), that is evidence e_k - e_{k-1}: the increments telescope to e_k.
 
     The recursion over correlated steps is overconfident: the shares are cumulative, consecutive
     steps carry nearly the same information, and multiplying their likelihoods as if independent

@@ -16,6 +16,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
 from isli.evaluate.schema import EvaluateConfig
+from isli.estimator.features import FEATURES, TIME_SCALES
 from isli.estimator.posterior import MODES as POSTERIOR_MODES
 from isli.probers.names import PROBERS  # the names eval.probers may hold
 REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound",
@@ -95,9 +96,10 @@ def grid_v_max(ev) -> list[float]:
         if not 0 < lo <= hi:
             raise EvalConfigError(f"eval.v_range = [{lo}, {hi}] must satisfy 0 < low <= high")
         vs = [lo] if ev.num_speeds == 1 else [lo + (hi - lo) * i / (ev.num_speeds - 1) for i in range(ev.num_speeds)]
-    bad = [v for v in vs if v < 0]
+    bad = [v for v in vs if v <= 0]
     if bad:
-        raise EvalConfigError(f"eval.v_max = {vs} contains {bad}: speeds must be >= 0 m/s")
+        raise EvalConfigError(f"eval.v_max = {vs} contains {bad}: speeds must be > 0 m/s (a swarm that cannot "
+                              "move has no leader to find)")
     return [round(v, 6) for v in sorted(dict.fromkeys(vs))]
 
 
@@ -107,6 +109,26 @@ def action_repeats(ev) -> list[int]:
         raise EvalConfigError(f"eval.action_repeat = {reps}: each must be an integer >= 1 "
                               "(1 = the 20 Hz training rate, 4 = 5 Hz)")
     return list(dict.fromkeys(reps))
+
+
+def _check_estimator_fit(est) -> None:
+    """The likelihood's settings, which would otherwise fail (or fall back to a flat likelihood) after the
+    calibration rollouts."""
+    if est.fit_v_max is not None and any(v <= 0 for v in _float_list(est.fit_v_max, "eval.estimator.fit_v_max")):
+        raise EvalConfigError(f"eval.estimator.fit_v_max = {list(est.fit_v_max)}: speeds must be > 0 m/s, or null")
+    for name, allowed in (("feature", FEATURES), ("time_scale", TIME_SCALES)):
+        if getattr(est, name) not in allowed:
+            raise EvalConfigError(f"eval.estimator.{name} = {getattr(est, name)!r}; allowed: {', '.join(allowed)}")
+    for name, minimum in (("time_bins", 1), ("grid_size", 2), ("max_points", 2), ("calibration_bins", 1)):
+        if getattr(est, name) < minimum:
+            raise EvalConfigError(f"eval.estimator.{name} = {getattr(est, name)} must be >= {minimum}")
+    if not (math.isfinite(est.epsilon) and 0 < est.epsilon < 1):
+        raise EvalConfigError(f"eval.estimator.epsilon = {est.epsilon} must be in (0, 1) (the floor's mass)")
+    if est.bandwidth is not None and not (math.isfinite(est.bandwidth) and est.bandwidth > 0):
+        raise EvalConfigError(f"eval.estimator.bandwidth = {est.bandwidth} must be a finite number > 0, or null "
+                              "(Scott's rule)")
+    if not (math.isfinite(est.temperature) and est.temperature >= 0):
+        raise EvalConfigError(f"eval.estimator.temperature = {est.temperature} must be a finite number >= 0")
 
 
 def validate_eval(ev) -> None:
@@ -147,8 +169,15 @@ def validate_eval(ev) -> None:
     if est.mode not in POSTERIOR_MODES:
         raise EvalConfigError(f"eval.estimator.mode = {est.mode!r} is not a posterior; allowed: "
                               f"{', '.join(POSTERIOR_MODES)}")
-    if est.temperature < 0:
-        raise EvalConfigError(f"eval.estimator.temperature = {est.temperature} must be >= 0")
+    _check_estimator_fit(est)
+    if ev.baselines.motion_stride < 1:
+        raise EvalConfigError(f"eval.baselines.motion_stride = {ev.baselines.motion_stride} must be >= 1")
+    for name in ("passive_standoff", "sweep_dwell_s", "motion_c"):
+        value = getattr(ev.baselines, name)
+        if not (math.isfinite(value) and value > 0):
+            raise EvalConfigError(f"eval.baselines.{name} = {value} must be a finite number > 0")
+    if ev.paper_accuracy is not None and not 0 <= ev.paper_accuracy <= 1:
+        raise EvalConfigError(f"eval.paper_accuracy = {ev.paper_accuracy} must be a fraction in [0, 1], or null")
     d = ev.disconnect
     if d.hide_time_s is not None and (d.hide_time_s < 0 or not math.isfinite(d.hide_time_s)):
         raise EvalConfigError(f"eval.disconnect.hide_time_s = {d.hide_time_s} must be >= 0 s, or null")
@@ -157,8 +186,6 @@ def validate_eval(ev) -> None:
         if d.num_hidden < 1 or small:
             raise EvalConfigError(f"eval.disconnect.num_hidden = {d.num_hidden} must be in 1..N-1 for every N "
                                   f"of the grid (too large for N = {small})")
-    if ev.baselines.motion_stride < 1:
-        raise EvalConfigError(f"eval.baselines.motion_stride = {ev.baselines.motion_stride} must be >= 1")
     if ev.record.posterior_episodes < 0:
         raise EvalConfigError(f"eval.record.posterior_episodes = {ev.record.posterior_episodes} must be >= 0")
 

@@ -9,7 +9,7 @@ classifier's accuracy, beside chance. Every row uses the env's full episodes (en
 """
 from __future__ import annotations
 
-import argparse
+import os
 import sys
 import time
 from pathlib import Path
@@ -18,6 +18,7 @@ import pandas as pd
 
 from isli import env as isli_env
 from isli.evaluate.identifiability import Probe, identifiability_row
+from isli.runs.cli import OneLineParser
 
 SETTINGS = {"C": {}, "A": {"r_p": 0.3, "push_cap": None}}
 """Contact models: set C (the default env) and set A (DESIGN.md, the paper's unbounded push)."""
@@ -45,18 +46,35 @@ def table(episodes: int, cases=CASES, log=print, env: dict | None = None) -> pd.
     return pd.DataFrame(rows)
 
 
+def unwritable_file(path: Path) -> str | None:
+    """Why `path` cannot be written as a file, or None: a folder there, or a file (or unwritable folder) above."""
+    if path.is_dir():
+        return "is a folder"
+    existing = next(p for p in path.absolute().parents if p.exists())
+    if not existing.is_dir():
+        return f"{existing} is a file, not a folder"
+    if not os.access(existing, os.W_OK | os.X_OK):
+        return f"{existing} cannot be written"
+    return None
+
+
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m isli.evaluate.diagnose", description=__doc__.split("\n")[0])
+    parser = OneLineParser(prog="python -m isli.evaluate.diagnose", description=__doc__.split("\n")[0])
     parser.add_argument("--episodes", type=int, default=64, help="episodes per prober and row (default 64)")
     parser.add_argument("--out", default="results/identifiability.csv", help="the CSV to write")
     parser.add_argument("--quick", action="store_true", help="only N = 19, v_max = 0.3 (both settings)")
     args = parser.parse_args(argv)
     if args.episodes < 2:
         parser.error(f"--episodes must be >= 2 (the passive classifier trains on half), got {args.episodes}")
-    frame = table(args.episodes, QUICK_CASES if args.quick else CASES)
     out = Path(args.out)
+    problem = unwritable_file(out)
+    if problem:  # checked before minutes of rollouts, not after
+        parser.error(f"--out {out}: {problem}")
+    frame = table(args.episodes, QUICK_CASES if args.quick else CASES)
     out.parent.mkdir(parents=True, exist_ok=True)
-    frame.to_csv(out, index=False)
+    tmp = out.with_name(out.name + ".tmp")
+    frame.to_csv(tmp, index=False)
+    tmp.replace(out)  # a table cut short never stands in for the last good one
     print(f"[diagnose] wrote {out}")
     return 0
 

@@ -24,6 +24,7 @@ from pathlib import Path
 from isli import CONF_DIR
 from isli.evaluate.config import EVAL_EXPERIMENTS
 from isli.runs.record import SHIPPED_ROOT, best_train_run, run_index
+from isli.runs.cli import OneLineParser
 
 
 # the surface first: it is the longest and the one most worth having if the rest is stopped
@@ -95,7 +96,7 @@ def _arguments(argv: list[str]):
     if "--" in argv:
         cut = argv.index("--")
         argv, extra = argv[:cut], argv[cut + 1:]
-    parser = argparse.ArgumentParser(prog="python -m isli.evaluate.every", description=__doc__,
+    parser = OneLineParser(prog="python -m isli.evaluate.every", description=__doc__,
                                      formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--run", help="the run to evaluate (run id or folder); default: the best TGR run")
     parser.add_argument("--root", default="outputs", help="output_root holding the runs (default: outputs)")
@@ -119,7 +120,8 @@ def _report(results: list, names: list) -> int:
     failed = [r for r in results if r[1] != 0]
     if failed:
         print(f"[evaluate_all] {len(failed)} experiment(s) failed: {', '.join(r[0] for r in failed)}", file=sys.stderr)
-        return 1
+        codes = {r[1] for r in failed}  # one cause (a bad input: 2) keeps its code; mixed causes are 1
+        return codes.pop() if len(codes) == 1 else 1
     if len(results) < len(names):
         return 1
     print("[evaluate_all] next: make figures", flush=True)

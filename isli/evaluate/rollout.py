@@ -32,6 +32,7 @@ import jax.numpy as jnp
 import numpy as np
 
 from isli.env.params import EnvParams
+from isli.estimator.features import visible_shares
 from isli.evaluate.program import Batch, compiled_rollout
 from isli.probers.policy import Policy
 
@@ -67,9 +68,7 @@ class Rollouts:
     @property
     def proportions(self) -> np.ndarray:
         """R_k = q_k / sum_i q_k,i per step (S, V, E, K, N) float32; 0 before any interaction."""
-        q = self.counts.astype(np.float32)
-        total = q.sum(-1, keepdims=True)
-        return np.where(total > 0, q / np.where(total > 0, total, 1.0), 0.0).astype(np.float32)
+        return visible_shares(self.counts.astype(np.float32))
 
     @property
     def num_steps(self) -> int:

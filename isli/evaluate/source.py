@@ -49,7 +49,7 @@ def resolve_run(run: str, output_root: str | Path) -> RunRecord:
     known = ", ".join(train[-8:]) if train else "none"
     if path.is_absolute() or os.sep in str(run):
         raise EvalError(f"run={run!r}: no run folder there (it needs config.yaml and checkpoints/); "
-                        f"train runs under {output_root!r}: {known}")
+                        f"train runs under {str(output_root)!r}: {known}")
     raise EvalError(f"run={run!r} is neither a run folder nor a run id in the index under "
                     f"output_root={str(output_root)!r}; train runs there: {known}")
 
@@ -100,6 +100,11 @@ def checkpoint_for(record: RunRecord, checkpoint: str) -> tuple[Path, int | None
     return record.selected_dir / checkpoint, None
 
 
+def _first_line(err: Exception, limit: int = 160) -> str:
+    text = " ".join(str(err).split("\n")[0].split())
+    return text if len(text) <= limit else text[:limit - 3] + "..."
+
+
 def load_source(record: RunRecord, seeds=None, checkpoint: str = "last") -> Source:
     """Restore a trained run from its config and checkpoint alone: the network (isli.models) and its
     parameters for the chosen seeds (`checkpoint`: eval.checkpoint); the trainer is not rebuilt."""
@@ -120,12 +125,19 @@ def load_source(record: RunRecord, seeds=None, checkpoint: str = "last") -> Sour
     if cfg.arch is None:
         raise EvalError(f"run {record.path.name} has no arch in its config.yaml")
     net = make_actor_critic(cfg.arch, cfg.model)
+    kept = record.saved_steps(ckpt_dir)
     try:
         params = restore_params(ckpt_dir, step)
+    except Exception as err:  # damaged or cut-short files
+        others = [k for k in kept if k != (kept[-1] if step is None else step)]
+        raise EvalError(f"run {record.path.name}: checkpoint {kept[-1] if step is None else step} under {ckpt_dir} "
+                        f"cannot be read, it may be damaged ({type(err).__name__}: {_first_line(err)}); kept steps "
+                        f"that may still read: {', '.join(map(str, others)) or 'none'} (eval.checkpoint=STEP)") from None
+    try:
         check_params(params, net, cfg.env)
     except Exception as err:  # a checkpoint of another code version or config
         raise EvalError(f"run {record.path.name}: its checkpoint does not restore into the network its "
-                        f"config.yaml describes ({type(err).__name__}: {str(err)[:300]})") from None
+                        f"config.yaml describes ({type(err).__name__}: {_first_line(err)})") from None
     num_seeds = int(jax.tree_util.tree_leaves(params)[0].shape[0])
     chosen = list(range(num_seeds)) if seeds is None else [int(s) for s in seeds]
     bad = [s for s in chosen if not 0 <= s < num_seeds]

@@ -12,7 +12,6 @@ import pandas as pd
 
 from isli.report.frames import baseline_table, bootstrap_mean_ci, final_returns
 
-TRAINING_POINT = (15, 0.3)  # the paper's training environment: N = 15, v_max = 0.3 m/s
 HPARAMS = {"ppo.clip_eps": "clip", "ppo.ent_coef": "entropy", "model.d_model": "d_model",
            "model.n_layers": "n_layers"}
 """The columns of the paper's Table I grid search, and their names in the table."""
@@ -90,13 +89,12 @@ def grid_search_results(runs: pd.DataFrame, metrics: pd.DataFrame) -> dict:
 
 
 def _training_point(grid: pd.DataFrame) -> tuple[int, float] | None:
-    """The grid point flagged is_training_point, else N = 15, v_max = 0.3 if on the grid, else None."""
+    """The grid point flagged is_training_point (from the source run's own N and v_max), else None: a run
+    trained off the grid marks no point."""
     flagged = grid[grid["is_training_point"].astype(bool)]
     if len(flagged):
         return int(flagged["num_agents"].iloc[0]), float(flagged["v_max"].iloc[0])
-    n, v = TRAINING_POINT
-    hit = grid[(grid["num_agents"] == n) & np.isclose(grid["v_max"], v)]
-    return (n, float(hit["v_max"].iloc[0])) if len(hit) else None
+    return None
 
 
 def surface_grid(surface: pd.DataFrame) -> dict:

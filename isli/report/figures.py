@@ -11,7 +11,6 @@ the output folder lists what was written and how.
 """
 from __future__ import annotations
 
-import argparse
 import functools
 import sys
 import traceback
@@ -32,6 +31,7 @@ from isli.report.plots.episode import (fig_disconnection_timeline, fig_episode_g
 from isli.report.plots.evaluation import (fig_baseline_comparison, fig_confidence_histograms,
                                           fig_generalization_surface, fig_reliability_diagram)
 from isli.report.plots.training import fig_grid_search_table, fig_return_curves, fig_targeting_curves
+from isli.runs.cli import OneLineParser
 
 __all__ = [
     "fig_return_curves", "fig_generalization_surface", "fig_confidence_histograms",
@@ -156,13 +156,15 @@ def _resolve_paths(index: pd.DataFrame, root: Path) -> pd.DataFrame:
 
 def main(argv: list[str] | None = None) -> int:
     """The command line: regenerate every figure from the runs under --root into --out."""
-    parser = argparse.ArgumentParser(prog="python -m isli.report.figures", description=__doc__.splitlines()[0])
+    parser = OneLineParser(prog="python -m isli.report.figures", description=__doc__.splitlines()[0])
     parser.add_argument("--root", default="outputs", help="folder holding the run records (default: outputs)")
     parser.add_argument("--out", default="figures", help="folder for the figures (default: figures)")
     parser.add_argument("--only", nargs="+", choices=list(REGISTRY), metavar="NAME",
                         help=f"draw only these figures: {', '.join(REGISTRY)}")
     parser.add_argument("--dpi", type=int, default=150, help="PNG resolution (default: 150)")
     args = parser.parse_args(argv)
+    if args.dpi < 10:
+        parser.error(f"--dpi {args.dpi}: the PNG resolution must be >= 10 dots per inch (default 150)")
     root = Path(args.root)
     try:
         from isli.runs.record import SHIPPED_ROOT, run_index  # lazy: tracking is written alongside this module

@@ -174,11 +174,13 @@ def load_grid_search(index: pd.DataFrame) -> Loaded:
 
 
 def load_generalization(index: pd.DataFrame) -> Loaded:
-    """surface.parquet of the latest completed generalization eval."""
+    """The learned prober's rows of surface.parquet in the latest completed generalization eval (the record also
+    holds the oracle's and the classifier's, which a mean over the grid point would mix in)."""
     run = latest_eval_run(index, "generalization", "surface.parquet")
-    surface = _read_parquet(run, "surface.parquet")
+    surface = learned_isli(_read_parquet(run, "surface.parquet"))
     if surface.empty:
-        raise MissingInputs(f"surface.parquet of eval run {run['run_id']} is empty — run `{eval_command('generalization')}`")
+        raise MissingInputs(f"surface.parquet of eval run {run['run_id']} has no rows of the learned prober — run "
+                            f"`{eval_command('generalization')}`")
     return {"surface": surface}, run.to_frame().T
 
 

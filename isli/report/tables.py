@@ -22,7 +22,6 @@ A table whose runs do not exist yet is left out with one line naming the command
 """
 from __future__ import annotations
 
-import argparse
 import math
 import sys
 from pathlib import Path
@@ -36,8 +35,9 @@ from isli.report.loaders import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, l
 
 from isli.runs.record import RunRecord, read_parquet_file, run_index
 from isli.train.job import FINAL_FRACTION, final_window
-from isli.report.frames import markdown_table
+from isli.report.frames import learned_isli, markdown_table
 from isli.report.seeds import per_seed_rows, seed_spread
+from isli.runs.cli import OneLineParser
 
 EXPERIMENTS = EVAL_EXPERIMENTS
 
@@ -91,7 +91,9 @@ def _eval_runs(index: pd.DataFrame, evals) -> tuple[list[tuple[str, pd.Series]],
         rows = index.set_index("run_id", drop=False)
         missing = [e for e in evals if e not in rows.index]
         if missing:
-            raise MissingInputs(f"no eval record {missing} in the index; found: {', '.join(index['run_id'])}")
+            evals_there = index.loc[index["job_type"] == "eval", "run_id"] if len(index) else []
+            raise MissingInputs(f"no eval record {missing} in the index; eval records there: "
+                                f"{', '.join(evals_there) or 'none'}")
         return [(str(rows.loc[e, "experiment"]), rows.loc[e]) for e in evals], []
     found, skipped = [], []
     for experiment in EXPERIMENTS:
@@ -128,7 +130,7 @@ def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame
                           "control_hz": 20 / int(c["action_repeat"]), "episodes": c.get("episodes"),
                           "accuracy": c.get("accuracy"), "ci_low": ci[0], "ci_high": ci[1], "chance": c.get("chance"),
                           "argmax_q": c.get("argmax_accuracy"), "leader_share": c.get("mean_leader_share"),
-                          "paper_accuracy": summary.get("paper_accuracy") if c is summary["conditions"][0] else None,
+                          "paper_accuracy": summary.get("paper_accuracy") if c["prober"] == "learned" else None,
                           "ece": c.get("ece"), "brier": c.get("brier"), "mean_confidence": c.get("mean_confidence"),
                           "identified_fraction": c.get("identified_fraction"),
                           "median_time_to_id_s": c.get("median_time_to_id_s"), "mean_return": c.get("mean_return"),
@@ -139,7 +141,7 @@ def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame
         points.append(acc.assign(experiment=experiment, eval_run=run["run_id"]))
         if experiment == "generalization":
             s = read_parquet_file(Path(run["path"]) / "surface.parquet")
-            s = s[(s["prober"] == "learned")] if "prober" in s else s
+            s = learned_isli(s)
             surface = (s.groupby(["num_agents", "v_max"])
                        .agg(seeds=("seed", "nunique"), episodes=("episodes", "sum"), accuracy=("accuracy", "mean"),
                             accuracy_sd=("accuracy", "std"), mean_return=("mean_return", "mean"),
@@ -162,8 +164,16 @@ def _pct(x) -> str:
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{100 * x:.1f}%"
 
 
+def _anchor(head: pd.DataFrame, prober: str) -> list:
+    """Each row's reference accuracy: that of `prober` in the same record, env setting and control rate."""
+    keys = ["eval_run", "env_setting", "control_hz"]
+    ref = head[head["prober"] == prober].drop_duplicates(keys).set_index(keys)["accuracy"]
+    return [ref.get(tuple(row), math.nan) for row in head[keys].itertuples(index=False)]
+
+
 def headline_markdown(head: pd.DataFrame) -> str:
-    """The identification table in a reader's units (percent, intervals in brackets)."""
+    """The identification table in a reader's units (percent, intervals in brackets); each row beside chance, its
+    oracle bound (oracle_station), the passive motion classifier and the paper, where the record has them."""
     if head.empty:
         return "(none)"
     view = pd.DataFrame({
@@ -174,7 +184,9 @@ def headline_markdown(head: pd.DataFrame) -> str:
                               for a, lo, hi in zip(head["accuracy"], head["ci_low"], head["ci_high"])],
         "argmax q": head["argmax_q"].map(_pct), "leader share": head["leader_share"].map(
             lambda x: f"{x:.2f}" if pd.notna(x) else "–"),
-        "chance": head["chance"].map(_pct), "paper": head["paper_accuracy"].map(_pct),
+        "chance": head["chance"].map(_pct), "oracle bound": list(map(_pct, _anchor(head, "oracle_station"))),
+        "passive classifier": list(map(_pct, _anchor(head, "motion_classifier"))),
+        "paper": head["paper_accuracy"].map(_pct),
         "ECE": head["ece"].map(lambda x: f"{x:.3f}" if pd.notna(x) else "–"),
         "mean conf.": head["mean_confidence"].map(lambda x: f"{x:.2f}" if pd.notna(x) else "–"),
         "identified": head["identified_fraction"].map(_pct),
@@ -253,7 +265,7 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m isli.report.tables", description=__doc__.split("\n")[0])
+    parser = OneLineParser(prog="python -m isli.report.tables", description=__doc__.split("\n")[0])
     parser.add_argument("--root", default="outputs", help="output_root holding the runs (default: outputs)")
     parser.add_argument("--out", default="results", help="where the tables go (default: results)")
     parser.add_argument("--evals", nargs="+", metavar="EVAL_ID",
@@ -264,6 +276,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[report] no folder {args.root!r}: nothing has been run there (make paper-cpu)", file=sys.stderr)
         return 2
     try:
+        if args.evals:  # named records are checked before any table is written
+            _eval_runs(run_index(args.root), args.evals)
         build(args.root, args.out, evals=args.evals)
     except MissingInputs as err:
         print(f"[report] {err}", file=sys.stderr)

@@ -2,8 +2,10 @@
 (isli.runs.exit_codes). Tracebacks go to the run's log (isli.runs.lifecycle), never to the terminal."""
 from __future__ import annotations
 
+import argparse
 import logging
 import os
+import shutil
 import sys
 import tempfile
 import traceback
@@ -18,13 +20,71 @@ WAIT_FLAG = "--wait"
 _task = {"started": False}
 
 
+class _HeldStream:
+    """sys.stderr until the task starts: what Hydra writes before it (a composition error's many lines) is held,
+    then passed on at the task's start or condensed to one line. Stays installed and forwards afterwards, since
+    log handlers made meanwhile keep a reference to it."""
+
+    def __init__(self, real):
+        self.real, self.held, self.holding = real, [], True
+
+    def write(self, text: str) -> int:
+        if self.holding:
+            self.held.append(text)
+            return len(text)
+        return self.real.write(text)
+
+    def release(self) -> str:
+        """Stop holding; return what was held."""
+        self.holding = False
+        text, self.held = "".join(self.held), []
+        return text
+
+    def __getattr__(self, name):
+        return getattr(self.real, name)
+
+
+def condensed_hydra_error(text: str) -> str:
+    """Hydra's message for a bad override or an unknown config, in one line; the options offered by name."""
+    lines, options, in_options = [], [], False
+    for raw in text.splitlines():
+        line = raw.strip()
+        if not line or line.startswith(("Set the environment variable HYDRA_FULL_ERROR", "reference_type=",
+                                        "object_type=", "provider=")) or line == "Config search path:":
+            in_options = in_options and raw.startswith("\t") and not line.startswith("provider=")
+            continue
+        if line.startswith("Available options in"):
+            in_options = True
+        elif in_options and raw.startswith("\t"):
+            options.append(line)
+        else:
+            in_options = False
+            lines.append(line)
+    shown = [o for o in options if not o.startswith("base_")]  # the schemas' bases are not choices
+    return "; ".join(lines) + (f"; allowed: {', '.join(shown)}" if shown else "")
+
+
 def mark_task_started() -> None:
-    """Called by a Hydra task function on entry: a later exit 1 is then the program's, not Hydra's."""
+    """Called by a Hydra task function on entry: a later exit 1 is then the program's, not Hydra's. Notes the
+    job's log folder, which a usage error then removes (a rejected command leaves nothing behind)."""
+    from hydra.core.hydra_config import HydraConfig
+
+    if isinstance(sys.stderr, _HeldStream) and sys.stderr.holding:
+        sys.stderr.real.write(sys.stderr.release())
     _task["started"] = True
+    _task["hydra_dir"] = HydraConfig.get().runtime.output_dir if HydraConfig.initialized() else None
 
 
 def error_line(text: str) -> None:
     print(f"error: {text}", file=sys.stderr, flush=True)
+
+
+class OneLineParser(argparse.ArgumentParser):
+    """argparse whose usage errors are one line (`error: ...`, exit 2) instead of the usage block and the error."""
+
+    def error(self, message: str):
+        error_line(f"{message} (see {self.prog} --help)")
+        raise SystemExit(int(ExitCode.USAGE))
 
 
 def outcome(call: Callable[[], object]) -> ExitCode:
@@ -67,17 +127,43 @@ def leave(code: int) -> None:
     sys.exit(code)
 
 
+def _output_root(argv: list[str]) -> str:
+    roots = [a.split("=", 1)[1] for a in argv if a.startswith("output_root=")]
+    return roots[-1] if roots else "outputs"
+
+
 def unwritable_output_root(argv: list[str]) -> str | None:
     """Why the `output_root=` of a command line cannot hold runs, or None. Checked before Hydra, which would
     otherwise fail creating its log folder there with a traceback."""
-    roots = [a.split("=", 1)[1] for a in argv if a.startswith("output_root=")]
-    folder = Path(roots[-1] if roots else "outputs").absolute()
+    given = _output_root(argv)
+    if not given.strip():
+        return "output_root is empty: give a folder (default: outputs)"
+    folder = Path(given).absolute()
     existing = next(p for p in (folder, *folder.parents) if p.exists())
     if not existing.is_dir():
         return f"output_root={folder}: {existing} is a file, not a folder"
     if not os.access(existing, os.W_OK | os.X_OK):
         return f"output_root={folder}: {existing} cannot be written"
+    try:  # os.access says yes to root everywhere, also where nothing can be made (/proc)
+        folder.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        return f"output_root={folder}: cannot be created ({err.strerror})"
     return None
+
+
+def _folders_a_job_may_make(root: Path) -> list[Path]:
+    """Shallowest first: the output root and the folders under it that a run or an eval creates on its way."""
+    return [root, root / "hydra", root / "hydra" / "eval", root / "runs", root / "evals"]
+
+
+def _remove_debris(root: Path, existed: set[Path]) -> None:
+    """After a usage error: the job's log folder, then each folder the job made that is now empty."""
+    job = _task.get("hydra_dir")
+    if job and Path(job).is_dir() and Path(job).resolve().is_relative_to(root.resolve()):
+        shutil.rmtree(job, ignore_errors=True)
+    for folder in reversed(_folders_a_job_may_make(root)):
+        if folder not in existed and folder.is_dir() and not any(folder.iterdir()):
+            folder.rmdir()
 
 
 def hydra_exit(main: Callable[[], None], argv: list[str] | None = None) -> int:
@@ -88,13 +174,28 @@ def hydra_exit(main: Callable[[], None], argv: list[str] | None = None) -> int:
     """
     argv = sys.argv if argv is None else argv
     argv[:] = ["wait=true" if a == WAIT_FLAG else a for a in argv]
+    root = Path(_output_root(argv[1:])).absolute()
+    existed = {p for p in _folders_a_job_may_make(root) if p.exists()}
     problem = unwritable_output_root(argv[1:])
     if problem is not None:
+        if root.is_dir() and root not in existed and not any(root.iterdir()):
+            root.rmdir()
         error_line(f"{problem}; choose a folder this user can write")
         return int(ExitCode.USAGE)
+    real, sys.stderr = sys.stderr, _HeldStream(sys.stderr)
     try:
         main()
+        code = int(ExitCode.OK)
     except SystemExit as stop:
         code = stop.code if isinstance(stop.code, int) else (0 if stop.code is None else 1)
-        return int(ExitCode.USAGE) if code == 1 and not _task["started"] else code
-    return int(ExitCode.OK)
+        code = int(ExitCode.USAGE) if code == 1 and not _task["started"] else code
+    finally:
+        held = sys.stderr.release() if isinstance(sys.stderr, _HeldStream) and sys.stderr.holding else ""
+        sys.stderr = real
+    if held and code == ExitCode.USAGE:
+        error_line(condensed_hydra_error(held))
+    elif held:
+        real.write(held)
+    if code == ExitCode.USAGE:
+        _remove_debris(root, existed)
+    return code

@@ -33,9 +33,16 @@ def owner_fields() -> dict:
     return {"pid": os.getpid(), "host": socket.gethostname(), "heartbeat": time.time()}
 
 
+ONE_LINE_LIMIT = 400
+"""Characters of an error's message kept on the terminal (a TensorStore error runs to thousands); the run's log
+holds the whole traceback."""
+
+
 def one_line(err: BaseException) -> str:
-    """`Type: message` on one line (OSError keeps its errno text and path)."""
+    """`Type: message` on one line (OSError keeps its errno text and path), cut at ONE_LINE_LIMIT characters."""
     text = " ".join(str(err).split()) or "(no message)"
+    if len(text) > ONE_LINE_LIMIT:
+        text = text[:ONE_LINE_LIMIT - 3] + "..."
     return f"{type(err).__name__}: {text}"
 
 

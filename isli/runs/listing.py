@@ -1,12 +1,12 @@
 """`python -m isli.runs`: the run index as a table, with filters and export."""
 from __future__ import annotations
 
-import argparse
 import sys
 
 import pandas as pd
 
 from isli.runs.record import STATUSES, run_index
+from isli.runs.cli import OneLineParser
 
 SHOWN = ["run_id", "job_type", "sweep", "arch", "experiment", "status", "env_steps", "final_return",
          "wall_time_s", "preset", "overrides"]
@@ -25,7 +25,7 @@ def filter_index(frame: pd.DataFrame, sweep: str | None, status: str | None, job
 
 
 def main(argv: list[str] | None = None) -> int:
-    parser = argparse.ArgumentParser(prog="python -m isli.runs", description=__doc__)
+    parser = OneLineParser(prog="python -m isli.runs", description=__doc__)
     parser.add_argument("--root", default="outputs", help="folder holding the run records (default: outputs)")
     parser.add_argument("--sweep", help="only runs of this sweep (e.g. grid_search, arch_comparison)")
     parser.add_argument("--status", help=f"only runs with this status ({', '.join(STATUSES)})")

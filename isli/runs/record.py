@@ -14,6 +14,7 @@ import json
 import os
 import platform
 import socket
+import sys
 import time
 from pathlib import Path
 from typing import Any, Iterable
@@ -34,6 +35,10 @@ INDEX_COLUMNS = (
     "error", "pid", "host", "heartbeat",
 ) + INDEX_HPARAMS
 STATUSES = ("running", "interrupted", "completed", "failed")
+
+
+class CorruptRecord(ValueError):
+    """A run record's file that does not parse; the message names the file."""
 STALE_AFTER_S = 900.0  # a run held on another host whose heartbeat is older than this reads `interrupted`
 
 
@@ -140,9 +145,17 @@ class RunRecord:
 
     # ---- summary
     def read_summary(self) -> dict:
+        """summary.json as a dict ({} when there is none); CorruptRecord, naming the file, when it does not parse."""
         if not self.summary_path.exists():
             return {}
-        return json.loads(self.summary_path.read_text())
+        try:
+            summary = json.loads(self.summary_path.read_text())
+        except (json.JSONDecodeError, UnicodeDecodeError) as err:
+            raise CorruptRecord(f"{self.summary_path} is not valid JSON ({err}); restore it, or move the folder "
+                                "out of the runs root") from None
+        if not isinstance(summary, dict):
+            raise CorruptRecord(f"{self.summary_path} holds a {type(summary).__name__}, not a run summary")
+        return summary
 
     def update_summary(self, **fields: Any) -> dict:
         """Merge fields into summary.json (atomically) and return the result."""
@@ -235,10 +248,19 @@ SHIPPED_ROOT = Path(__file__).resolve().parents[2] / "trained"
 """Run records committed with the repository (the trained prober that `make evaluate` falls back to)."""
 
 
+def _readable_row(record: RunRecord) -> dict | None:
+    try:
+        return index_row(record)
+    except CorruptRecord as err:  # one damaged record must not hide every other run
+        print(f"warning: left out of the run index: {err}", file=sys.stderr)
+        return None
+
+
 def run_index(root: str | Path = "outputs") -> pd.DataFrame:
-    """Every run record under `root` as one DataFrame (columns: INDEX_COLUMNS), oldest first."""
+    """Every run record under `root` as one DataFrame (columns: INDEX_COLUMNS), oldest first; a record whose
+    summary.json does not parse is left out with a warning that names it."""
     root = Path(root)
-    rows = [index_row(RunRecord(p.parent)) for p in sorted(root.rglob("summary.json"))] if root.exists() else []
+    rows = [_readable_row(RunRecord(p.parent)) for p in sorted(root.rglob("summary.json"))] if root.exists() else []
     frame = pd.DataFrame([r for r in rows if r is not None], columns=list(INDEX_COLUMNS))
     if len(frame):
         frame = frame.sort_values("created", na_position="first", kind="stable").reset_index(drop=True)

@@ -17,7 +17,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from isli.config import to_container, typed
+from isli.config import to_container, typed, validate_logger
 from isli.runs.cli import leave, outcome
 from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import Lifecycle, run_lifecycle
@@ -108,6 +108,7 @@ def validate_run_config(cfg) -> None:
         raise ValueError(f"train.progress_every_s={cfg.train.progress_every_s!r} must be >= 0 (seconds between lines)")
     validate_heldout(cfg.train)
     validate_select_after(cfg.train, int(cfg.env.num_agents))
+    validate_logger(cfg.logger)
     make_setup(cfg)
 
 
@@ -263,7 +264,7 @@ def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -
 def main(argv: list[str]) -> int:
     """`python -m isli.train.job CONFIG.yaml [OVERRIDES]`: one job in a fresh process."""
     if not argv:
-        print("usage: python -m isli.train.job CONFIG.yaml [overrides text]", file=sys.stderr)
+        print("error: no job config given; usage: python -m isli.train.job CONFIG.yaml [overrides text]", file=sys.stderr)
         return int(ExitCode.USAGE)
     path = Path(argv[0])
     if not path.exists():

@@ -28,7 +28,6 @@ reads the run and writes only under selected/: the run's checkpoints and metrics
 """
 from __future__ import annotations
 
-import argparse
 import json
 import os
 import shutil
@@ -37,8 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-from isli.runs.exit_codes import ExitCode
 from isli.runs.record import RunRecord
+from isli.runs.cli import OneLineParser, outcome
 
 VALIDATION_KEY = 0x7A11D  # the validation episodes' key stream (the held-out probe's is heldout.HELDOUT_KEY)
 
@@ -207,18 +206,14 @@ def select(run: str | Path, criterion: str, episodes: int = 200, log=print) -> d
 
 
 def main(argv: list[str]) -> int:
-    parser = argparse.ArgumentParser(prog="python -m isli.train.select", description=__doc__.split("\n")[0])
+    parser = OneLineParser(prog="python -m isli.train.select", description=__doc__.split("\n")[0])
     parser.add_argument("run", help="the trained run's folder (outputs/runs/<id> or trained/runs/<id>)")
     # no default: the criteria answer different questions (the module docstring), the user names one
     parser.add_argument("--criterion", required=True, help=f"one of {', '.join(CRITERIA)}")
     parser.add_argument("--episodes", type=int, default=200, help="validation episodes per checkpoint")
     args = parser.parse_args(argv)
-    try:
-        select(args.run, args.criterion, args.episodes)
-    except CheckpointSelectionError as err:
-        print(f"error: {err}", file=sys.stderr)
-        return int(ExitCode.USAGE)
-    return int(ExitCode.OK)
+    # a bad argument is one line and exit 2; anything else (a damaged checkpoint) one line, its traceback in a file
+    return int(outcome(lambda: select(args.run, args.criterion, args.episodes)))
 
 
 if __name__ == "__main__":

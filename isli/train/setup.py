@@ -94,6 +94,11 @@ def make_setup(cfg) -> Setup:
 
 def validate_ppo(ppo: PPOConfig) -> None:
     """Clear errors for PPO settings that would fail deep inside JAX."""
+    reals = ("lr", "gamma", "gae_lambda", "clip_eps", "max_grad_norm", "vf_coef", "ent_coef", "imitation_coef",
+             "leader_coef")
+    for name in reals:  # nan passes every comparison below, and inf trains to a NaN loss
+        if not math.isfinite(getattr(ppo, name)):
+            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be a finite number")
     positive = ("num_envs", "num_steps", "total_timesteps", "update_epochs", "num_minibatches", "lr")
     for name in positive:
         if getattr(ppo, name) <= 0:

@@ -62,7 +62,7 @@ def fig_generalization_surface(mean_return: pd.DataFrame, accuracy: pd.DataFrame
             ax_r.legend(loc="upper right", fontsize=7, framealpha=0.8)
         eps = episodes
         tp_txt = f"blue: training point N={tp[0]}, $v_{{max}}$={tp[1]:g}" if tp else "training point not on the grid"
-        fig.suptitle("Zero-shot generalization over swarm size and speed: "
+        fig.suptitle("Zero-shot generalization of the learned prober over swarm size and speed: "
                      f"mean over {seeds} seed(s), {eps} episodes per grid point; {tp_txt}", fontsize=10)
     return save_figure(fig, out_dir, "generalization_surface", dpi)
 
