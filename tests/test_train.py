@@ -159,7 +159,7 @@ def test_resume_after_kill_has_no_gap_and_no_duplicates(tmp_path):
     metrics = record.read_metrics()
     assert record.read_summary()["status"] == "completed"
     assert sorted(metrics["update"]) == list(range(32))  # no gap, no duplicate
-    for column in ("loss_total", "episode_return", "reward"):  # resumed = uninterrupted, bit for bit
+    for column in ("loss_total", "episode_return", "reward"):  # resumed = uninterrupted, to float tolerance
         np.testing.assert_allclose(metrics[column].to_numpy(), reference[column].to_numpy(), rtol=1e-5, equal_nan=True)
 
 
