@@ -41,7 +41,7 @@ from pathlib import Path
 import pandas as pd
 
 from isli.evaluate.config import EVALS_DIR, eval_identity, register_eval_configs, validate_eval
-from isli.runs.cli import hydra_exit, leave, mark_task_started, outcome
+from isli.runs.cli import exit_with, hydra_exit, leave, mark_task_started, outcome
 from isli.evaluate.merge import merge_parts
 from isli.evaluate.source import load_source, resolve_run
 from isli.evaluate.tables import conditions_summary, headline, primary_episodes, write_outputs
@@ -214,4 +214,4 @@ def entry() -> None:
     logging.getLogger("absl").setLevel(logging.WARNING)
     if len(sys.argv) >= 3 and sys.argv[1] == "--job":
         leave(run_job_file(sys.argv[2], " ".join(sys.argv[3:])))
-    sys.exit(hydra_exit(_hydra_main()))
+    exit_with(hydra_exit(_hydra_main()))

@@ -132,6 +132,17 @@ def _output_root(argv: list[str]) -> str:
     return roots[-1] if roots else "outputs"
 
 
+def exit_with(code: int) -> None:
+    """The command's last act. A failure exits without the interpreter's teardown, where background threads of an
+    orbax restore or save cut short print "Event loop is closed" tracebacks after the one `error:` line."""
+    if code == ExitCode.OK:
+        sys.exit(0)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    logging.shutdown()
+    os._exit(int(code))
+
+
 def unwritable_output_root(argv: list[str]) -> str | None:
     """Why the `output_root=` of a command line cannot hold runs, or None. Checked before Hydra, which would
     otherwise fail creating its log folder there with a traceback."""
@@ -144,10 +155,10 @@ def unwritable_output_root(argv: list[str]) -> str | None:
         return f"output_root={folder}: {existing} is a file, not a folder"
     if not os.access(existing, os.W_OK | os.X_OK):
         return f"output_root={folder}: {existing} cannot be written"
-    try:  # os.access says yes to root everywhere, also where nothing can be made (/proc)
-        folder.mkdir(parents=True, exist_ok=True)
+    try:  # os.access says yes to root everywhere, also where nothing can be made (/proc); a probe leaves nothing
+        os.rmdir(tempfile.mkdtemp(prefix=".isli-probe-", dir=existing))
     except OSError as err:
-        return f"output_root={folder}: cannot be created ({err.strerror})"
+        return f"output_root={folder}: nothing can be created in {existing} ({err.strerror})"
     return None
 
 
@@ -178,8 +189,6 @@ def hydra_exit(main: Callable[[], None], argv: list[str] | None = None) -> int:
     existed = {p for p in _folders_a_job_may_make(root) if p.exists()}
     problem = unwritable_output_root(argv[1:])
     if problem is not None:
-        if root.is_dir() and root not in existed and not any(root.iterdir()):
-            root.rmdir()
         error_line(f"{problem}; choose a folder this user can write")
         return int(ExitCode.USAGE)
     real, sys.stderr = sys.stderr, _HeldStream(sys.stderr)

@@ -13,7 +13,7 @@ from hydra.core.hydra_config import HydraConfig
 from hydra.types import RunMode
 from omegaconf import DictConfig
 
-from isli.runs.cli import hydra_exit, leave, mark_task_started, outcome
+from isli.runs.cli import exit_with, hydra_exit, leave, mark_task_started, outcome
 from isli.runs.launch import point_to_run, run_in_fresh_process, task_overrides
 from isli import CONF_DIR
 from isli.config import ARCH_CHOICES, register_configs, to_container
@@ -61,4 +61,4 @@ def main(cfg: DictConfig) -> None:
 
 def entry() -> None:
     """`python -m isli.train` (isli/train/__main__.py)."""
-    sys.exit(hydra_exit(main))
+    exit_with(hydra_exit(main))

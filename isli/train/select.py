@@ -37,7 +37,7 @@ from pathlib import Path
 import numpy as np
 
 from isli.runs.record import RunRecord
-from isli.runs.cli import OneLineParser, outcome
+from isli.runs.cli import OneLineParser, exit_with, outcome
 
 VALIDATION_KEY = 0x7A11D  # the validation episodes' key stream (the held-out probe's is heldout.HELDOUT_KEY)
 
@@ -217,4 +217,4 @@ def main(argv: list[str]) -> int:
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1:]))
+    exit_with(main(sys.argv[1:]))
