@@ -73,3 +73,16 @@ def test_a_sweep_through_the_submitit_local_launcher_leaves_complete_records(tmp
         assert summary["env_steps"] == 256 and summary["pid"] > 0 and summary["heartbeat"] > 0
     jobs = sorted((tmp_path / "outputs" / "hydra" / "multirun").glob("*/[0-9]/run.json"))
     assert len(jobs) == 2 and {json.loads(j.read_text())["run_id"] for j in jobs} <= set(summaries)
+
+
+def test_hydra_errors_are_condensed_to_one_line_with_the_choices_by_name():
+    from isli.runs.cli import condensed_hydra_error
+
+    text = ("In 'config': Could not find 'arch/nope'\n\nAvailable options in 'arch':\n\tbase_arch\n\tds\n\ttgr\n"
+            "Config search path:\n\tprovider=hydra, path=pkg://hydra.conf\n\n"
+            "Set the environment variable HYDRA_FULL_ERROR=1 for a complete stack trace.\n")
+    assert condensed_hydra_error(text) == "In 'config': Could not find 'arch/nope'; allowed: ds, tgr"
+    typed = ("Error merging override env.num_agents=abc\nValue 'abc' of type 'str' could not be converted to Integer\n"
+             "    full_key: env.num_agents\n    object_type=EnvConfig\n")
+    assert condensed_hydra_error(typed) == ("Error merging override env.num_agents=abc; Value 'abc' of type 'str' "
+                                            "could not be converted to Integer; full_key: env.num_agents")

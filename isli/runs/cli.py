@@ -51,7 +51,7 @@ def condensed_hydra_error(text: str) -> str:
         line = raw.strip()
         if not line or line.startswith(("Set the environment variable HYDRA_FULL_ERROR", "reference_type=",
                                         "object_type=", "provider=")) or line == "Config search path:":
-            in_options = in_options and raw.startswith("\t") and not line.startswith("provider=")
+            in_options = False
             continue
         if line.startswith("Available options in"):
             in_options = True
@@ -120,10 +120,7 @@ def leave(code: int) -> None:
     closed, so the interpreter's teardown is skipped: background threads of a checkpoint save cut short by
     Ctrl-C otherwise print hundreds of "Event loop is closed" tracebacks after the one line."""
     if code in (ExitCode.RUN_FAILED, ExitCode.INTERRUPTED):
-        sys.stdout.flush()
-        sys.stderr.flush()
-        logging.shutdown()
-        os._exit(int(code))
+        exit_with(code)
     sys.exit(code)
 
 
