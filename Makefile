@@ -28,7 +28,7 @@ $(STAMP): requirements.lock pyproject.toml $(UV)
 
 test: install  ## the layering contract (pyproject.toml [tool.importlinter]), then the whole test suite (what CI runs)
 	$(VENV)/bin/lint-imports
-	$(PY) -m pytest $(ARGS)
+	$(PY) -m pytest --durations=25 $(ARGS)
 
 train: install  ## train a TGR prober at the cpu preset (python -m isli.train +arch=tgr)
 	$(PY) -m isli.train +arch=tgr $(ARGS)

@@ -51,7 +51,7 @@ def rollout(source, num_agents: int, envs: int, steps: int, seed: int, drive: st
         guess = sown["intermediates"]["leader_guess"][0][0]  # (B, 2) prober frame
         k_act, k_env = jax.random.split(key)
         if drive == "head":
-            action = jax.vmap(teacher_action, in_axes=(None, 0))(params_env, guess)
+            action = jax.vmap(teacher_action, in_axes=(None, None, 0, 0))(params_env, "oracle_station", guess, obs)
         elif drive == "greedy":
             action = jnp.argmax(logits[0], axis=-1).astype(jnp.int32)
         else:

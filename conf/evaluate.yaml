@@ -28,7 +28,7 @@ hydra:
       Evaluates a trained prober: rolls out every prober of eval.probers in every env setting, fits the
       Bayesian KDE estimator of the leader on held-out episodes, and scores the posterior (accuracy with its
       Wilson interval, ECE, Brier, time to identification). Every learned number is printed beside chance,
-      the oracle bound (oracle_station), the passive motion classifier and the paper's figure. The record
+      the oracle bound (the best of the oracles), the passive motion classifier and the paper's figure. The record
       lands in ${output_root}/evals/<experiment>-<hash>/ (episodes.parquet, accuracy.parquet, summary.json).
 
       Main overrides
@@ -36,7 +36,7 @@ hydra:
                                          (the shipped prober: run=trained/runs/tgr-a81e9c31f3)
         +experiment=confidence_n19|confidence_n19_fast|generalization|disconnection|control_rate_5hz|baselines
         eval.episodes=K  eval.num_agents=[N,...]  eval.v_max=[V,...]  eval.seeds=[0,...]
-        eval.probers=[learned,oracle_station,motion_classifier,...]  eval.env_settings=[isli,set_a,...]
+        eval.probers=[learned,oracle_station,oracle_intercept,motion_classifier,...]  eval.env_settings=[isli,set_a,...]
         progress=false  output_root=DIR
         --wait                           wait for an eval record another process holds, instead of exiting 4
       python -m isli.evaluate.every (make evaluate) runs every experiment on the best TGR run.

@@ -6,7 +6,7 @@
 # usage: python -m isli.evaluate +experiment=baselines run=RUN
 eval:
   name: baselines        # the record folder and the figures find it by this name
-  probers: [learned, oracle_station, oracle_pursuit, random, passive, motion_classifier, scripted_sweep, motion_chaser]  # isli/probers/scripted.py; learned first (headline), the oracles are the upper bound
+  probers: [learned, oracle_station, oracle_pursuit, oracle_intercept, random, passive, motion_classifier, scripted_sweep, motion_chaser]  # isli/probers/scripted.py; learned first (headline), the oracles are the upper bound
   env_settings: [isli, set_a, isli_strong_leader, obs_noise, sensing_radius]    # isli/evaluate/schema.py eval.settings; isli (set C) first, set_a = the paper's push
   num_agents: [8, 15, 19]  # chosen: the robot size, the training size and the paper's largest
   v_max: [0.3, 0.5]      # chosen: the training speed and the paper's fastest

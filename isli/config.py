@@ -15,6 +15,7 @@ from isli.models.config import ENCODER_NAMES, ArchConfig, ModelConfig
 
 
 ARCH_CHOICES = ENCODER_NAMES  # the encoders of isli.models.encoders, by their one list
+TEACHER_NAMES = ("oracle_station", "oracle_intercept")  # the keys of isli.train.privileged.TEACHERS
 
 
 @dataclass
@@ -48,6 +49,9 @@ class PPOConfig:
     # (isli/probers/scripted.py) at every visited state, a privileged teacher while training only (the evaluated
     # prober acts on its observation); 0 = the paper's PPO
     imitation_coef: float = 0.0
+    # the oracle the imitation loss imitates (isli.train.privileged.TEACHERS): station keeping holds 0.6 r_p from the
+    # leader; interception also leads it on the flock's course, which the paper's leader law needs (README, parameters)
+    imitation_teacher: str = "oracle_station"
     # beyond the paper: PPO learns from the env's reward times this (the value in those units; logged returns stay the
     # env's). The value clip (clip_eps, in value units) and the gradient clip assume O(1) values; at N = 15 the
     # paper's reward gives value losses of 300-1200 (run tgr-ee8a717546)

@@ -164,7 +164,7 @@ def ref_step(s: RefState, action, prm, rule="boid"):
     reward = _f(prm.w_mli) * r_mli - _f(prm.w_ld) * r_ld - _f(prm.w_as) * r_as
     centroid = p.mean(0)
     terminated = (np.linalg.norm(p_p - centroid) > _f(prm.term_dist)) or (
-        np.linalg.norm(centroid - s.goal) <= _f(prm.goal_tol)
+        _f(prm.goal_tol) > 0 and np.linalg.norm(centroid - s.goal) <= _f(prm.goal_tol)
     )
     truncated = (k >= int(prm.max_steps)) and not terminated
     new = RefState(p, theta, p_p, theta_p, integ, s.goal, s.leader, q, v_cmd, d_leader, p.copy(), k)

@@ -41,8 +41,8 @@ def test_every_baseline_runs_through_the_same_estimator(trained):
     assert summary["status"] == "completed" and summary["experiment"] == "baselines"
     record = RunRecord(root / "evals" / summary["run_id"])
     episodes = record.read_table("episodes.parquet")
-    probers = ["learned", "oracle_station", "oracle_pursuit", "random", "passive", "motion_classifier",
-               "scripted_sweep", "motion_chaser"]
+    probers = ["learned", "oracle_station", "oracle_pursuit", "oracle_intercept", "random", "passive",
+               "motion_classifier", "scripted_sweep", "motion_chaser"]
     counts = episodes.groupby(["prober", "env_setting", "seed"]).size()
     for prober in probers:
         for setting in ("isli", "sensing_radius"):
@@ -207,10 +207,11 @@ def test_unknown_prober_is_refused_with_the_choices():
 
 def test_every_prober_name_is_a_registered_kind_or_watches_one():
     """names.py lists what an eval config may name without importing JAX; it must match the registry."""
-    from isli.probers.names import PROBERS, WATCHES
+    from isli.probers.names import ORACLES, PROBERS, WATCHES
     from isli.probers.policy import KINDS
 
     assert set(PROBERS) == set(KINDS) | set(WATCHES)
+    assert ORACLES == tuple(k for k, kind in KINDS.items() if kind.oracle)  # the probers the oracle bound takes
     assert all(watched in KINDS and watcher not in KINDS for watcher, watched in WATCHES.items())
     assert [k for k, kind in KINDS.items() if kind.seeded] == ["learned", "learned_head"]  # the trained network's
 

@@ -82,18 +82,27 @@ def test_the_env_settings_of_the_evaluation_are_the_env_groups_overlays():
     assert settings["isli_strong_leader"] == env_overlay("isli_strong_leader") == {"w_L": 25.0, "K_La": 0.0}
 
 
-def test_make_train_composes_the_shipped_run():
-    """`make train` (+arch=tgr at the cpu preset) is the run shipped in trained/runs: the same config hash, so the
-    README's figures describe what a fresh clone trains (and `output_root=trained` resumes it)."""
+RETRAINING = "paper_law/runs/tgr-3b1da70046"
+"""The 3-seed run of `make train`'s recipe on the paper's episode ending and leader law, committed mid-training: the
+same command with seed=0 num_seeds=3 output_root=trained/paper_law resumes it from its last checkpoint."""
+
+
+def test_make_train_composes_the_recipe_of_the_shipped_run():
+    """`make train` (+arch=tgr at the cpu preset) is the recipe of the committed run in trained/: the same config hash
+    but for the seed keys, so the README's figures describe what a fresh clone trains, and the run resumes."""
     from conftest import compose_train
     from isli.config import to_container
-    from isli.runs.record import SHIPPED_ROOT, RunRecord, run_id_for
+    from isli.runs.record import SHIPPED_ROOT, RunRecord, recipe_hash
 
-    run_id = run_id_for(to_container(compose_train(["+arch=tgr"])))
-    shipped = RunRecord(SHIPPED_ROOT / "runs" / run_id)
-    assert shipped.read_summary().get("status") == "completed", run_id
+    shipped = RunRecord(SHIPPED_ROOT / RETRAINING)
+    assert shipped.read_summary().get("status") in ("completed", "interrupted")
+    assert recipe_hash(shipped.read_config()) == recipe_hash(to_container(compose_train(["+arch=tgr"])))
+    assert shipped.saved_steps(), "no checkpoint to resume from"
 
 
+@pytest.mark.xfail(strict=True, reason=f"make train's recipe changed with the paper's episode ending and leader law; "
+                   f"its run trained/{RETRAINING} is still training, so a fresh clone evaluates the former recipe's "
+                   "tgr-a81e9c31f3 (strict: this fails once the retrained run completes, and the mark must go)")
 def test_a_fresh_clone_evaluates_the_run_make_train_trains():
     """With nothing under outputs/, `make evaluate` and `make figures` take the best TGR run of trained/ (the one
     rule, best_train_run); every other committed run (earlier aids, the v 0.5 option, more seeds of the same

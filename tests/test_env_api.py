@@ -100,14 +100,18 @@ def test_auto_reset_on_truncation_with_episode_bookkeeping():
 
 def test_termination_when_the_prober_strays_and_when_the_flock_arrives():
     params = make_params({"num_agents": 6})
+    assert float(params.goal_tol) == 0.0  # the paper: only the prober straying, or K steps, ends an episode
     _, st = RESET(jax.random.PRNGKey(0), params)
     lost = st.replace(p_p=st.p.mean(0) + jnp.array([12.0, 0.0]))
     _, _, _, done, info = STEP_ENV(jax.random.PRNGKey(1), lost, jnp.array([6, 6]), params)
     assert bool(done) and bool(info["terminated"]) and bool(info["prober_lost"]) and not bool(info["truncated"])
     arrived = st.replace(goal=st.p.mean(0))
     _, _, _, done, info = STEP_ENV(jax.random.PRNGKey(1), arrived, jnp.array([6, 6]), params)
+    assert not bool(done) and not bool(info["reached_goal"])  # at its goal the flock goes on; so does the episode
+    with_option = make_params({"num_agents": 6, "goal_tol": 1.0})  # the option: arrival ends the episode
+    _, _, _, done, info = STEP_ENV(jax.random.PRNGKey(1), arrived, jnp.array([6, 6]), with_option)
     assert bool(done) and bool(info["terminated"]) and bool(info["reached_goal"]) and not bool(info["prober_lost"])
-    _, _, _, done, info = STEP_ENV(jax.random.PRNGKey(1), st, jnp.array([6, 6]), params)
+    _, _, _, done, info = STEP_ENV(jax.random.PRNGKey(1), st, jnp.array([6, 6]), with_option)
     assert not bool(done)
 
 

@@ -33,7 +33,8 @@ def flock_rollout(params, num_episodes: int, seed: int = 0):
     and one (E,) pick per passive guesser. Statistics stop at arrival.
     """
     n = params.num_agents
-    watch = params.replace(term_dist=1e4, prober_dist_min=200.0, prober_dist_max=200.0)  # parked, never lost
+    # parked, never lost; arrival within 1 m of the goal marks the end of the transit these statistics describe
+    watch = params.replace(term_dist=1e4, prober_dist_min=200.0, prober_dist_max=200.0, goal_tol=1.0)
     keys = jax.random.split(jax.random.PRNGKey(seed), num_episodes)
     action = jnp.full((num_episodes, 2), 6, jnp.int32)  # standing still
     steps = int(params.max_steps)

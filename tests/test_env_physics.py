@@ -8,7 +8,7 @@ from isli.env import EnvParams, make_params
 from isli.env import dynamics as D
 from isli.env import geometry as G
 
-P = make_params()  # set C (set A energies): w_al 2.3, w_sep 1, w_coh 2, d_al 1.8, d_sep 0.5, alpha 3, w_L 12, w_F 1
+P = make_params({"leader_rule": "boid"})  # set C, boid leader (whose terms these check): w_al 2.3, w_sep 1, w_coh 2, d_al 1.8, d_sep 0.5, alpha 3, w_L 12, w_F 1
 
 
 SET_A = {"r_p": 0.3, "push_cap": None}  # the paper's unbounded 1/d push (DESIGN.md set A)
@@ -176,6 +176,25 @@ def test_paper_rule_leader_moves_by_the_control_law():
     assert float(th1[0]) == pytest.approx(np.arctan2(v[1], v[0]), rel=1e-5)
 
 
+def test_boid_arrive_leader_cruises_at_its_commands_speed():
+    assert float(D.leader_cruise_speed(jnp.array([0.3, 0.4]), P)) == pytest.approx(0.3)  # |v_L| 0.5, capped at v_max
+    assert float(D.leader_cruise_speed(jnp.array([0.06, 0.08]), P)) == pytest.approx(0.1)
+    # leader at the origin facing +x, goal 0.2 m ahead, followers 5 m away on either side (no pair term reaches):
+    # v_L = clip(K_p e, v_max) + K_La (p_bar - p_L) = (0.5 * 0.2, 0) + 0 = (0.1, 0) m/s
+    x, y = jnp.array([0.0, 0.0, 0.0]), jnp.array([0.0, 5.0, -5.0])
+    il = jnp.array([True, False, False])
+    goal, far_prober = jnp.array([0.2, 0.0]), jnp.array([50.0, 50.0])
+    moved = {}
+    for rule in ("boid", "boid_arrive"):
+        params = make_params({"leader_rule": rule, "num_agents": 3})
+        x1, y1, _, _, _ = D.swarm_substep(x, y, jnp.zeros(3), far_prober, jnp.zeros(2), jnp.zeros(2), goal, il,
+                                          params, 0.1)
+        moved[rule] = (float(x1[0]), float(y1[0]))
+        np.testing.assert_allclose(np.asarray(x1[1:]), 0.1 * 0.3, rtol=1e-5)  # followers cruise at v_max either way
+    assert moved["boid"] == pytest.approx((0.03, 0.0), abs=1e-7)  # 0.1 s at v_max = 0.3 m/s
+    assert moved["boid_arrive"] == pytest.approx((0.01, 0.0), abs=1e-7)  # 0.1 s at |v_L| = 0.1 m/s
+
+
 # ------------------------------------------------------------------------------ interaction force
 def test_interaction_force_is_one_over_d_inside_r_p_and_zero_outside():
     p_p = jnp.array([1.0, 1.0])
@@ -214,8 +233,8 @@ def test_every_agent_including_the_leader_feels_the_push():
 
 
 def test_euler_substeps_follow_the_dynamics():
-    # one substep: p += h (-dE/dp + v_max n + f), theta += h (-dE/dtheta)
-    params = make_params({"num_agents": 4})
+    # one substep: p += h (-dE/dp + v_max n + f), theta += h (-dE/dtheta), for the boid leader's swarm
+    params = make_params({"num_agents": 4, "leader_rule": "boid"})
     rng = np.random.default_rng(1)
     x, y = (jnp.asarray(v, jnp.float32) for v in rng.uniform(-0.4, 0.4, (2, 4)))
     th = jnp.asarray(rng.uniform(-3, 3, 4), jnp.float32)
@@ -232,9 +251,9 @@ def test_euler_substeps_follow_the_dynamics():
     np.testing.assert_allclose(np.asarray(th1), np.asarray(th - h * gt), rtol=1e-6, atol=1e-7)
 
 
-def test_params_defaults_are_set_a():
+def test_params_defaults_are_set_a_with_the_papers_leader_and_ending():
     p = EnvParams()
-    assert (p.num_agents, p.num_substeps, p.leader_rule) == (15, 4, "boid")
+    assert (p.num_agents, p.num_substeps, p.leader_rule, p.goal_tol) == (15, 4, "paper", 0.0)
     assert (p.w_coh, p.w_al, p.w_sep, p.d_coh, p.d_al, p.d_sep, p.alpha, p.w_L) == (2.0, 2.3, 1.0, 2.2, 1.8, 0.5, 3.0, 12.0)
     assert (p.K_p, p.K_i, p.K_La, p.w_goal, p.r_p, p.dt, p.max_steps) == (0.5, 0.1, 0.75, 9.0, 0.3, 0.05, 2000)
     leaves = jax.tree_util.tree_leaves(make_params())

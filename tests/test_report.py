@@ -162,10 +162,14 @@ def test_report_on_an_empty_root_names_what_to_run(tmp_path, capsys):
 def test_the_identifiability_table_has_a_row_per_setting_with_every_measure():
     from isli.evaluate.diagnose import main, table
 
-    # the prober spawns 1 m ahead of a small flock that comes toward it, 10 s episodes
+    # the prober spawns 1 m ahead of a small flock that comes toward it, 10 s episodes; the boid leader turns
+    # toward the prober's side less than the paper's, which in 10 s outruns every oracle in one episode of 4
     frame = table(4, ((4, 0.3, 0.3),), log=lambda *_: None,
-                  env={"max_steps": 200, "prober_dist_min": 1.0, "prober_dist_max": 1.0})
+                  env={"max_steps": 200, "prober_dist_min": 1.0, "prober_dist_max": 1.0, "leader_rule": "boid"})
     assert list(frame["setting"]) == ["C", "A"] and (frame["chance"] == 0.25).all()
+    assert list(frame["leader_rule"]) == ["boid", "boid"]  # an --env override names itself in the row
+    best = frame[["oracle_pursuit_accuracy", "oracle_station_accuracy", "oracle_intercept_accuracy"]].max(axis=1)
+    assert frame["oracle_bound"].tolist() == best.tolist()  # the bound is the best oracle
     assert list(frame["r_p"]) == [0.15, 0.3] and frame["push_cap"].tolist() == [0.5, float("inf")]
     for col in ("oracle_pursuit_share", "oracle_station_accuracy", "motion_chaser_share", "passive_classifier_accuracy"):
         assert frame[col].between(0.0, 1.0).all(), col
@@ -194,8 +198,8 @@ def test_seed_spread_clips_its_interval_to_where_an_accuracy_can_be():
 
 
 def test_each_identification_row_stands_beside_its_oracle_bound_and_the_passive_classifier():
-    rows = [("learned", "isli", 0.70), ("oracle_station", "isli", 0.96), ("motion_classifier", "isli", 0.99),
-            ("learned", "set_a", 0.50), ("oracle_station", "set_a", 0.79)]
+    rows = [("learned", "isli", 0.70), ("oracle_station", "isli", 0.96), ("oracle_intercept", "isli", 0.98),
+            ("motion_classifier", "isli", 0.99), ("learned", "set_a", 0.50), ("oracle_station", "set_a", 0.79)]
     head = pd.DataFrame([{"experiment": "confidence_n19", "variant": "", "estimator_mode": "recursive", "prober": p,
                           "env_setting": s, "control_hz": 20.0, "episodes": 10, "accuracy": a, "ci_low": a - 0.1,
                           "ci_high": a + 0.1, "chance": 1 / 19, "argmax_q": a, "leader_share": 0.5,
@@ -205,7 +209,7 @@ def test_each_identification_row_stands_beside_its_oracle_bound_and_the_passive_
     table = report.headline_markdown(head).splitlines()
     cells = [[c.strip() for c in line.split("|")[1:-1]] for line in table]
     col = {name: i for i, name in enumerate(cells[0])}
-    learned_c, learned_a = cells[2], cells[5]
+    learned_c, learned_a = cells[2], cells[6]
     assert [learned_c[col[k]] for k in ("chance", "oracle bound", "passive classifier", "paper")] == \
-        ["5.3%", "96.0%", "99.0%", "75.8%"]
+        ["5.3%", "98.0%", "99.0%", "75.8%"]  # the bound is the best oracle of the setting (interception here)
     assert [learned_a[col[k]] for k in ("oracle bound", "passive classifier", "paper")] == ["79.0%", "–", "75.8%"]

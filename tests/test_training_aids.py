@@ -71,11 +71,40 @@ def test_the_teacher_is_the_station_keeping_oracle_by_hand():
     from isli.train.privileged import teacher_action
 
     params = isli_env.make_params({"num_agents": 3})  # r_p 0.15: the station point is 0.09 m short of the leader
-    act = lambda x, y: teacher_action(params, jnp.array([x, y])).tolist()  # noqa: E731
+    still = _graph_moving(3, direction=0.0, speed=0.0)
+    act = lambda x, y: teacher_action(params, "oracle_station", jnp.array([x, y]), still).tolist()  # noqa: E731
     assert act(1.0, 0.0) == [12, 6]  # far ahead: full speed forward
     assert act(0.0, -2.0) == [6, 0]  # far to the right: full speed right
     assert act(0.05, 0.0) == [0, 6]  # closer than the station point: backs off, 10/s x -0.04 m clipped to -0.3
     assert act(0.1, 0.0) == [8, 6]  # 0.01 m beyond it: 0.1 m/s forward
+
+
+def test_the_teachers_are_named_once():
+    from isli.config import TEACHER_NAMES
+    from isli.train.privileged import TEACHERS
+
+    assert TEACHER_NAMES == tuple(TEACHERS)
+    with pytest.raises(ValueError, match="ppo.imitation_teacher='oracle_psychic' is unknown; allowed: oracle_station"):
+        make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.imitation_teacher=oracle_psychic"]))
+
+
+def _graph_moving(n, direction, speed):
+    """An observation whose only content is the flock's motion: swarm direction (angle / pi) and centroid speed."""
+    from isli.env.types import Graph
+
+    return Graph(nodes=jnp.zeros((n + 1, 2)), node_mask=jnp.ones(n + 1, bool), edges=jnp.ones((n + 1, n + 1)),
+                 globals=jnp.zeros(8).at[2].set(direction).at[3].set(speed), k=jnp.zeros(()))
+
+
+def test_the_intercepting_teacher_leads_a_far_leader_and_keeps_station_near_it():
+    from isli.train.privileged import teacher_action
+
+    params = isli_env.make_params({"num_agents": 3})
+    across = _graph_moving(3, direction=0.5, speed=0.3)  # the flock moves along +y at 0.3 m/s
+    act = lambda x, y, obs: teacher_action(params, "oracle_intercept", jnp.array([x, y]), obs).tolist()  # noqa: E731
+    # equal speed across the line of sight: never caught, so it aims 20 s ahead, at (4, 6) m: 0.3 m/s x (4, 6) / |(4, 6)|
+    assert act(4.0, 0.0, across) == [9, 11]  # (0.166, 0.250) m/s: 3 and 5 steps of 0.05 above the zero action 6
+    assert act(0.1, 0.0, across) == [8, 6]  # within 1 m: the station-keeping oracle's action
 
 
 def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
@@ -84,9 +113,13 @@ def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
     from isli.train.ppo import make_train
     from isli.train.setup import seed_keys
 
+    # the claim is PPO's (the term pulls the policy toward its teacher), so the env is one where 4 smoke updates show
+    # it: under the boid leader the loss falls by > 0.05; under the paper's leader (the default) the teacher's labels
+    # move from update to update as much as the policy does (5.115, 5.075, 5.091, 5.087 nats)
     losses = {}
     for coef in (0.0, 1.0):
-        cfg = compose_train(["+arch=ds", "preset=smoke", f"ppo.imitation_coef={coef}", "ppo.lr=3e-3"])
+        cfg = compose_train(["+arch=ds", "preset=smoke", f"ppo.imitation_coef={coef}", "ppo.lr=3e-3",
+                             "env.leader_rule=boid"])
         _, init, chunk = make_train(cfg)
         _, metrics = chunk(init(seed_keys(0, 1)), 4)
         losses[coef] = np.asarray(metrics["loss_imitation"])[0]

@@ -19,6 +19,8 @@ ppo:
                         # 0.96 -> 0.2 m^2 in 4M steps but the leader share did not rise (0.01-0.02): no measured effect on targeting
   imitation_coef: 1.0   # chosen, beyond the paper: cross-entropy to the station-keeping oracle's action; with it (run tgr-18e946ae1b)
                         # the leader share rose 0.02 -> 0.05-0.07 and N = 19 accuracy 4.5% -> 10% (README "Results")
+  imitation_teacher: oracle_intercept  # chosen: the best oracle under the paper's leader law (N = 15, v 0.3: 98.4%
+                        # against station keeping's 86.7%, results/identifiability.csv)
 model:
   d_model: 32           # small S5: the per-node layers and S5 width dominate CPU cost
   n_layers: 2

@@ -14,7 +14,7 @@ from isli.env.energy import (FORCE_PATHS, align_pair_energy, cohere_agent_energy
 from isli.env.geometry import (DENSE_PAIRS_ABOVE, clip_norm, leader_position, pair_difference,  # noqa: F401
                                pair_gather, pair_matrices, pair_weights, pairwise, rotate, safe_div, safe_hypot,
                                safe_norm, safe_unit, to_agents, wrap_angle)
-from isli.env.params import EnvParams
+from isli.env.params import BOID_RULES, EnvParams
 
 
 # --------------------------------------------------------------------------- leader controller
@@ -41,14 +41,21 @@ def leader_velocity_paper(error, integ, p_bar, p_leader, params: EnvParams):
 
 
 def leader_velocity_boid(error, integ, p_bar, p_leader, params: EnvParams):
-    """DESIGN's variant: clip(K_p e + K_i int e, v_max) + K_La (p_bar - p_L) (cap before K_La)."""
+    """The boid leaders' command: clip(K_p e + K_i int e, v_max) + K_La (p_bar - p_L) (cap before K_La)."""
     return clip_norm(leader_pi(error, integ, params), params.v_max) + leader_attraction(p_bar, p_leader, params)
+
+
+def leader_cruise_speed(v_leader, params: EnvParams):
+    """min(|v_L|, v_max) (): the `boid_arrive` leader's self-propulsion speed (m/s). It slows as its command v_L
+    shrinks near the goal, as the paper's law does, where the `boid` leader cruises at v_max and orbits the goal
+    (the paper has no boid leader; this carries its velocity law's magnitude over to the boid)."""
+    return jnp.minimum(safe_norm(v_leader), params.v_max)
 
 
 def integrate_error(integ, error, dt, params: EnvParams):
     """int(e) += e dt; the boid rule adds anti-windup |K_i int(e)| <= v_max (the paper law has none)."""
     integ = integ + error * dt
-    if params.leader_rule == "boid":
+    if params.leader_rule in BOID_RULES:
         limit = safe_div(params.v_max, params.K_i)
         integ = jnp.where(params.K_i > 0, clip_norm(integ, limit), integ)
     return integ
@@ -63,7 +70,8 @@ def goal_steering(v_leader, params: EnvParams):
 def swarm_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params: EnvParams, dt):
     """paper eq. flock_dynamics: one explicit-Euler substep of the flock dynamics for the swarm and the prober.
 
-    dp_i/dt = -dE/dp_i + v_max n_i + f_pi ; dtheta_i/dt = -dE/dtheta_i ;
+    dp_i/dt = -dE/dp_i + v_max n_i + f_pi ; dtheta_i/dt = -dE/dtheta_i (the `boid_arrive` leader cruises at
+    `leader_cruise_speed` instead of v_max; the `paper` leader moves by its law plus f_pi and faces its velocity);
     dp_p/dt = v_p - sum_i f_pi (both capped by `contact.push_forces`). x, y, theta: (N,); p_p, integ, v_prober (world frame), goal: (2,).
     Returns (x, y, theta, p_p, integ).
     """
@@ -71,15 +79,19 @@ def swarm_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params: En
     p_bar = followers_mean(x, y, is_leader)
     error = goal - p_leader
     fx, fy, recoil = push_forces(x, y, p_p, params)
-    if params.leader_rule == "boid":
+    if params.leader_rule in BOID_RULES:
         v_leader = leader_velocity_boid(error, integ, p_bar, p_leader, params)
         u_goal, goal_scale = goal_steering(v_leader, params)
+        cruise = params.v_max
+        if params.leader_rule == "boid_arrive":
+            cruise = jnp.where(is_leader, leader_cruise_speed(v_leader, params), params.v_max)
     else:
         v_leader = leader_velocity_paper(error, integ, p_bar, p_leader, params)
         u_goal, goal_scale = jnp.zeros(2, x.dtype), jnp.zeros((), x.dtype)
+        cruise = params.v_max
     gx, gy, gtheta = FORCE_PATHS[params.forces](x, y, theta, is_leader, u_goal, goal_scale, params)
-    vx = -gx + params.v_max * jnp.cos(theta) + fx
-    vy = -gy + params.v_max * jnp.sin(theta) + fy
+    vx = -gx + cruise * jnp.cos(theta) + fx
+    vy = -gy + cruise * jnp.sin(theta) + fy
     theta_dot = -gtheta
     if params.leader_rule == "paper":
         # the leader moves by its control law plus the interaction force; it faces its velocity

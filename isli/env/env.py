@@ -157,12 +157,13 @@ def _step_state(key, state: EnvState, action, params: EnvParams):
 
 def _episode_end(p, p_p, goal, k, params: EnvParams):
     """(terminated, truncated, reached_goal, prober_lost) after step k: the prober left past term_dist, or the
-    flock centre reached the goal, or the time limit."""
+    time limit K = max_steps, as in the paper; with goal_tol > 0 also the flock centre within goal_tol of the goal
+    (an option: a flock that outruns the prober would otherwise end the episode before any contact)."""
     centroid = jnp.mean(p, axis=0)
     prober_lost = dynamics.safe_norm(p_p - centroid) > params.term_dist
-    # The flock arriving ends the task for good (no later reward exists), so it is a true
-    # termination, not a time limit: PPO must not bootstrap through it.
-    reached_goal = dynamics.safe_norm(centroid - goal) <= params.goal_tol
+    # With the option on, the flock arriving ends the task for good (no later reward exists), so it is a
+    # true termination, not a time limit: PPO must not bootstrap through it.
+    reached_goal = (params.goal_tol > 0) & (dynamics.safe_norm(centroid - goal) <= params.goal_tol)
     terminated = prober_lost | reached_goal
     truncated = (k >= params.max_steps) & ~terminated
     return terminated, truncated, reached_goal, prober_lost

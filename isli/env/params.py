@@ -12,7 +12,8 @@ from typing import Optional
 import jax.numpy as jnp
 from flax import struct
 
-LEADER_RULES = ("boid", "paper")
+LEADER_RULES = ("boid", "boid_arrive", "paper")
+BOID_RULES = ("boid", "boid_arrive")  # the leader is a boid steered by a goal-heading energy (not the paper's law)
 FORCE_PATHS = ("by_hand", "autodiff")  # isli.env.energy.FORCE_PATHS
 
 
@@ -28,7 +29,8 @@ class EnvParams:
     # --- static: shapes and code paths -------------------------------------------------------
     num_agents: int = struct.field(pytree_node=False, default=15)  # N, swarm size
     num_substeps: int = struct.field(pytree_node=False, default=4)  # Euler substeps per policy step
-    leader_rule: str = struct.field(pytree_node=False, default="boid")  # "boid" (DESIGN) | "paper"
+    # the paper's leader law (its oracle bound at v_max 0.5 is 91% against 50% and 71% for the boid leaders, README)
+    leader_rule: str = struct.field(pytree_node=False, default="paper")  # "paper" | "boid" | "boid_arrive"
     forces: str = struct.field(pytree_node=False, default="by_hand")  # -grad E: "by_hand" | "autodiff" (reference)
 
     # --- swarm flocking energy (paper eqs. com_disp, cohesion_energy, align_energy, avoid_energy)
@@ -56,7 +58,7 @@ class EnvParams:
     prober_v_max: float = 0.3  # m/s, largest action component
     max_steps: int = 2000  # K, truncation
     term_dist: float = 10.0  # m, prober-centroid distance that ends the episode (also the NRP scale)
-    goal_tol: float = 1.0  # m, flock centre this close to the goal ends the episode
+    goal_tol: float = 0.0  # m, flock centre this close to the goal ends the episode (0: never, as in the paper)
 
     # --- spawn geometry
     spawn_radius: float = 0.8  # m, swarm disc radius at spawn_ref_agents agents (scaled sqrt(N/ref))

@@ -19,7 +19,7 @@ from isli.evaluate.schema import EvaluateConfig
 from isli.estimator.features import FEATURES, TIME_SCALES
 from isli.estimator.posterior import MODES as POSTERIOR_MODES
 from isli.probers.names import PROBERS  # the names eval.probers may hold
-REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound",
+REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound", "oracle_intercept": "oracle bound",
               "motion_classifier": "passive classifier", "random": "random prober",
               "learned_head": "its leader head driving station keeping"}
 """Probers printed beside the learned one, and what each stands for."""

@@ -2,9 +2,10 @@
 
 For one (env setting, N, v_max) it measures, on the same episodes (common random numbers):
 
-* oracle probers (isli.probers.scripted: pursuit, station-keeping) that are told who the leader is: the
-  fraction of steps in contact, the leader's share of all interactions, and how often the
-  most-touched agent is the leader ("argmax q"). This bounds the identification table from above.
+* oracle probers (isli.probers.scripted: pursuit, station-keeping, interception) that are told who the
+  leader is: the fraction of steps in contact, the leader's share of all interactions, and how often the
+  most-touched agent is the leader ("argmax q"). The best of them, `oracle_bound`, bounds the
+  identification table from above.
 * the push response: the station-keeping oracle aimed at the leader, and aimed at a follower,
   against a ghost that never touches anyone. The same swarm evolves identically until first
   contact, so the shift of the *other* agents `response_s` after first contact (mean distance
@@ -23,9 +24,9 @@ from isli.probers.motion import MotionClassifier, motion_features
 from isli.env.params import EnvParams
 from isli.estimator.metrics import argmax_correct, leader_share
 from isli.evaluate.rollout import Rollouts, evaluate_policy
+from isli.probers.names import ORACLES
 from isli.probers.policy import scripted_policy
 
-ORACLES = ("oracle_pursuit", "oracle_station")
 
 
 @dataclass(frozen=True)
@@ -111,6 +112,7 @@ def identifiability_row(params: EnvParams, v_max: float, probe: Probe = Probe())
         row[f"{kind}_accuracy"] = float(argmax_correct(q, lead).mean())
         if kind == "oracle_station":
             on_leader, leaders = r, lead
+    row["oracle_bound"] = max(row[f"{kind}_accuracy"] for kind in ORACLES)
     chaser_q, chaser_lead = final_counts(run("motion_chaser"))
     row["motion_chaser_share"] = float(leader_share(chaser_q, chaser_lead).mean())
     row["motion_chaser_accuracy"] = float(argmax_correct(chaser_q, chaser_lead).mean())

@@ -112,7 +112,8 @@ class EvalConfig:
     checkpoint: str = "last"
     # isli.probers.names.PROBERS: the first is the headline; the oracle (upper bound) and the passive classifier
     # stand beside it
-    probers: List[str] = field(default_factory=lambda: ["learned", "oracle_station", "motion_classifier"])
+    probers: List[str] = field(default_factory=lambda: ["learned", "oracle_station", "oracle_intercept",
+                                                        "motion_classifier"])
     env_settings: List[str] = field(default_factory=lambda: ["isli"])  # names of `settings`; the first is the headline
     # env overrides per setting, applied on top of the trained run's env (DESIGN.md, last section)
     settings: Dict[str, Dict[str, Any]] = field(default_factory=_settings)

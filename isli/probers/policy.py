@@ -18,7 +18,8 @@ import jax.numpy as jnp
 
 from isli.env.params import EnvParams
 from isli.env.types import Graph
-from isli.probers.scripted import BEHAVIOURS, STATION_FRACTION, STATION_GAIN, station_velocity, velocity_to_action
+from isli.probers.scripted import (BEHAVIOURS, INTERCEPT_HORIZON_S, STATION_FRACTION, STATION_GAIN, station_velocity,
+                                   velocity_to_action)
 
 
 @dataclass(frozen=True)
@@ -42,6 +43,7 @@ class Policy:
     switch_ratio: float = 1.0  # motion_chaser: switch when another agent's mean NN distance is below this x its target's
     station_fraction: float = STATION_FRACTION  # oracle_station: holds this fraction of r_p from its target
     station_gain: float = STATION_GAIN  # 1/s, oracle_station's proportional gain
+    intercept_horizon_s: float = INTERCEPT_HORIZON_S  # s, oracle_intercept's longest lead on the flock's course
     aim_follower: bool = False  # oracles: aim at the follower (leader + 1) mod N instead of the leader
 
     def __post_init__(self):

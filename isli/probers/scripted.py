@@ -12,7 +12,10 @@ leader index (privileged: no observation carries it); they bound what interactio
   below `switch_ratio` times its target's.
 * oracle_pursuit: drives straight at the true leader at full speed.
 * oracle_station: holds `station_fraction` r_p from the true leader (station-keeping).
-* With `aim_follower`, both oracles aim at agent (leader + 1) mod N instead: a uniformly drawn
+* oracle_intercept: heads for where the true leader will be when a prober at full speed can reach it (on
+  the flock's course, at most `intercept_horizon_s` ahead), and keeps station as oracle_station within
+  INTERCEPT_NEAR of it. Chasing from behind loses a flock that is faster than the prober.
+* With `aim_follower`, the oracles aim at agent (leader + 1) mod N instead: a uniformly drawn
   follower, the control of the push-response test (isli.evaluate.identifiability).
 """
 from __future__ import annotations
@@ -27,6 +30,8 @@ from isli.env.types import NUM_ACTIONS, Graph
 ZERO_ACTION = (NUM_ACTIONS - 1) // 2  # the action index of zero velocity
 STATION_FRACTION = 0.6  # oracle_station holds this fraction of r_p from its target (DESIGN.md: 0.6 r_p)
 STATION_GAIN = 10.0  # 1/s, oracle_station's proportional gain: a lag of 0.03 m behind a target at 0.3 m/s
+INTERCEPT_NEAR = 1.0  # m, oracle_intercept keeps station (no lead) within this of its target: about the flock's radius
+INTERCEPT_HORIZON_S = 20.0  # s, oracle_intercept's longest lead: a v 0.5 flock reaches its goal 8-15 m away in 16-30 s
 
 
 def velocity_to_action(v_local, prober_v_max: float = 0.3):
@@ -126,6 +131,48 @@ def station_velocity(offset, standoff, gain, prober_v_max):
     return jnp.where(speed > prober_v_max, v * prober_v_max / jnp.maximum(speed, 1e-9), v)
 
 
+def flock_velocity(obs: Graph):
+    """The swarm centroid's velocity (2,) m/s in the prober frame, from the graph-level features swarm
+    direction (angle / pi) and centroid speed (isli.env.observation)."""
+    angle, speed = jnp.pi * obs.globals[2], obs.globals[3]
+    return speed * jnp.stack([jnp.cos(angle), jnp.sin(angle)])
+
+
+def intercept_time(offset, velocity, speed, horizon):
+    """The earliest t in (0, horizon] s at which a prober moving at `speed` m/s meets a target now at `offset`
+    (2,) m that moves at `velocity` (2,) m/s: the smallest positive root of |offset + velocity t| = speed t,
+    that is (v.v - s^2) t^2 + 2 (o.v) t + o.o = 0; `horizon` when no root is positive or below it."""
+    a = jnp.dot(velocity, velocity) - speed**2
+    b = 2.0 * jnp.dot(offset, velocity)
+    c = jnp.dot(offset, offset)
+    disc = b * b - 4.0 * a * c
+    root = jnp.sqrt(jnp.maximum(disc, 0.0))
+    linear = jnp.abs(a) < 1e-9  # equal speeds: b t + c = 0
+    safe_a = jnp.where(linear, 1.0, a)
+    roots = jnp.stack([(-b - root) / (2.0 * safe_a), (-b + root) / (2.0 * safe_a)])
+    roots = jnp.where(linear, jnp.stack([-c / jnp.where(b == 0, -1e-9, b)] * 2), roots)
+    ok = (roots > 0) & (roots <= horizon) & ((disc >= 0) | linear)
+    return jnp.min(jnp.where(ok, roots, horizon))
+
+
+def intercept_velocity(offset, v_flock, standoff, gain, prober_v_max, horizon):
+    """oracle_intercept's control (2,) m/s for a target at `offset` (2,) m in a flock moving at `v_flock` (2,) m/s:
+    station keeping (`station_velocity`) onto where the target will be after `intercept_time`, or onto the
+    target itself within INTERCEPT_NEAR, where the centroid's velocity is not the target's (a flock mills at
+    its goal). Local frame."""
+    far = jnp.linalg.norm(offset) > INTERCEPT_NEAR
+    lead = jnp.where(far, intercept_time(offset, v_flock, prober_v_max, horizon), 0.0)
+    return station_velocity(offset + v_flock * lead, standoff, gain, prober_v_max)
+
+
+def act_oracle_intercept(policy, carry, obs, first, key, leader):
+    rel, vis = relative_positions(policy, obs)
+    t = oracle_target(policy, leader, rel.shape[0])
+    v = intercept_velocity(rel[t], flock_velocity(obs), policy.station_fraction * policy.r_p, policy.station_gain,
+                           policy.prober_v_max, policy.intercept_horizon_s)
+    return carry, velocity_to_action(jnp.where(vis[t], v, 0.0), policy.prober_v_max)
+
+
 def act_oracle_station(policy, carry, obs, first, key, leader):
     rel, vis = relative_positions(policy, obs)
     t = oracle_target(policy, leader, rel.shape[0])
@@ -165,6 +212,7 @@ BEHAVIOURS = {
     "motion_chaser": Behaviour(act_chase, _chase_carry),
     "oracle_pursuit": Behaviour(act_oracle_pursuit, _no_carry, oracle=True),
     "oracle_station": Behaviour(act_oracle_station, _no_carry, oracle=True),
+    "oracle_intercept": Behaviour(act_oracle_intercept, _no_carry, oracle=True),
 }
 SCRIPTED_KINDS = tuple(BEHAVIOURS)
 ORACLE_KINDS = tuple(k for k, b in BEHAVIOURS.items() if b.oracle)

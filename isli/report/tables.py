@@ -30,6 +30,7 @@ import pandas as pd
 
 from isli.estimator.metrics import t_interval
 from isli.evaluate.config import EVAL_EXPERIMENTS
+from isli.probers.names import ORACLES as ORACLE_PROBERS
 from isli.report.loaders import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves,
                                  machine_of)
 
@@ -164,6 +165,12 @@ def _pct(x) -> str:
     return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{100 * x:.1f}%"
 
 
+def _oracle_bound(head: pd.DataFrame) -> list:
+    """Each row's oracle bound: the best accuracy of the oracles in the same record, setting and control rate."""
+    columns = [_anchor(head, kind) for kind in ORACLE_PROBERS]
+    return [max((x for x in xs if math.isfinite(x)), default=math.nan) for xs in zip(*columns)]
+
+
 def _anchor(head: pd.DataFrame, prober: str) -> list:
     """Each row's reference accuracy: that of `prober` in the same record, env setting and control rate."""
     keys = ["eval_run", "env_setting", "control_hz"]
@@ -173,7 +180,7 @@ def _anchor(head: pd.DataFrame, prober: str) -> list:
 
 def headline_markdown(head: pd.DataFrame) -> str:
     """The identification table in a reader's units (percent, intervals in brackets); each row beside chance, its
-    oracle bound (oracle_station), the passive motion classifier and the paper, where the record has them."""
+    oracle bound (the best oracle), the passive motion classifier and the paper, where the record has them."""
     if head.empty:
         return "(none)"
     view = pd.DataFrame({
@@ -184,7 +191,7 @@ def headline_markdown(head: pd.DataFrame) -> str:
                               for a, lo, hi in zip(head["accuracy"], head["ci_low"], head["ci_high"])],
         "argmax q": head["argmax_q"].map(_pct), "leader share": head["leader_share"].map(
             lambda x: f"{x:.2f}" if pd.notna(x) else "–"),
-        "chance": head["chance"].map(_pct), "oracle bound": list(map(_pct, _anchor(head, "oracle_station"))),
+        "chance": head["chance"].map(_pct), "oracle bound": list(map(_pct, _oracle_bound(head))),
         "passive classifier": list(map(_pct, _anchor(head, "motion_classifier"))),
         "paper": head["paper_accuracy"].map(_pct),
         "ECE": head["ece"].map(lambda x: f"{x:.3f}" if pd.notna(x) else "–"),

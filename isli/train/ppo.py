@@ -88,8 +88,8 @@ def env_step(setup: Setup, env_params, runner: RunnerState, _):
         reward = reward + setup.ppo.gamma * jnp.where(cut, v_final, 0.0)
     logged = {name: info[name] for name in EPISODE_METRICS + STEP_METRICS}
     offset = jax.vmap(leader_offset)(runner.env_state)
-    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged, offset,
-                            jax.vmap(partial(teacher_action, env_params))(offset))
+    teacher = jax.vmap(partial(teacher_action, env_params, setup.ppo.imitation_teacher))(offset, runner.obs)
+    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged, offset, teacher)
     runner = runner._replace(env_state=env_state, obs=obs, reset=done, carry=carry, key=key)
     return runner, transition
 

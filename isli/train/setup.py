@@ -16,7 +16,7 @@ import optax
 from flax.training.train_state import TrainState
 
 from isli import env as isli_env
-from isli.config import PPOConfig
+from isli.config import TEACHER_NAMES, PPOConfig
 from isli.env.types import Graph
 from isli.models import make_actor_critic
 from isli.train.curriculum import validate_curriculum
@@ -40,7 +40,7 @@ class Transition(NamedTuple):
     done: jnp.ndarray  # (B,) terminated | truncated
     info: dict  # (B,) episode and reward-term metrics
     leader_offset: jnp.ndarray  # (B, 2) m, the true leader relative to the prober in its frame at `obs` (aux label)
-    teacher_action: jnp.ndarray  # (B, 2) int32, the station-keeping oracle's action at `obs` (imitation label)
+    teacher_action: jnp.ndarray  # (B, 2) int32, the action of ppo.imitation_teacher at `obs` (imitation label)
 
 
 class RunnerState(NamedTuple):
@@ -120,6 +120,8 @@ def validate_ppo(ppo: PPOConfig) -> None:
             raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be >= 0")
     if ppo.imitation_coef < 0.0:
         raise ValueError(f"ppo.imitation_coef={ppo.imitation_coef!r} must be >= 0 (0: no imitation of the oracle)")
+    if ppo.imitation_teacher not in TEACHER_NAMES:
+        raise ValueError(f"ppo.imitation_teacher={ppo.imitation_teacher!r} is unknown; allowed: {', '.join(TEACHER_NAMES)}")
     if ppo.leader_coef < 0.0:
         raise ValueError(f"ppo.leader_coef={ppo.leader_coef!r} must be >= 0 (0: no auxiliary leader loss)")
     if not (math.isfinite(ppo.reward_scale) and ppo.reward_scale > 0.0):
