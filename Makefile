@@ -11,7 +11,7 @@ export JAX_PLATFORMS ?= cpu
 export WANDB_MODE ?= offline
 export WANDB_SILENT ?= true
 
-.PHONY: install test train select sweep-grid sweep-arch evaluate generalize figures report paper-cpu bench runs lock clean
+.PHONY: install test test-fast train select sweep-grid sweep-arch evaluate generalize figures report paper-cpu bench runs lock clean
 
 install: $(STAMP)
 
@@ -29,6 +29,9 @@ $(STAMP): requirements.lock pyproject.toml $(UV)
 test: install  ## the layering contract (pyproject.toml [tool.importlinter]), then the whole test suite (what CI runs)
 	$(VENV)/bin/lint-imports
 	$(PY) -m pytest --durations=25 $(ARGS)
+
+test-fast: install  ## the unit tier alone (pytest -m unit: no subprocess, no training past a smoke update), for the inner loop
+	$(PY) -m pytest -m unit --durations=10 $(ARGS)
 
 train: install  ## train a TGR prober at the cpu preset (python -m isli.train +arch=tgr)
 	$(PY) -m isli.train +arch=tgr $(ARGS)

@@ -1,7 +1,7 @@
 # @package _global_
 # Beyond the paper: how much of the leader identification needs interaction? Every prober through the same
 # rollout and the same estimator (each fitted on its own calibration episodes), on the same episodes, in four
-# env settings; the passive motion classifier measures how visible the leader is from motion alone (DESIGN.md,
+# env settings; the passive motion classifier measures how visible the leader is from motion alone (docs/design.md,
 # last section: about 99% at N = 15 under set A).
 # usage: python -m isli.evaluate +experiment=baselines run=RUN
 eval:

@@ -3,6 +3,7 @@ fails at composition, before any JAX work. Each default and its reason lives her
 under conf/ state only what they change."""
 from __future__ import annotations
 
+import math
 import uuid
 from dataclasses import dataclass, field
 from typing import Any, List, Optional
@@ -118,7 +119,7 @@ class IsliConfig:
     preset_name: str = "cpu"  # set by the preset file; recorded in every run record and figure
     output_root: str = "outputs"  # where run records land (relative to the directory you launch from)
     resume: bool = True  # rerunning the same config resumes its run (identified by the config hash)
-    progress: bool = True  # a live bar on a terminal; elsewhere a line every train.progress_every_s
+    progress: bool = True  # a live bar on a terminal; elsewhere a line every train.progress_every_s; false: silent
     wait: bool = False  # a run folder held by another process: false refuses (exit 4), true waits (--wait)
     env: EnvConfig = field(default_factory=EnvConfig)
     ppo: PPOConfig = field(default_factory=PPOConfig)
@@ -133,6 +134,48 @@ class IsliConfig:
 
 LOGGER_NAMES = ("wandb", "none")
 LOGGER_MODES = ("offline", "online", "disabled")
+
+
+def validate_ppo(ppo: PPOConfig) -> None:
+    """Clear errors for PPO settings that would fail deep inside JAX."""
+    reals = ("lr", "gamma", "gae_lambda", "clip_eps", "max_grad_norm", "vf_coef", "ent_coef", "imitation_coef",
+             "leader_coef")
+    for name in reals:  # nan passes every comparison below, and inf trains to a NaN loss
+        if not math.isfinite(getattr(ppo, name)):
+            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be a finite number")
+    positive = ("num_envs", "num_steps", "total_timesteps", "update_epochs", "num_minibatches", "lr")
+    for name in positive:
+        if getattr(ppo, name) <= 0:
+            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be > 0")
+    if ppo.num_envs % ppo.num_minibatches:
+        raise ValueError(
+            f"ppo.num_envs={ppo.num_envs} must be divisible by ppo.num_minibatches={ppo.num_minibatches} "
+            "(minibatches split the envs so that sequences stay whole)"
+        )
+    for name in ("gamma", "gae_lambda"):
+        if not 0.0 <= getattr(ppo, name) <= 1.0:
+            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must lie in [0, 1]")
+    if ppo.clip_eps <= 0.0:
+        raise ValueError(f"ppo.clip_eps={ppo.clip_eps!r} must be > 0")
+    if ppo.max_grad_norm <= 0.0:
+        raise ValueError(f"ppo.max_grad_norm={ppo.max_grad_norm!r} must be > 0 (the global-norm clip of the gradient)")
+    for name in ("vf_coef", "ent_coef"):
+        if getattr(ppo, name) < 0.0:
+            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be >= 0")
+    if ppo.imitation_coef < 0.0:
+        raise ValueError(f"ppo.imitation_coef={ppo.imitation_coef!r} must be >= 0 (0: no imitation of the oracle)")
+    if ppo.imitation_teacher not in TEACHER_NAMES:
+        raise ValueError(f"ppo.imitation_teacher={ppo.imitation_teacher!r} is unknown; allowed: {', '.join(TEACHER_NAMES)}")
+    if ppo.leader_coef < 0.0:
+        raise ValueError(f"ppo.leader_coef={ppo.leader_coef!r} must be >= 0 (0: no auxiliary leader loss)")
+    if not (math.isfinite(ppo.reward_scale) and ppo.reward_scale > 0.0):
+        raise ValueError(f"ppo.reward_scale={ppo.reward_scale!r} must be a finite number > 0 (1: the env's reward)")
+
+
+def check_leader_head(ppo, model) -> None:
+    """ppo.leader_coef > 0 trains the leader head, so the model must have one (model: ModelConfig or the network)."""
+    if ppo.leader_coef > 0 and not model.leader_head:
+        raise ValueError(f"ppo.leader_coef={ppo.leader_coef} needs model.leader_head=true (the head it trains)")
 
 
 def validate_logger(logger) -> None:

@@ -23,6 +23,30 @@ from isli.runs.jax_cache import enable_compilation_cache  # noqa: E402
 enable_compilation_cache()
 
 
+E2E_FIXTURES = {"trained", "jax_cache"}  # the shared trained run and evaluation records
+E2E_SIGNS = ("run_cli(", "subprocess.", "run_training(", "run_evaluation(", "chunk(", "make_train(", "select(",
+             "@pytest.mark.slow")
+"""What makes a test end to end: it uses a shared trained run, or its source launches a command, trains, evaluates
+or selects checkpoints. Every other test is a unit test (`make test-fast` runs those alone)."""
+
+
+def is_end_to_end(item) -> bool:
+    import inspect
+
+    if E2E_FIXTURES & set(getattr(item, "fixturenames", ())) or item.get_closest_marker("e2e"):
+        return True
+    try:
+        source = inspect.getsource(item.function)
+    except (OSError, TypeError, AttributeError):
+        return False
+    return any(sign in source for sign in E2E_SIGNS)
+
+
+def pytest_collection_modifyitems(config, items):
+    for item in items:
+        item.add_marker(pytest.mark.e2e if is_end_to_end(item) else pytest.mark.unit)
+
+
 def compose_train(overrides=(), return_hydra_config=False):
     """The composed `isli.train.cli` config for these overrides."""
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):

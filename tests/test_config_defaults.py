@@ -92,10 +92,10 @@ def test_make_train_composes_the_recipe_of_the_shipped_run():
     but for the seed keys, so the README's figures describe what a fresh clone trains, and the run resumes."""
     from conftest import compose_train
     from isli.config import to_container
-    from isli.runs.record import SHIPPED_ROOT, RunRecord, recipe_hash
+    from isli.runs.record import SHIPPED_ROOT, RunRecord, index_row, recipe_hash
 
     shipped = RunRecord(SHIPPED_ROOT / RETRAINING)
-    assert shipped.read_summary().get("status") in ("completed", "interrupted")
+    assert index_row(shipped)["status"] in ("completed", "interrupted")  # its process is gone: resumable
     assert recipe_hash(shipped.read_config()) == recipe_hash(to_container(compose_train(["+arch=tgr"])))
     assert shipped.saved_steps(), "no checkpoint to resume from"
 

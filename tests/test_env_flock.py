@@ -13,6 +13,7 @@ import time
 import jax
 import jax.numpy as jnp
 import numpy as np
+import pytest
 
 from isli.env import make_params, reset, step_env
 
@@ -91,18 +92,25 @@ def guesser_accuracy(stats):
     return {g: float(np.mean(stats[g] == stats["leader"])) for g in GUESSERS}
 
 
-def test_set_a_flock_is_cohesive_and_reaches_the_goal():
-    params = make_params()  # set C, N = 15, v_max = 0.3: set A's flock (the contact model differs, and no one is touched)
+@pytest.mark.parametrize("leader_rule", ["paper", "boid"])
+def test_set_a_flock_is_cohesive_and_reaches_the_goal(leader_rule):
+    # set C, N = 15, v_max = 0.3: set A's flock (the contact model differs, and no one is touched)
+    params = make_params({"leader_rule": leader_rule})
     stats = flock_rollout(params, num_episodes=24, seed=0)
-    assert stats["arrived"].mean() >= 0.9  # DESIGN: 100 % over 200 episodes
-    assert np.median(stats["far_max"]) < 1.6  # DESIGN: farthest agent a median 1.1 m from the centre
+    assert stats["arrived"].mean() >= 0.9  # 100% over 64 episodes under either leader (boid: 200 episodes)
+    assert np.median(stats["far_max"]) < 1.6  # the farthest agent a median 1.1 m (boid) / 1.5 m (paper) from the centre
     assert stats["far_max"].max() < 3.0  # no agent lost (as written with p_i - p_j: a median 35 m)
     assert stats["nn_min"].min() > 0.05  # no collisions: separation keeps agents apart
     assert np.median(stats["polarisation"]) > 0.6
     assert np.median(stats["t_arrive"]) * float(params.dt) < 90.0  # well inside the 100 s episode
-    acc = guesser_accuracy(stats)  # against chance 1/15 = 0.067 (PARAMS.md, 200 episodes: 0.995 and 0.000)
-    assert acc["smallest_nn_dist"] >= 0.9  # the followers crowd the leader: the passive tell
-    assert acc["fastest"] <= 0.1  # far below chance: the leader is never the fastest
+    acc = guesser_accuracy(stats)  # against chance 1/15 = 0.067 (64 episodes, 2026-12-17)
+    if leader_rule == "boid":
+        assert acc["smallest_nn_dist"] >= 0.9  # the followers crowd the leader: its passive tell (1.000)
+        assert acc["fastest"] <= 0.1  # far below chance: the leader is never the fastest (0.000)
+    else:
+        assert acc["front_most"] >= 0.8  # the paper's leader leads from the front (0.906) ...
+        assert acc["steadiest_heading"] >= 0.9  # ... on the steadiest heading (1.000): its passive tells
+        assert acc["smallest_nn_dist"] <= 0.2  # and is not where the followers crowd (0.016)
 
 
 def _report(name, overrides, episodes, seed):

@@ -11,7 +11,7 @@ from isli.env import geometry as G
 P = make_params({"leader_rule": "boid"})  # set C, boid leader (whose terms these check): w_al 2.3, w_sep 1, w_coh 2, d_al 1.8, d_sep 0.5, alpha 3, w_L 12, w_F 1
 
 
-SET_A = {"r_p": 0.3, "push_cap": None}  # the paper's unbounded 1/d push (DESIGN.md set A)
+SET_A = {"r_p": 0.3, "push_cap": None}  # the paper's unbounded 1/d push (docs/design.md set A)
 
 
 def _energy(params, x, y, theta, leader=0, u_goal=(1.0, 0.0), scale=0.0):

@@ -4,7 +4,7 @@
 # fade out over the first half. preset=cpu_n6 is the former N = 6 default.
 preset_name: cpu
 defaults:
-  - override /curriculum: contact   # chosen: set C alone did not teach targeting in 1M steps (DESIGN.md)
+  - override /curriculum: contact   # chosen: set C alone did not teach targeting in 1M steps (docs/design.md)
 # env: the schema's N = 15 (the paper's training N) and its 100 s episodes (max_steps 2000), as evaluated: trained on
 # 30 s (run tgr-18e946ae1b) the leader head's guess was nearest the leader in 30% of steps at 30-60 s and 0.8% at
 # 60-100 s (N = 15); trained on 100 s (tgr-ee8a717546) 75% and 59% (bench/leader_head.py, README "Results")

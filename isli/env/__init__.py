@@ -4,24 +4,23 @@
     params = make_params({"num_agents": 15})
     obs, state = reset(key, params)
     obs, state, reward, done, info = step(key, state, action, params)
-"""
-from isli.env.config import EnvConfig, make_params
-from isli.env.env import action_to_velocity, reset, step, step_env
-from isli.env.observation import observe
-from isli.env.params import EnvParams, EnvState
-from isli.env.types import NUM_ACTIONS, NUM_GLOBALS, Graph
 
-__all__ = [
-    "EnvConfig",
-    "EnvParams",
-    "EnvState",
-    "Graph",
-    "NUM_ACTIONS",
-    "NUM_GLOBALS",
-    "action_to_velocity",
-    "make_params",
-    "observe",
-    "reset",
-    "step",
-    "step_env",
-]
+Names load from their modules on first use, so that `isli.env.config` (the schema and its checks) imports
+without the step's modules.
+"""
+import importlib
+
+_HOMES = {
+    "EnvConfig": "config", "make_params": "config",
+    "action_to_velocity": "env", "reset": "env", "step": "env", "step_env": "env",
+    "observe": "observation",
+    "EnvParams": "params", "EnvState": "params",
+    "NUM_ACTIONS": "types", "NUM_GLOBALS": "types", "Graph": "types",
+}
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name):
+    if name not in _HOMES:
+        raise AttributeError(f"module 'isli.env' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"isli.env.{_HOMES[name]}"), name)

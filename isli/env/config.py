@@ -16,11 +16,11 @@ from isli.env.params import FORCE_PATHS, LEADER_RULES, EnvParams
 
 
 SET_C = {
-    "r_p": 0.15,  # m; set C: the oracle's leader share 0.89-0.97 against <= 0.46 at 0.3 (DESIGN.md)
-    "push_cap": 0.5,  # x v_max; set C: a 0.3 m/s prober cannot shove at 1/d = 6.7 m/s; contact is sustained (DESIGN.md)
+    "r_p": 0.15,  # m; set C: the oracle's leader share 0.89-0.97 against <= 0.46 at 0.3 (docs/design.md)
+    "push_cap": 0.5,  # x v_max; set C: a 0.3 m/s prober cannot shove at 1/d = 6.7 m/s; contact is sustained (docs/design.md)
 }
 """Where the schema departs from EnvParams' defaults (set A, the paper's push): set C, the trained and evaluated
-env (DESIGN.md "What the contact model allows"). Every other default is EnvParams' own, stated there once."""
+env (docs/design.md "The contact model"). Every other default is EnvParams' own, stated there once."""
 _NULLABLE = {"sensing_radius": "to see every agent", "push_cap": "for the paper's unbounded push"}
 """Fields that are inf in EnvParams and null in the schema (OmegaConf has no inf literal worth typing)."""
 

@@ -2,7 +2,7 @@
 
 The paper's push (p_i - p_p) / ||p_i - p_p||^2 is unbounded: at r_p = 0.3 m it moves an agent at
 3.3 m/s and the prober back at the same speed, against a 0.3 m/s prober, so contact lasts a few
-steps (DESIGN.md, "What the contact model allows"). `push_cap` bounds it: the push on every
+steps (docs/design.md, "The contact model"). `push_cap` bounds it: the push on every
 agent, and the prober's recoil, are clipped in norm to push_cap * v_max (set C: 0.5). An infinite
 cap is the paper's literal push, bit for bit.
 """

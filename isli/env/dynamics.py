@@ -62,7 +62,7 @@ def integrate_error(integ, error, dt, params: EnvParams):
 
 
 def goal_steering(v_leader, params: EnvParams):
-    """u = v_L / |v_L| (2,) and the goal-torque scale min(|v_L| / v_max, 1) (DESIGN)."""
+    """u = v_L / |v_L| (2,) and the goal-torque scale min(|v_L| / v_max, 1) (docs/design.md)."""
     return safe_unit(v_leader), jnp.minimum(safe_div(safe_norm(v_leader), params.v_max), 1.0)
 
 

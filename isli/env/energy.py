@@ -32,7 +32,7 @@ def separate_pair_energy(dist, params: EnvParams):
 def cohesion_displacement(x, y, dx, dy, dist, is_leader, params: EnvParams):
     """paper eq. com_disp: Each agent's cohesion target Delta p_i as (tx, ty), each (N,), pointing TOWARD the group.
 
-    paper eq. (com_disp) with the sign of DESIGN.md ("Cohesion's sign"):
+    paper eq. (com_disp) with the sign of docs/design.md ("Cohesion's sign"):
     Delta p_i = (w_F sum_{j in N_i} (p_j - p_i) + w_L (p_L - p_i)) / (w_F |N_i| + w_L),
     N_i = the followers j != i with d_ij < d_coh; the leader enters only through its w_L term.
     x, y: (N,); dx, dy, dist: over the pair slots (see `pairwise`); is_leader: (N,) bool.
@@ -61,7 +61,7 @@ def cohere_agent_energy(u_dot_n, params: EnvParams):
 
 
 def goal_heading_energy(u_dot_n, scale, params: EnvParams):
-    """The boid leader's goal-steering energy (DESIGN "What worked better").
+    """The boid leader's goal-steering energy (docs/design.md "The leader").
 
     scale * 0.5 w_goal (1 - u . n_L)^2, u the direction of v_L, scale = min(|v_L|/v_max, 1).
     """

@@ -19,7 +19,7 @@ FORCE_PATHS = ("by_hand", "autodiff")  # isli.env.energy.FORCE_PATHS
 
 @struct.dataclass
 class EnvParams:
-    """Every parameter of the iSLI environment. Defaults are Set A (DESIGN.md, the paper's push); units SI.
+    """Every parameter of the iSLI environment. Defaults are Set A (docs/design.md, the paper's push); units SI.
 
     The Hydra schema `isli.env.config.EnvConfig` defaults to set C (r_p 0.15 m, push_cap 0.5).
 
@@ -45,7 +45,7 @@ class EnvParams:
     w_L: float = 12.0  # leader's weight in every follower's cohesion target
     w_F: float = 1.0  # follower neighbours' weight in the cohesion target (paper: w_F < w_L)
 
-    # --- leader controller (paper eq. (leader) law; DESIGN "What worked better")
+    # --- leader controller (paper eq. (leader) law; docs/design.md "The leader")
     K_p: float = 0.5  # 1/s
     K_i: float = 0.1  # 1/s^2
     K_La: float = 0.75  # 1/s, pull toward the followers' mean

@@ -8,7 +8,7 @@ Choices the paper leaves open, and what this module does
   to the average visible agent (1 = average; its mean over the visible agents is 1 for every N).
   Scaling looks like the way to let one likelihood serve every N, because it keeps the followers on
   one scale. It also widens their spread ~ N (Var ~ N / #interactions), though, and moves the
-  leader's value with N. On synthetic episodes (tests/test_identify.py's generator and its fit
+  leader's value with N. On synthetic episodes (tests/test_estimator.py's generator and its fit
   settings, 600 held-out episodes each, likelihood fit on two swarm sizes) the two features tied
   when the test N was
   inside the training range. Trained on N = 10 and 15 and tested on N = 19 (the paper's setting),

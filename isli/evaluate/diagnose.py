@@ -22,10 +22,10 @@ from isli.evaluate.identifiability import Probe, identifiability_row
 from isli.runs.cli import OneLineParser
 
 SETTINGS = {"C": {}, "A": {"r_p": 0.3, "push_cap": None}}
-"""Contact models: set C (the default env) and set A (DESIGN.md, the paper's unbounded push)."""
+"""Contact models: set C (the default env) and set A (docs/design.md, the paper's unbounded push)."""
 
 # (N, v_max, prober_v_max): the paper's training point and its N = 6 and N = 19 tests, then v = 0.5
-# with the paper's 0.3 m/s prober and with a 0.6 m/s one (DESIGN.md: the flock outruns 0.3 m/s)
+# with the paper's 0.3 m/s prober and with a 0.6 m/s one (docs/design.md: the flock outruns 0.3 m/s)
 CASES = ((6, 0.3, 0.3), (15, 0.3, 0.3), (19, 0.3, 0.3), (19, 0.5, 0.3), (19, 0.5, 0.6))
 QUICK_CASES = ((19, 0.3, 0.3),)
 ENV_COLUMNS = ("leader_rule", "goal_tol")  # --env overrides a row names in its own columns

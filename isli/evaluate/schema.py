@@ -26,8 +26,8 @@ def env_overlay(name: str) -> dict:
 def _settings() -> dict:
     return {
         "isli": {},  # the env the prober was trained in (set C, or whatever the run used)
-        "set_a": env_overlay("isli_set_a"),  # DESIGN.md set A: the paper's literal contact, the unbounded 1/d push
-        "isli_strong_leader": env_overlay("isli_strong_leader"),  # DESIGN.md set B: pushing the leader moves the flock
+        "set_a": env_overlay("isli_set_a"),  # docs/design.md set A: the paper's literal contact, the unbounded 1/d push
+        "isli_strong_leader": env_overlay("isli_strong_leader"),  # docs/design.md set B: pushing the leader moves the flock
         # chosen: 0.1 m, a fifth of d_sep (0.5 m): blurs spacing and speed cues, keeps the flock's shape
         "obs_noise": {"obs_noise_std": 0.1},
         # chosen: 2 m, about twice the median flock radius (1.1 m at N=15): part of the flock is out of view
@@ -115,7 +115,7 @@ class EvalConfig:
     probers: List[str] = field(default_factory=lambda: ["learned", "oracle_station", "oracle_intercept",
                                                         "motion_classifier"])
     env_settings: List[str] = field(default_factory=lambda: ["isli"])  # names of `settings`; the first is the headline
-    # env overrides per setting, applied on top of the trained run's env (DESIGN.md, last section)
+    # env overrides per setting, applied on top of the trained run's env (docs/design.md "Whether the leader can be hidden")
     settings: Dict[str, Dict[str, Any]] = field(default_factory=_settings)
     # env overrides for every setting (N and v_max come from the grid): the env's full 100 s episodes, whatever the
     # training length (a 30 s training run is not tested on 30 s); experiments may lengthen them (disconnection: 3600)

@@ -1,17 +1,20 @@
-"""Policy networks: graph encoders (DS, GAT+DS, GAT+DS+RN, TGR), the S5 stack and the actor-critic."""
-from isli.models.actor_critic import ActorCritic, make_actor_critic
-from isli.models.config import ENCODER_NAMES, ArchConfig, ModelConfig, validate
-from isli.models.encoders import ENCODERS, get_encoder
-from isli.models.s5 import S5Stack
+"""Policy networks: graph encoders (DS, GAT+DS, GAT+DS+RN, TGR), the S5 stack and the actor-critic.
 
-__all__ = [
-    "ActorCritic",
-    "ArchConfig",
-    "ENCODERS",
-    "ENCODER_NAMES",
-    "ModelConfig",
-    "S5Stack",
-    "get_encoder",
-    "make_actor_critic",
-    "validate",
-]
+Names load from their modules on first use, so that `isli.models.config` (the schema and its checks) imports
+without Flax: a rejected command line never waits for the network libraries.
+"""
+import importlib
+
+_HOMES = {
+    "ActorCritic": "actor_critic", "make_actor_critic": "actor_critic",
+    "ENCODER_NAMES": "config", "ArchConfig": "config", "ModelConfig": "config", "validate": "config",
+    "ENCODERS": "encoders", "get_encoder": "encoders",
+    "S5Stack": "s5",
+}
+__all__ = sorted(_HOMES)
+
+
+def __getattr__(name):
+    if name not in _HOMES:
+        raise AttributeError(f"module 'isli.models' has no attribute {name!r}")
+    return getattr(importlib.import_module(f"isli.models.{_HOMES[name]}"), name)

@@ -10,7 +10,7 @@ learned one, and the motion features and classifier of the passive view (this mo
   moving on after touching one (within 0.9 r_p) or after ``dwell_s``; all from its own observation.
 * ``motion_chaser``: an interactive prober with a hand-written leader cue instead of a learned one.
   It drives to, and stays on, the visible agent with the smallest nearest-neighbour distance (the
-  motion tell of DESIGN.md, 99.5% as a guess at N = 15): what the KDE estimator makes of the
+  motion tell of docs/design.md, 99.5% as a guess at N = 15): what the KDE estimator makes of the
   interactions of a prober that has found the leader's tell. The learned prober's upper reference.
 * ``motion_classifier``: no interaction at all. A logistic regression on per-agent motion features
   of the passive observer's view (its noisy observed positions; only visible steps), trained on
@@ -18,7 +18,7 @@ learned one, and the motion features and classifier of the passive view (this mo
   score over the visible agents; confidence: the softmax of the scores (the posterior of "exactly
   one leader" when agents' labels are independent given their features: p_j / (1 - p_j) ∝ e^{s_j}).
 
-DESIGN.md ("The tension that no setting removed") reports a linear classifier on 8 motion features
+docs/design.md ("The leader") reports a linear classifier on 8 motion features
 at about 99% at N = 15 under set A; this module is how the evaluation measures it in each setting.
 """
 from __future__ import annotations

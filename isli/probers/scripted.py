@@ -28,7 +28,7 @@ import jax.numpy as jnp
 from isli.env.types import NUM_ACTIONS, Graph
 
 ZERO_ACTION = (NUM_ACTIONS - 1) // 2  # the action index of zero velocity
-STATION_FRACTION = 0.6  # oracle_station holds this fraction of r_p from its target (DESIGN.md: 0.6 r_p)
+STATION_FRACTION = 0.6  # oracle_station holds this fraction of r_p from its target (docs/design.md "The contact model": 0.6 r_p)
 STATION_GAIN = 10.0  # 1/s, oracle_station's proportional gain: a lag of 0.03 m behind a target at 0.3 m/s
 INTERCEPT_NEAR = 1.0  # m, oracle_intercept keeps station (no lead) within this of its target: about the flock's radius
 INTERCEPT_HORIZON_S = 20.0  # s, oracle_intercept's longest lead: a v 0.5 flock reaches its goal 8-15 m away in 16-30 s

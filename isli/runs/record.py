@@ -4,7 +4,8 @@ Every run (training or evaluation) owns one folder holding `config.yaml`, `summa
 running, interrupted, completed or failed, with the error) and its tables. A run is identified by a
 hash of its resolved config, so the same command finds the same folder again: that is how reruns
 resume or skip. Files are replaced atomically, so a kill never leaves a finished run's data half-written.
-The run index reads every record under a root into one pandas DataFrame; figures read only this.
+The run index reads every record under a root into one pandas DataFrame; figures read only this. pandas is
+imported where a table is read or written, so that a command line rejected before any run never waits for it.
 """
 from __future__ import annotations
 
@@ -20,7 +21,6 @@ from pathlib import Path
 from typing import Any, Iterable
 
 import numpy as np
-import pandas as pd
 import yaml
 
 from isli.runs.lock import is_held
@@ -94,6 +94,7 @@ def read_parquet_file(path: Path | str) -> pd.DataFrame:
     """A parquet file read through one open handle. Given a path, pyarrow takes the file's size and opens it
     separately, so a reader racing an atomic replace can pair the old size with the new file and fail with
     "Couldn't deserialize thrift"; one handle keeps one inode (seen reading a live run's metrics)."""
+    import pandas as pd
     with open(path, "rb") as handle:
         return pd.read_parquet(handle)
 
@@ -196,6 +197,7 @@ class RunRecord:
 
     def append_metrics(self, rows: pd.DataFrame) -> pd.DataFrame:
         """Add rows for new updates; rows for updates already stored are replaced, never duplicated."""
+        import pandas as pd
         old = self.read_metrics()
         if old is not None and len(old):
             old = old[old["update"] < rows["update"].min()]
@@ -259,6 +261,7 @@ def _readable_row(record: RunRecord) -> dict | None:
 def run_index(root: str | Path = "outputs") -> pd.DataFrame:
     """Every run record under `root` as one DataFrame (columns: INDEX_COLUMNS), oldest first; a record whose
     summary.json does not parse is left out with a warning that names it."""
+    import pandas as pd
     root = Path(root)
     rows = [_readable_row(RunRecord(p.parent)) for p in sorted(root.rglob("summary.json"))] if root.exists() else []
     frame = pd.DataFrame([r for r in rows if r is not None], columns=list(INDEX_COLUMNS))
@@ -271,6 +274,7 @@ def best_train_run(index: pd.DataFrame, arch: str | None = None) -> pd.Series | 
     """The one rule for "the best trained run": among the completed train runs (of `arch`) with a final_return,
     the longest-trained; of those the highest final leader share of interactions (the identification's
     training-time proxy), then the highest final_return. None when there is none."""
+    import pandas as pd
     if index.empty:
         return None
     runs = index[(index["job_type"] == "train") & (index["status"] == "completed")]

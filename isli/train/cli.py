@@ -16,8 +16,9 @@ from omegaconf import DictConfig
 from isli.runs.cli import exit_with, hydra_exit, leave, mark_task_started, outcome
 from isli.runs.launch import point_to_run, run_in_fresh_process, task_overrides
 from isli import CONF_DIR
-from isli.config import ARCH_CHOICES, register_configs, to_container
+from isli.config import ARCH_CHOICES, register_configs, to_container, typed
 from isli.runs.record import run_id_for
+from isli.train.checks import validate_run_config
 
 register_configs()
 
@@ -44,8 +45,8 @@ def run_dir_for(cfg: DictConfig) -> Path:
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")
 def main(cfg: DictConfig) -> None:
     mark_task_started()
-    code = outcome(lambda: require_arch(cfg))
-    if code:
+    code = outcome(lambda: require_arch(cfg)) or outcome(lambda: validate_run_config(typed(to_container(cfg))))
+    if code:  # before the training libraries load: a rejected config costs what composing it did
         sys.exit(code)
     overrides = task_overrides()
     job_dir = point_to_run(run_dir_for(cfg), overrides)

@@ -1,5 +1,5 @@
 """Training aids that the evaluation never sees: env fields that start elsewhere and fade into the
-trained env over the first part of training (DESIGN.md "What the contact model allows": set C is
+trained env over the first part of training (docs/design.md "The contact model": set C is
 hard to explore, so contact is made easier early and the evaluated contact model holds at the end).
 """
 from __future__ import annotations

@@ -56,18 +56,6 @@ def make_heldout(setup, seed: int, num_agents: int, v_max: float, episodes: int,
     return jax.jit(jax.vmap(one_seed))
 
 
-def validate_heldout(train) -> None:
-    """One clear error for a bad probe setting (train.heldout_*)."""
-    if train.heldout_every_updates < 0:
-        raise ValueError(f"train.heldout_every_updates={train.heldout_every_updates!r} must be >= 0 (0: no probe)")
-    if train.heldout_episodes < 1:
-        raise ValueError(f"train.heldout_episodes={train.heldout_episodes!r} must be >= 1")
-    if train.heldout_num_agents < 2:
-        raise ValueError(f"train.heldout_num_agents={train.heldout_num_agents!r} must be >= 2 (a leader and a follower)")
-    if not train.heldout_v_max > 0:
-        raise ValueError(f"train.heldout_v_max={train.heldout_v_max!r} must be > 0 m/s")
-
-
 def probe_due(done: int, n: int, every: int, num_updates: int) -> bool:
     """After a chunk of n updates that ended at `done`: did it cross a multiple of `every`, or end training?"""
     if every <= 0:

@@ -17,14 +17,15 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from isli.config import to_container, typed, validate_logger
+from isli.config import to_container, typed
 from isli.runs.cli import leave, outcome
 from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import Lifecycle, run_lifecycle
 from isli.runs.progress import Progress
 from isli.runs.record import RunRecord, machine_description, run_id_for
-from isli.train.heldout import probe_due, validate_heldout
-from isli.train.select import select_after, validate_select_after
+from isli.train.checks import validate_run_config
+from isli.train.heldout import probe_due
+from isli.train.select import select_after
 
 FINAL_FRACTION = 0.1  # final metrics average the last 10% of updates (at least one)
 logging.getLogger("absl").setLevel(logging.WARNING)  # orbax logs every save at INFO
@@ -87,29 +88,6 @@ def final_metrics(metrics: pd.DataFrame) -> dict:
         "env_steps": int(metrics["env_steps"].max()),
     }
     return out
-
-
-def validate_run_config(cfg) -> None:
-    """Every structural bound of a training config, checked before any JAX work or run record; ValueError
-    naming the bad value and what is allowed. The env, PPO, model and curriculum checks are make_setup's."""
-    from isli.train.setup import make_setup
-
-    for name, value in (("num_seeds", cfg.num_seeds), ("train.updates_per_chunk", cfg.train.updates_per_chunk),
-                        ("train.checkpoint_every_chunks", cfg.train.checkpoint_every_chunks),
-                        ("train.keep_checkpoints", cfg.train.keep_checkpoints)):
-        if value < 1:
-            raise ValueError(f"{name}={value!r} must be >= 1")
-    saved_every = cfg.train.updates_per_chunk * cfg.train.checkpoint_every_chunks
-    if cfg.train.keep_every_updates < 0 or cfg.train.keep_every_updates % saved_every:
-        raise ValueError(f"train.keep_every_updates={cfg.train.keep_every_updates!r} must be 0 or a multiple of "
-                         f"{saved_every} (train.updates_per_chunk x train.checkpoint_every_chunks: the updates "
-                         "at which checkpoints are saved)")
-    if not cfg.train.progress_every_s >= 0:
-        raise ValueError(f"train.progress_every_s={cfg.train.progress_every_s!r} must be >= 0 (seconds between lines)")
-    validate_heldout(cfg.train)
-    validate_select_after(cfg.train, int(cfg.env.num_agents))
-    validate_logger(cfg.logger)
-    make_setup(cfg)
 
 
 def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | None = None) -> dict:

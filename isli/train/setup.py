@@ -5,7 +5,6 @@ Shapes: T = ppo.num_steps (rollout length = S5 training sequence), B = ppo.num_e
 """
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
@@ -16,7 +15,7 @@ import optax
 from flax.training.train_state import TrainState
 
 from isli import env as isli_env
-from isli.config import TEACHER_NAMES, PPOConfig
+from isli.config import PPOConfig, check_leader_head, validate_ppo
 from isli.env.types import Graph
 from isli.models import make_actor_critic
 from isli.train.curriculum import validate_curriculum
@@ -81,51 +80,11 @@ def make_setup(cfg) -> Setup:
     lr = optax.linear_schedule(ppo.lr, 0.0, grad_steps) if ppo.anneal_lr else ppo.lr
     tx = optax.chain(optax.clip_by_global_norm(ppo.max_grad_norm), optax.adam(lr, eps=1e-5))
     net = make_actor_critic(cfg.arch, cfg.model)
-    if ppo.leader_coef > 0 and not net.leader_head:
-        raise ValueError(f"ppo.leader_coef={ppo.leader_coef} needs model.leader_head=true (the head it trains)")
+    check_leader_head(ppo, net)
     curriculum = cfg.get("curriculum") if hasattr(cfg, "get") else getattr(cfg, "curriculum", None)
     curriculum = validate_curriculum(curriculum)
     return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates,
                  curriculum=curriculum)
-
-
-
-
-
-def validate_ppo(ppo: PPOConfig) -> None:
-    """Clear errors for PPO settings that would fail deep inside JAX."""
-    reals = ("lr", "gamma", "gae_lambda", "clip_eps", "max_grad_norm", "vf_coef", "ent_coef", "imitation_coef",
-             "leader_coef")
-    for name in reals:  # nan passes every comparison below, and inf trains to a NaN loss
-        if not math.isfinite(getattr(ppo, name)):
-            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be a finite number")
-    positive = ("num_envs", "num_steps", "total_timesteps", "update_epochs", "num_minibatches", "lr")
-    for name in positive:
-        if getattr(ppo, name) <= 0:
-            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be > 0")
-    if ppo.num_envs % ppo.num_minibatches:
-        raise ValueError(
-            f"ppo.num_envs={ppo.num_envs} must be divisible by ppo.num_minibatches={ppo.num_minibatches} "
-            "(minibatches split the envs so that sequences stay whole)"
-        )
-    for name in ("gamma", "gae_lambda"):
-        if not 0.0 <= getattr(ppo, name) <= 1.0:
-            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must lie in [0, 1]")
-    if ppo.clip_eps <= 0.0:
-        raise ValueError(f"ppo.clip_eps={ppo.clip_eps!r} must be > 0")
-    if ppo.max_grad_norm <= 0.0:
-        raise ValueError(f"ppo.max_grad_norm={ppo.max_grad_norm!r} must be > 0 (the global-norm clip of the gradient)")
-    for name in ("vf_coef", "ent_coef"):
-        if getattr(ppo, name) < 0.0:
-            raise ValueError(f"ppo.{name}={getattr(ppo, name)!r} must be >= 0")
-    if ppo.imitation_coef < 0.0:
-        raise ValueError(f"ppo.imitation_coef={ppo.imitation_coef!r} must be >= 0 (0: no imitation of the oracle)")
-    if ppo.imitation_teacher not in TEACHER_NAMES:
-        raise ValueError(f"ppo.imitation_teacher={ppo.imitation_teacher!r} is unknown; allowed: {', '.join(TEACHER_NAMES)}")
-    if ppo.leader_coef < 0.0:
-        raise ValueError(f"ppo.leader_coef={ppo.leader_coef!r} must be >= 0 (0: no auxiliary leader loss)")
-    if not (math.isfinite(ppo.reward_scale) and ppo.reward_scale > 0.0):
-        raise ValueError(f"ppo.reward_scale={ppo.reward_scale!r} must be a finite number > 0 (1: the env's reward)")
 
 
 def seed_keys(seed: int, num_seeds: int):
