@@ -21,13 +21,13 @@ from isli.runs.lifecycle import LOG_NAME, RunFailed
 from isli.runs.lock import RunLock
 from isli.runs.record import RunRecord, run_id_for, run_index
 
+pytestmark = pytest.mark.e2e  # every test here launches commands or trains end to end
+
 DISK_FULL = "OSError(28, 'No space left on device', str(self.metrics_path))"
 # a run whose metrics writer fails on the second chunk, as a full disk or a folder turned read-only would
 FAILING_RUN = f"""
 import runpy, sys
 import isli.runs.record as tracking
-
-pytestmark = pytest.mark.e2e  # every test here launches commands or trains end to end
 calls = []
 original = tracking.RunRecord.append_metrics
 def append_then_fail(self, rows):
