@@ -45,7 +45,9 @@ def run_dir_for(cfg: DictConfig) -> Path:
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")
 def main(cfg: DictConfig) -> None:
     mark_task_started()
-    code = outcome(lambda: require_arch(cfg)) or outcome(lambda: validate_run_config(typed(to_container(cfg))))
+    code = outcome(lambda: require_arch(cfg))
+    if not code and HydraConfig.get().mode != RunMode.MULTIRUN:  # a sweep's job checks itself in its own process,
+        code = outcome(lambda: validate_run_config(typed(to_container(cfg))))  # so one bad job stops no other
     if code:  # before the training libraries load: a rejected config costs what composing it did
         sys.exit(code)
     overrides = task_overrides()
