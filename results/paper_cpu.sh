@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # `make paper-cpu`: the whole pipeline at the cpu preset, each step timed into results/wall_times.csv.
-# Sizes (chosen to fit this session's ~2 h of a 2-core CPU; override from the environment):
+# Sizes (chosen to fit about 2 h of a 2-core CPU; override from the environment):
 #   ARCH_STEPS per seed and ARCH_SEEDS vmapped seeds for the architecture comparison,
 #   SURFACE_EPISODES test episodes per (N, v_max) point and trained seed of the generalization surface,
 #   GRID_STEPS per run for the 16-run grid search (a smoke-sized Table I: the ranking is noise at this size).
