@@ -61,6 +61,8 @@ def evaluation_fingerprint(surface, episodes, summary) -> dict:
     out = {f"surface.{c}": surface[c] for c in ("num_agents", "v_max", "seed", "episodes", "mean_return",
                                                 "accuracy", "mean_confidence", "mean_time_to_id_s")}
     out.update({f"episodes.{c}": episodes[c] for c in ("leader", "prediction", "confidence", "correct",
-                                                       "episode_return", "time_to_id_s")})
-    out.update({f"summary.{k}": summary[k] for k in ("accuracy", "accuracy_ci", "ece", "brier")})
+                                                       "episode_return", "time_to_id_s", "prediction_recursive",
+                                                       "confidence_recursive")})
+    out.update({f"summary.{k}": summary[k] for k in ("accuracy", "accuracy_ci", "ece", "brier", "accuracy_recursive",
+                                                     "ece_recursive")})
     return out

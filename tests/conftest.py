@@ -4,6 +4,7 @@ from __future__ import annotations
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 import pytest
@@ -15,6 +16,8 @@ from isli.evaluate.config import register_eval_configs
 ROOT = Path(__file__).resolve().parents[1]
 # one compilation cache for the whole session (and for every CLI child): identical programs compile once
 os.environ.setdefault("ISLI_JAX_CACHE", str(Path.home() / ".cache" / "isli" / "jax-tests"))
+# every process of the session appends its compile requests and cache hits here (the summary's hit rate)
+os.environ["ISLI_JAX_CACHE_STATS"] = os.path.join(tempfile.mkdtemp(prefix="isli-cache-stats-"), "use.jsonl")
 CONF = ROOT / "conf"
 register_configs()
 register_eval_configs()
@@ -40,6 +43,16 @@ def is_end_to_end(item) -> bool:
     except (OSError, TypeError, AttributeError):
         return False
     return any(sign in source for sign in E2E_SIGNS)
+
+
+def pytest_terminal_summary(terminalreporter):
+    """The persistent compilation cache's hit rate over the session's processes (isli.runs.jax_cache)."""
+    from isli.runs.jax_cache import cache_use
+
+    processes, requests, hits = cache_use(Path(os.environ["ISLI_JAX_CACHE_STATS"]))
+    rate = f"{hits / requests:.0%}" if requests else "-"
+    terminalreporter.write_line(f"JAX compilation cache ({os.environ['ISLI_JAX_CACHE']}): {hits} of {requests} "
+                                f"compile requests answered from disk ({rate}) over {processes} processes")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -63,7 +63,8 @@ def test_every_baseline_runs_through_the_same_estimator(trained):
     keys = ["prober", "env_setting", "seed", "episode"]
     pinned = episodes.sort_values(keys)
     check_pinned("smoke_baselines", {  # every prober's episodes and table as before the package move
-        **{f"episodes.{c}": pinned[c] for c in ("leader", "prediction", "confidence", "leader_share", "episode_return")},
+        **{f"episodes.{c}": pinned[c] for c in ("leader", "prediction", "confidence", "leader_share", "episode_return",
+                                                 "confidence_recursive")},
         **{f"accuracy.{c}": table.sort_values(["prober", "env_setting"])[c] for c in ("accuracy", "ci_low", "ci_high")}})
     assert list(record.path.glob("likelihood-scripted_sweep-sensing_radius-ar1-seed0.npz"))
 

@@ -206,7 +206,7 @@ def test_each_identification_row_stands_beside_its_oracle_bound_and_the_passive_
                           "ci_high": a + 0.1, "chance": 1 / 19, "argmax_q": a, "leader_share": 0.5,
                           "paper_accuracy": 0.758 if p == "learned" else None, "ece": 0.1, "mean_confidence": 0.9,
                           "identified_fraction": 0.5, "median_time_to_id_s": 10.0, "mean_return": 1.0,
-                          "eval_run": "confidence_n19-x"} for p, s, a in rows])
+                          "other_posterior": f"snapshot {a:.0%}", "eval_run": "confidence_n19-x"} for p, s, a in rows])
     table = report.headline_markdown(head).splitlines()
     cells = [[c.strip() for c in line.split("|")[1:-1]] for line in table]
     col = {name: i for i, name in enumerate(cells[0])}
@@ -214,3 +214,4 @@ def test_each_identification_row_stands_beside_its_oracle_bound_and_the_passive_
     assert [learned_c[col[k]] for k in ("chance", "oracle bound", "passive classifier", "paper")] == \
         ["5.3%", "98.0%", "99.0%", "75.8%"]  # the bound is the best oracle of the setting (interception here)
     assert [learned_a[col[k]] for k in ("oracle bound", "passive classifier", "paper")] == ["79.0%", "–", "75.8%"]
+    assert learned_c[col["other posterior, same episodes"]] == "snapshot 70%"  # the second posterior, beside

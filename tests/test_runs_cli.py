@@ -88,3 +88,47 @@ def test_hydra_errors_are_condensed_to_one_line_with_the_choices_by_name():
              "    full_key: env.num_agents\n    object_type=EnvConfig\n")
     assert condensed_hydra_error(typed) == ("Error merging override env.num_agents=abc; Value 'abc' of type 'str' "
                                             "could not be converted to Integer; full_key: env.num_agents")
+
+
+def test_a_closed_event_loop_echo_after_a_failure_does_not_follow_the_one_line():
+    import subprocess
+    import sys
+
+    script = """
+import threading, time, sys
+from isli.runs.cli import outcome
+def fail():
+    def echo():  # an orbax read left in flight, completing after its loop closed
+        time.sleep(0.2)
+        raise RuntimeError("Event loop is closed")
+    def other():
+        time.sleep(0.3)
+        raise KeyError("kept")
+    threading.Thread(target=echo).start()
+    threading.Thread(target=other).start()
+    raise ValueError("checkpoint 7 cannot be read")
+code = outcome(fail)
+time.sleep(0.6)
+sys.exit(int(code))
+"""
+    result = subprocess.run([sys.executable, "-c", script], cwd=ROOT, capture_output=True, text=True, timeout=60)
+    assert result.returncode == ExitCode.USAGE
+    assert result.stderr.startswith("error: checkpoint 7 cannot be read\n"), result.stderr
+    assert "Event loop is closed" not in result.stderr
+    assert "KeyError: 'kept'" in result.stderr  # any other exception is still reported
+
+
+@pytest.mark.parametrize("module,args", [
+    ("isli.train", ["+arch=ds", "ppo.num_minibatches=3"]), ("isli.train", ["+arch=ds", *SMOKE, "env.v_max=0"]),
+    ("isli.train", ["+arch=tgr", "curriculum.r_p=-1"]), ("isli.evaluate", [f"run={SHIPPED}", "eval.v_max=[0]"]),
+    ("isli.evaluate", [f"run={SHIPPED}", "eval.estimator.mode=nope"]),
+])
+def test_a_rejected_command_never_imports_jax(tmp_path, module, args):
+    """A config error arrives in about a second (bench/rejected_command.py), before the numerical libraries load."""
+    result = run_cli(module, *args, cwd=tmp_path, timeout=120, env_extra={"PYTHONPROFILEIMPORTTIME": "1"})
+    assert result.returncode == ExitCode.USAGE
+    lines = result.stderr.strip().splitlines()
+    assert lines[-1].startswith("error: "), lines[-1]
+    imported = {line.rsplit("|", 1)[1].strip() for line in lines if line.startswith("import time:")}
+    assert "hydra" in imported  # the profile was read
+    assert not {"jax", "flax", "optax", "orbax", "pandas", "scipy"} & {name.split(".")[0] for name in imported}

@@ -1,8 +1,9 @@
 """EnvConfig (the Hydra schema of group `env`, defaults = set C) and make_params(cfg) -> EnvParams.
 
-EnvConfig is derived from EnvParams, so each default is written once; it holds only int/float/str/Optional
-fields, so it can be registered in Hydra's ConfigStore. make_params validates every field and raises
-ValueError naming the field, the bad value and what is allowed, so a bad config fails before any JAX code runs.
+EnvConfig is derived from EnvFields (isli.env.fields), so each default is written once; it holds only
+int/float/str/Optional fields, so it can be registered in Hydra's ConfigStore. env_values validates every field
+and raises ValueError naming the field, the bad value and what is allowed; it imports no JAX, so a bad config
+fails in about a second. make_params builds EnvParams from the checked values.
 """
 from __future__ import annotations
 
@@ -10,26 +11,22 @@ import dataclasses
 import math
 from typing import Any, Optional
 
-import jax.numpy as jnp
-
-from isli.env.params import FORCE_PATHS, LEADER_RULES, EnvParams
+from isli.env.fields import FORCE_PATHS, LEADER_RULES, EnvFields
 
 
 SET_C = {
     "r_p": 0.15,  # m; set C: the oracle's leader share 0.89-0.97 against <= 0.46 at 0.3 (docs/design.md)
     "push_cap": 0.5,  # x v_max; set C: a 0.3 m/s prober cannot shove at 1/d = 6.7 m/s; contact is sustained (docs/design.md)
 }
-"""Where the schema departs from EnvParams' defaults (set A, the paper's push): set C, the trained and evaluated
-env (docs/design.md "The contact model"). Every other default is EnvParams' own, stated there once."""
+"""Where the schema departs from EnvFields' defaults (set A, the paper's push): set C, the trained and evaluated
+env (docs/design.md "The contact model"). Every other default is EnvFields' own, stated there once."""
 _NULLABLE = {"sensing_radius": "to see every agent", "push_cap": "for the paper's unbounded push"}
-"""Fields that are inf in EnvParams and null in the schema (OmegaConf has no inf literal worth typing)."""
+"""Fields that are inf in EnvFields and null in the schema (OmegaConf has no inf literal worth typing)."""
 
 
 def _schema_fields():
     """(name, type, field) of every EnvParams value as the schema holds it, then the hidden agents as text."""
-    for f in dataclasses.fields(EnvParams):
-        if f.name == "hide_mask":
-            continue
+    for f in dataclasses.fields(EnvFields):
         default = SET_C.get(f.name, f.default)
         if f.name in _NULLABLE:
             yield f.name, Optional[float], dataclasses.field(default=None if math.isinf(default) else default)
@@ -130,8 +127,8 @@ def _check_ranges(v: dict) -> None:
             _fail(name, v[name], f"must be > 0, or null {meaning}")
 
 
-def _hide_mask(text: str, num_agents: int):
-    """Parse "1,6" into an (N,) bool mask; raise ValueError naming hide_agents on a bad index."""
+def _hide_mask(text: str, num_agents: int) -> list[bool]:
+    """Parse "1,6" into N flags; raise ValueError naming hide_agents on a bad index."""
     mask = [False] * num_agents
     for part in (s.strip() for s in text.split(",")):
         if not part:
@@ -143,11 +140,12 @@ def _hide_mask(text: str, num_agents: int):
         if not 0 <= idx < num_agents:
             _fail("hide_agents", text, f"indices must be in 0..{num_agents - 1}")
         mask[idx] = True
-    return jnp.asarray(mask, dtype=bool)
+    return mask
 
 
-def make_params(cfg: Any = None) -> EnvParams:
-    """Validate an EnvConfig / dict / DictConfig (missing keys take the default env, set C) and build EnvParams."""
+def env_values(cfg: Any = None) -> dict:
+    """Validate an EnvConfig / dict / DictConfig (missing keys take the default env, set C): every value, with the
+    hide mask parsed. ValueError names the bad value and what is allowed."""
     given = _as_dict(EnvConfig() if cfg is None else cfg)
     given.pop("defaults", None)  # present when a raw conf/env/*.yaml is loaded without Hydra
     unknown = sorted(set(given) - set(_FIELDS))
@@ -156,6 +154,17 @@ def make_params(cfg: Any = None) -> EnvParams:
     values = {**dataclasses.asdict(EnvConfig()), **given}
     _check_types(values)
     _check_ranges(values)
+    _hide_mask(values["hide_agents"], values["num_agents"])
+    return values
+
+
+def make_params(cfg: Any = None):
+    """EnvParams of a validated EnvConfig / dict / DictConfig (env_values): floats as floats, null as inf."""
+    import jax.numpy as jnp
+
+    from isli.env.params import EnvParams
+
+    values = env_values(cfg)
     kwargs = {k: val for k, val in values.items() if k not in ("hide_agents", *_NULLABLE)}
     for name in kwargs:
         if name not in _INT_FIELDS and name not in ("leader_rule", "forces"):
@@ -164,5 +173,5 @@ def make_params(cfg: Any = None) -> EnvParams:
     return EnvParams(
         **kwargs,
         **unbounded,
-        hide_mask=_hide_mask(values["hide_agents"], values["num_agents"]),
+        hide_mask=jnp.asarray(_hide_mask(values["hide_agents"], values["num_agents"]), dtype=bool),
     )

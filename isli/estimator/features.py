@@ -41,9 +41,7 @@ from dataclasses import dataclass
 import numpy as np
 import pandas as pd
 
-
-FEATURES = ("scaled", "raw")
-TIME_SCALES = ("sqrt", "linear")
+from isli.estimator.names import FEATURES, TIME_SCALES
 
 
 # --------------------------------------------------------------------------------------------------

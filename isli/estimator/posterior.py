@@ -23,6 +23,7 @@ from scipy.optimize import minimize_scalar
 from isli.estimator.metrics import accuracy, brier_score, expected_calibration_error, time_to_identification_batch
 from isli.estimator.features import interaction_feature, check_proportions
 from isli.estimator.kde import KDELikelihood
+from isli.estimator.names import MODES
 
 
 # --------------------------------------------------------------------------------------------------
@@ -81,8 +82,6 @@ def _check_posterior_inputs(proportions, mask, ndim: int):
         raise ValueError(f"mask has shape {vis.shape}, proportions has {r.shape}")
     return r, vis
 
-
-MODES = ("recursive", "snapshot")
 
 
 def _check_temperature(temperature: float) -> float:

@@ -38,13 +38,9 @@ import sys
 import time
 from pathlib import Path
 
-import pandas as pd
-
 from isli.evaluate.config import EVALS_DIR, eval_identity, register_eval_configs, validate_eval
 from isli.runs.cli import exit_with, hydra_exit, leave, mark_task_started, outcome
-from isli.evaluate.merge import merge_parts
 from isli.evaluate.source import load_source, resolve_run
-from isli.evaluate.tables import conditions_summary, headline, primary_episodes, write_outputs
 from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import run_lifecycle
 from isli.runs.record import RunRecord, machine_description
@@ -69,6 +65,8 @@ def run_evaluation(cfg, overrides: str = "", log=print) -> dict:
             return previous
         summary = _evaluate(cfg, ev_node, ev, life, eval_id, source_record, source_summary, previous, overrides, log)
     if summary.get("merge_group") is not None:
+        from isli.evaluate.merge import merge_parts
+
         merge_parts(output_root, summary, ev, log=log)
     print_headline(summary, log)
     return summary
@@ -107,6 +105,10 @@ def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunReco
         paper_accuracy=ev["paper_accuracy"], merge_group=group, source_status=source_summary.get("status"))
     log(f"[eval] {eval_id}: {ev['name']} on {source_run} ({source.arch}, {len(source.seeds)} seeds) -> {record.path}")
     episodes = evaluation.run()
+    import pandas as pd
+
+    from isli.evaluate.tables import conditions_summary, headline, primary_episodes, write_outputs
+
     posterior = pd.concat(evaluation.posterior_rows, ignore_index=True) if evaluation.posterior_rows else None
     write_outputs(record, ev, episodes, posterior, source.train_num_agents, source.train_v_max)
     if evaluation.meta is not None:
@@ -114,6 +116,14 @@ def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunReco
     n_bins = ev["estimator"]["calibration_bins"]
     return life.finish(wall_time_s=time.perf_counter() - t0, **headline(primary_episodes(episodes, ev), n_bins),
                        conditions=conditions_summary(episodes, n_bins), notes=evaluation.notes)
+
+
+def other_posteriors_text(summary: dict) -> str:
+    """The same episodes under each other posterior mode, for the headline: "; with mode=recursive: 71.0%, ECE 0.290"."""
+    from isli.estimator.names import MODES
+
+    return "".join(f"; eval.estimator.mode={m}: accuracy {summary[f'accuracy_{m}']:.1%}, ECE {summary[f'ece_{m}']:.3f}"
+                   for m in MODES if summary.get(f"accuracy_{m}") is not None)
 
 
 def print_headline(summary: dict, log=print) -> None:
@@ -126,7 +136,7 @@ def print_headline(summary: dict, log=print) -> None:
     paper_text = f"paper {paper:.1%}" if paper is not None else "paper: no figure"
     log(f"[eval] {summary['run_id']}: accuracy {acc:.1%} (95% CI {ci[0]:.1%}-{ci[1]:.1%}, "
         f"{summary.get('episodes')} episodes), ECE {summary.get('ece'):.3f}, Brier {summary.get('brier'):.3f}; "
-        f"{paper_text}")
+        f"{paper_text}{other_posteriors_text(summary)}")
     conditions = summary.get("conditions", [])
     for setting, repeat in dict.fromkeys((c["env_setting"], c["action_repeat"]) for c in conditions):
         same = [c for c in conditions if (c["env_setting"], c["action_repeat"]) == (setting, repeat)]

@@ -16,8 +16,8 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
 from isli.evaluate.schema import EvaluateConfig
-from isli.estimator.features import FEATURES, TIME_SCALES
-from isli.estimator.posterior import MODES as POSTERIOR_MODES
+from isli.estimator.names import FEATURES, TIME_SCALES
+from isli.estimator.names import MODES as POSTERIOR_MODES
 from isli.probers.names import PROBERS  # the names eval.probers may hold
 REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound", "oracle_intercept": "oracle bound",
               "motion_classifier": "passive classifier", "random": "random prober",

@@ -17,6 +17,7 @@ from isli.evaluate.scoring import episode_uid
 from isli.probers.policy import KINDS
 from isli.probers.registry import WATCHES, make_policy, rollout_prober
 from isli.evaluate.source import EvalError, Source
+from isli.estimator.names import MODES as POSTERIOR_MODES
 from isli.runs.record import RunRecord
 
 
@@ -133,14 +134,19 @@ class Evaluation:
     def score_estimator(self, name, setting, ar, n, ro, liks, primary):
         """Episode rows of a prober scored by its KDE estimator; records posteriors of the primary condition."""
         condition = self._condition(name, setting, ar, n)
+        mode = self.ev.estimator.mode
         frames = []
         for s in range(ro.counts.shape[0]):
             lik, temp, _ = liks[s]
-            post, vis, ident = scoring.estimator_posterior(ro, s, lik, temp, (name, setting, ar, n, s),
-                                                           mode=self.ev.estimator.mode)
+            tie = (name, setting, ar, n, s)
+            post, vis, ident = scoring.estimator_posterior(ro, s, lik, temp, tie, mode=mode)
             rows = scoring.episode_rows(condition, ro, s, self.seed_label(name, s), self.dt)
-            frames.append(scoring.estimator_rows(rows, ro, s, post, ident, self.ev.estimator.threshold, self.dt,
-                                                 self.hide_step))
+            rows = scoring.estimator_rows(rows, ro, s, post, ident, self.ev.estimator.threshold, self.dt,
+                                          self.hide_step)
+            for other in (m for m in POSTERIOR_MODES if m != mode):  # every record shows both posteriors
+                other_post, _, other_ident = scoring.estimator_posterior(ro, s, lik, temp, tie, mode=other)
+                rows = scoring.other_posterior_rows(rows, ro, s, other_post, other_ident, other)
+            frames.append(rows)
             if primary and s == 0:
                 self._record(condition, ro, post, vis)
         return frames

@@ -54,10 +54,12 @@ class EstimatorConfig:
     bandwidth: Optional[float] = None  # None: Scott's rule
     step_stride: int = 10  # keep every 10th step in the KDE data (rows of one episode are strongly correlated)
     epsilon: float = 1.0e-3  # uniform floor mass of each density
-    # the posterior (isli.estimator.posterior.posterior): "recursive" = the paper's scheme (policy.tex: "the posterior
-    # from the previous timestep serves as the prior"); "snapshot" = Bayes' rule on the cumulative counts q_{0:k} with
-    # the fixed prior p(L_0), which counts each interaction once (bench/kde_learned.py: 91.5% vs 71.0% at N = 19)
-    mode: str = "recursive"
+    # the posterior (isli.estimator.posterior.posterior): "snapshot" = Bayes' rule on the cumulative counts q_{0:k}
+    # with the fixed prior p(L_0), which counts each interaction once (tgr-a81e9c31f3, N = 19, v 0.3, five seeds:
+    # 87.8%, ECE 0.038); "recursive" = the paper's literal scheme (policy.tex: "the posterior from the previous
+    # timestep serves as the prior"), which re-counts the history at every step and ends at confidence 1 (ECE 0.29).
+    # Every record also scores the other mode on the same episodes (columns *_recursive, summary accuracy_recursive).
+    mode: str = "snapshot"
     temperature: float = 1.0  # scale on the per-step evidence; 1 = the paper's literal recursive Bayes update
     fit_temperature: bool = False  # True: fit the temperature on half of the calibration episodes, the KDE on the rest
     threshold: float = 0.9  # time to identification: the true leader's posterior stays above this (brief: 0.9)

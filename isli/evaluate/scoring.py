@@ -77,6 +77,22 @@ def estimator_rows(rows: pd.DataFrame, ro, s: int, post, ident, threshold: float
     return rows
 
 
+OTHER_POSTERIOR_COLUMNS = ("prediction", "confidence", "correct", "brier")
+"""What an episode row also reports under each posterior mode but the evaluated one, as `<column>_<mode>`."""
+
+
+def other_posterior_rows(rows: pd.DataFrame, ro, s: int, post, ident, mode: str) -> pd.DataFrame:
+    """`rows` with the verdict of a second posterior `mode` on the same episodes and likelihood, side by side with the
+    evaluated one (the paper's recursion beside Bayes' rule on the counts): prediction_<mode>, confidence_<mode>,
+    correct_<mode>, brier_<mode>."""
+    leader = ro.leader[s].reshape(-1)
+    verdict = {"prediction": ident.prediction, "confidence": ident.confidence, "correct": ident.prediction == leader,
+               "brier": brier_per_episode(post[:, -1], leader)}
+    for column in OTHER_POSTERIOR_COLUMNS:
+        rows[f"{column}_{mode}"] = verdict[column]
+    return rows
+
+
 def classifier_rows(rows: pd.DataFrame, leader, pred, conf, prob, threshold: float) -> pd.DataFrame:
     """`rows` with the motion classifier's verdict; it decides after watching the whole episode."""
     p_true = prob[np.arange(len(leader)), leader]

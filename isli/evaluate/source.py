@@ -6,8 +6,6 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import numpy as np
-
 from isli.runs.record import RunRecord, run_index
 
 
@@ -145,6 +143,8 @@ def load_source(record: RunRecord, seeds=None, checkpoint: str = "last") -> Sour
         raise EvalError(f"eval.seeds = {list(seeds) if seeds is not None else None}: the checkpoint holds "
                         f"seeds 0..{num_seeds - 1}")
     if chosen != list(range(num_seeds)):
+        import numpy as np
+
         idx = np.asarray(chosen)
         params = jax.tree_util.tree_map(lambda x: x[idx], params)
     summary = record.read_summary()

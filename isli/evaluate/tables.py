@@ -33,6 +33,7 @@ def headline(episodes: pd.DataFrame, n_bins: int = 10) -> dict:
         "argmax_accuracy": float(episodes["argmax_correct"].mean()) if "argmax_correct" in episodes else None,
         "mean_leader_share": float(episodes["leader_share"].mean()) if "leader_share" in episodes else None,
     }
+    out.update(other_posteriors(episodes, n_bins))
     if "recovery_time_s" in episodes and episodes["recovery_time_s"].notna().any():
         r = episodes["recovery_time_s"].dropna().to_numpy(float)
         out.update(disconnected_episodes=int(r.size), recovered_fraction=float(np.isfinite(r).mean()),
@@ -99,6 +100,25 @@ def write_outputs(record: RunRecord, ev, episodes: pd.DataFrame, posterior: pd.D
     record.write_table("reliability.parquet", reliability(episodes, ev["estimator"]["calibration_bins"]))
     if posterior is not None and len(posterior):
         record.write_table("posterior.parquet", posterior)
+
+
+def other_posteriors(episodes: pd.DataFrame, n_bins: int = 10) -> dict:
+    """accuracy_<mode>, ece_<mode>, brier_<mode> and mean_confidence_wrong_<mode> of every second posterior mode the
+    episode rows carry (isli.evaluate.scoring.other_posterior_rows), for the side-by-side report."""
+    from isli.estimator.metrics import expected_calibration_error
+    from isli.estimator.names import MODES
+
+    out = {}
+    for mode in (m for m in MODES if f"correct_{m}" in episodes):
+        scored = episodes[episodes[f"correct_{mode}"].notna()]  # the motion classifier has no posterior
+        if scored.empty:
+            continue
+        conf = scored[f"confidence_{mode}"].to_numpy(float)
+        corr = scored[f"correct_{mode}"].to_numpy(bool)
+        out.update({f"accuracy_{mode}": float(corr.mean()), f"ece_{mode}": expected_calibration_error(conf, corr, n_bins),
+                    f"brier_{mode}": float(scored[f"brier_{mode}"].mean()),
+                    f"mean_confidence_wrong_{mode}": float(conf[~corr].mean()) if (~corr).any() else None})
+    return out
 
 
 def conditions_summary(episodes: pd.DataFrame, n_bins: int) -> list:

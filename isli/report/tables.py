@@ -29,6 +29,7 @@ from pathlib import Path
 import pandas as pd
 
 from isli.estimator.metrics import t_interval
+from isli.estimator.names import MODES as POSTERIOR_MODES
 from isli.evaluate.config import EVAL_EXPERIMENTS
 from isli.probers.names import ORACLES as ORACLE_PROBERS
 from isli.report.loaders import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves,
@@ -133,6 +134,7 @@ def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame
                           "argmax_q": c.get("argmax_accuracy"), "leader_share": c.get("mean_leader_share"),
                           "paper_accuracy": summary.get("paper_accuracy") if c["prober"] == "learned" else None,
                           "ece": c.get("ece"), "brier": c.get("brier"), "mean_confidence": c.get("mean_confidence"),
+                          "other_posterior": _other_posterior(c),
                           "identified_fraction": c.get("identified_fraction"),
                           "median_time_to_id_s": c.get("median_time_to_id_s"), "mean_return": c.get("mean_return"),
                           "median_recovery_time_s": c.get("median_recovery_time_s"),
@@ -151,6 +153,13 @@ def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame
     head = pd.DataFrame(heads)
     point = pd.concat(points, ignore_index=True) if points else pd.DataFrame()
     return head, point, surface, seed_spread(pd.concat(seeds, ignore_index=True) if seeds else pd.DataFrame()), skipped
+
+
+def _other_posterior(condition: dict) -> str:
+    """The same episodes under the other posterior mode(s), e.g. "recursive 71.0%, ECE 0.290" ("–" in older records)."""
+    shown = [f"{m} {100 * condition[f'accuracy_{m}']:.1f}%, ECE {condition[f'ece_{m}']:.3f}" for m in POSTERIOR_MODES
+             if condition.get(f"accuracy_{m}") is not None]
+    return "; ".join(shown) or "–"
 
 
 def _markdown(frame: pd.DataFrame, digits: int = 4) -> str:
@@ -195,6 +204,7 @@ def headline_markdown(head: pd.DataFrame) -> str:
         "passive classifier": list(map(_pct, _anchor(head, "motion_classifier"))),
         "paper": head["paper_accuracy"].map(_pct),
         "ECE": head["ece"].map(lambda x: f"{x:.3f}" if pd.notna(x) else "–"),
+        "other posterior, same episodes": head["other_posterior"],
         "mean conf.": head["mean_confidence"].map(lambda x: f"{x:.2f}" if pd.notna(x) else "–"),
         "identified": head["identified_fraction"].map(_pct),
         "median t_id (s)": head["median_time_to_id_s"].map(lambda x: f"{x:.1f}" if pd.notna(x) else "–"),

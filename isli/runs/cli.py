@@ -87,8 +87,40 @@ class OneLineParser(argparse.ArgumentParser):
         raise SystemExit(int(ExitCode.USAGE))
 
 
+CLOSED_LOOP = "Event loop is closed"
+
+
+def is_closed_loop_noise(err: BaseException | None) -> bool:
+    """A read or write that orbax left in flight when it gave up (a damaged checkpoint, an interrupt) completes
+    later on a tensorstore thread and finds its event loop closed. That is an echo of the failure already
+    reported in one line, not a second failure."""
+    return isinstance(err, RuntimeError) and str(err) == CLOSED_LOOP
+
+
+def drop_closed_loop_noise() -> None:
+    """Keep such echoes off the terminal: they arrive as unraisable exceptions or uncaught thread exceptions,
+    and would otherwise follow the command's one `error:` line. Any other exception is reported as before."""
+    import threading
+
+    unraisable, thread = sys.unraisablehook, threading.excepthook
+    if getattr(unraisable, "drops_closed_loop", False):
+        return
+
+    def on_unraisable(args):
+        if not is_closed_loop_noise(args.exc_value):
+            unraisable(args)
+
+    def on_thread(args):
+        if not is_closed_loop_noise(args.exc_value):
+            thread(args)
+
+    on_unraisable.drops_closed_loop = True
+    sys.unraisablehook, threading.excepthook = on_unraisable, on_thread
+
+
 def outcome(call: Callable[[], object]) -> ExitCode:
     """Run `call()` and map how it ended to an exit code, printing one line for anything but success."""
+    drop_closed_loop_noise()
     try:
         call()
         return ExitCode.OK

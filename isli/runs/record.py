@@ -20,7 +20,6 @@ import time
 from pathlib import Path
 from typing import Any, Iterable
 
-import numpy as np
 import yaml
 
 from isli.runs.lock import is_held
@@ -280,7 +279,7 @@ def best_train_run(index: pd.DataFrame, arch: str | None = None) -> pd.Series | 
     runs = index[(index["job_type"] == "train") & (index["status"] == "completed")]
     if arch is not None:
         runs = runs[runs["arch"] == arch]
-    column = lambda frame, name: pd.to_numeric(frame.get(name, pd.Series(np.nan, index=frame.index)),  # noqa: E731
+    column = lambda frame, name: pd.to_numeric(frame.get(name, pd.Series(float("nan"), index=frame.index)),  # noqa: E731
                                                errors="coerce")
     runs = runs[column(runs, "final_return").notna()]
     if runs.empty:

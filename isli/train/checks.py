@@ -8,7 +8,7 @@ never the network libraries, optax, orbax or the training loop.
 from __future__ import annotations
 
 from isli.config import check_leader_head, validate_logger, validate_ppo
-from isli.env.config import make_params
+from isli.env.config import env_values
 from isli.models.config import validate as validate_model
 from isli.train.curriculum import validate_curriculum
 from isli.train.select import validate_select_after
@@ -48,4 +48,4 @@ def validate_run_config(cfg) -> None:
     _, model = validate_model(cfg.arch, cfg.model)
     check_leader_head(cfg.ppo, model)
     validate_curriculum(cfg.get("curriculum") if hasattr(cfg, "get") else getattr(cfg, "curriculum", None))
-    make_params(cfg.env)
+    env_values(cfg.env)

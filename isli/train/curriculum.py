@@ -4,8 +4,6 @@ hard to explore, so contact is made easier early and the evaluated contact model
 """
 from __future__ import annotations
 
-import jax.numpy as jnp
-
 
 CURRICULUM_FIELDS = ("r_p", "w_ld", "prober_dist_min", "prober_dist_max")
 """Env fields a curriculum may start elsewhere; each fades linearly into the evaluated env's value."""
@@ -39,6 +37,8 @@ def curriculum_params(curriculum, env_params, update, num_updates: int):
     """
     if curriculum is None:
         return env_params
+    import jax.numpy as jnp  # here, not above: validate_curriculum runs before JAX loads
+
     fade, starts = curriculum
     progress = jnp.clip(update / max(fade * num_updates, 1.0), 0.0, 1.0)
     changes = {name: start + (getattr(env_params, name) - start) * progress for name, start in starts}
