@@ -20,10 +20,14 @@ $(UV): requirements-tools.lock
 	$(TOOLS)/bin/python -m pip install --quiet --disable-pip-version-check --require-hashes -r requirements-tools.lock
 	touch $@
 
+# Bytecode is compiled once here: where PYTHONDONTWRITEBYTECODE is set (as on the 2-core hosts) Python would
+# otherwise compile every imported module again in each process (9.2 s of a 39 s profiled smoke training; import
+# jax.numpy 7.4 s -> 3.9 s, bench/rejected_command.py). install takes about 55 s instead of 30.
 $(STAMP): requirements.lock pyproject.toml $(UV)
 	test -x $(PY) || $(UV) venv --quiet --python $(PYTHON) $(VENV)
-	$(UV) pip sync --quiet --python $(PY) --require-hashes requirements.lock
+	$(UV) pip sync --quiet --compile-bytecode --python $(PY) --require-hashes requirements.lock
 	$(UV) pip install --quiet --python $(PY) --no-deps --no-build-isolation -e .
+	$(PY) -m compileall -q isli
 	touch $@
 
 test: install  ## the layering contract (pyproject.toml [tool.importlinter]), then the whole test suite (what CI runs)
