@@ -54,7 +54,8 @@ hydra:
         +sweep=grid_search|arch_comparison  with -m: the paper's Table I grid, or the encoder comparison
 
       Exit codes: 0 done, 1 the run failed (its record says why), 2 bad command line or config (nothing
-      written), 3 a sweep in which some jobs failed, 4 the run folder is busy, 130 interrupted.
+      written), 3 a sweep in which some jobs failed, 4 the run folder is busy, 130 interrupted (Ctrl-C), 143
+      terminated (SIGTERM); both leave the record `interrupted`, and the same command resumes.
 
       == Config groups ==
       $APP_CONFIG_GROUPS

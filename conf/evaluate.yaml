@@ -42,7 +42,5 @@ hydra:
       python -m isli.evaluate.every (make evaluate) runs every experiment on the best TGR run.
 
       Exit codes: 0 done, 1 the evaluation failed (its record says why), 2 bad command line or config
-      (nothing written), 3 a multirun in which some jobs failed, 4 the record is busy, 130 interrupted.
-
-      == Config groups ==
-      $APP_CONFIG_GROUPS
+      (nothing written), 3 a multirun in which some jobs failed, 4 the record is busy, 130 interrupted (Ctrl-C),
+      143 terminated (SIGTERM).

@@ -192,11 +192,11 @@ def register_configs() -> None:
     """Register the schemas and the `${isli_uid:}` resolver; idempotent."""
     cs = ConfigStore.instance()
     cs.store(name="base_config", node=IsliConfig)
-    cs.store(group="env", name="base_env", node=EnvConfig)
-    cs.store(group="ppo", name="base_ppo", node=PPOConfig)
-    cs.store(group="arch", name="base_arch", node=ArchConfig)
-    cs.store(group="logger", name="base_logger", node=LoggerConfig)
-    cs.store(group="curriculum", name="base_curriculum", node=CurriculumConfig)
+    # each group's schema is a top-level config that the group's files extend (`- /schema_env@_here_`), so that it
+    # is no option of its group: `--help` does not list it, and `+arch=schema_arch` is refused
+    for group, node in (("env", EnvConfig), ("ppo", PPOConfig), ("arch", ArchConfig), ("logger", LoggerConfig),
+                        ("curriculum", CurriculumConfig)):
+        cs.store(name=f"schema_{group}", node=node)
     if not OmegaConf.has_resolver("isli_uid"):
         # a random suffix makes Hydra's per-launch folder unique even for launches in the same second
         OmegaConf.register_new_resolver("isli_uid", lambda: uuid.uuid4().hex[:6], use_cache=True)

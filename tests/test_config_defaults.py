@@ -71,7 +71,7 @@ def test_the_detector_finds_a_restated_default(tmp_path):
     """The check above can fail: a group file that repeats the schema's lr is caught, a changed value is not."""
     probe = tmp_path / "ppo" / "probe.yaml"
     probe.parent.mkdir()
-    probe.write_text("defaults:\n  - base_ppo\n  - _self_\nlr: 3.0e-4\nnum_steps: 64\n")
+    probe.write_text("defaults:\n  - /schema_ppo@_here_\n  - _self_\nlr: 3.0e-4\nnum_steps: 64\n")
     assert _restated(probe, tmp_path) == ["ppo/probe.yaml: ppo.lr = 0.0003"]
 
 

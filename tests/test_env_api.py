@@ -233,7 +233,7 @@ def test_config_defaults_match_params_defaults_and_yaml_files():
     assert differ == {"r_p": (0.15, 0.3), "push_cap": (0.5, float("inf")), "sensing_radius": (None, float("inf"))}
     assert set(cfg) == {f.name for f in dataclasses.fields(EnvParams)} - {"hide_mask"} | {"hide_agents"}
     a = OmegaConf.to_container(OmegaConf.load("conf/env/isli.yaml"))
-    assert a == {"defaults": ["base_env", "_self_"]}  # a default lives once, in the schema: isli.yaml restates none
+    assert a == {"defaults": ["/schema_env@_here_", "_self_"]}  # a default lives once, in the schema: isli.yaml restates none
     a = cfg
     overlays = {"isli_set_a": {"r_p": 0.3, "push_cap": None}, "isli_strong_leader": {"w_L": 25.0, "K_La": 0.0}}
     for name, changes in overlays.items():

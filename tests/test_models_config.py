@@ -21,7 +21,7 @@ def test_one_arch_file_per_encoder():
 @pytest.mark.parametrize("path", sorted(ARCH_DIR.glob("*.yaml")), ids=lambda p: p.stem)
 def test_arch_yaml_loads_and_builds(path):
     raw = OmegaConf.load(path)
-    assert list(raw.defaults) == ["base_arch", "_self_"]  # Hydra composes these; the schema is ArchConfig
+    assert list(raw.defaults) == ["/schema_arch@_here_", "_self_"]  # Hydra composes these; the schema is ArchConfig
     body = OmegaConf.masked_copy(raw, [k for k in raw if k != "defaults"])
     assert "d_model" not in body and "model" not in body  # widths belong to the model node, not to arch
     arch = OmegaConf.merge(OmegaConf.structured(ArchConfig), body)

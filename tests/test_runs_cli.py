@@ -26,10 +26,14 @@ def test_help_describes_the_program(tmp_path, module, needles):
     assert result.returncode == 0, result.stderr[-2000:]
     for needle in needles:
         assert needle in result.stdout, needle
+    assert "base_" not in result.stdout and "schema_" not in result.stdout  # the schemas are no choices
+    if module == "isli.evaluate":  # the training groups (preset, sweep, ...) are no options of an evaluation
+        assert "preset:" not in result.stdout and "sweep:" not in result.stdout
 
 
 @pytest.mark.parametrize("module,args,code", [
     ("isli.train", ["+arch=no_such_arch"], ExitCode.USAGE),  # Hydra composition error: exit 2, not Hydra's 1
+    ("isli.train", ["+arch=schema_arch"], ExitCode.USAGE),  # the schema every arch file extends is no arch
     ("isli.train", ["+arch=ds", "no_such_key=1"], ExitCode.USAGE),
     ("isli.train", ["+arch=ds", *SMOKE, "num_seeds=0"], ExitCode.USAGE),
     ("isli.train", ["+arch=ds", *SMOKE, "env.v_max=0"], ExitCode.USAGE),
@@ -80,7 +84,7 @@ def test_a_sweep_through_the_submitit_local_launcher_leaves_complete_records(tmp
 def test_hydra_errors_are_condensed_to_one_line_with_the_choices_by_name():
     from isli.runs.cli import condensed_hydra_error
 
-    text = ("In 'config': Could not find 'arch/nope'\n\nAvailable options in 'arch':\n\tbase_arch\n\tds\n\ttgr\n"
+    text = ("In 'config': Could not find 'arch/nope'\n\nAvailable options in 'arch':\n\tds\n\ttgr\n"
             "Config search path:\n\tprovider=hydra, path=pkg://hydra.conf\n\n"
             "Set the environment variable HYDRA_FULL_ERROR=1 for a complete stack trace.\n")
     assert condensed_hydra_error(text) == "In 'config': Could not find 'arch/nope'; allowed: ds, tgr"

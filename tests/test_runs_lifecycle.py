@@ -181,7 +181,9 @@ _WITH_SIGINT = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.
                 "sys.argv[0] = 'isli.train'; runpy.run_module('isli.train', run_name='__main__', alter_sys=True)")
 
 
-def test_ctrl_c_ends_in_one_line_exit_130_and_an_interrupted_record_that_resumes(tmp_path):
+@pytest.mark.parametrize("stop,code,line", [(signal.SIGINT, 130, "error: interrupted"),
+                                            (signal.SIGTERM, 143, "error: terminated (SIGTERM)")])
+def test_ctrl_c_or_sigterm_ends_in_one_line_and_an_interrupted_record_that_resumes(tmp_path, stop, code, line):
     args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1", f"output_root={tmp_path}"]
     record = _record(tmp_path, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1")
     child = subprocess.Popen([sys.executable, "-c", _WITH_SIGINT, *args], cwd=tmp_path, env=_env(),
@@ -190,15 +192,15 @@ def test_ctrl_c_ends_in_one_line_exit_130_and_an_interrupted_record_that_resumes
         deadline = time.time() + 300
         while time.time() < deadline and not record.read_summary().get("updates_done"):
             time.sleep(0.5)
-        child.send_signal(signal.SIGINT)
+        child.send_signal(stop)
         _, err = child.communicate(timeout=120)
     finally:
         if child.poll() is None:  # never leave a training process behind a failed test
             child.kill()
             child.wait(30)
-    assert child.returncode == 130, err[-3000:]
-    lines = [line for line in err.splitlines() if line.strip()]
-    assert len(lines) == 1 and lines[0].startswith("error: interrupted"), err[-3000:]
+    assert child.returncode == code, err[-3000:]
+    lines = [text for text in err.splitlines() if text.strip()]
+    assert len(lines) == 1 and lines[0].startswith(line), err[-3000:]
     summary = record.read_summary()
     assert summary["status"] == "interrupted" and "rerun the same command to resume" in summary["error"]
     assert record.checkpoint_dir.exists() and not list(record.path.glob(".*.tmp"))

@@ -1,5 +1,5 @@
 defaults:
-  - base_curriculum
+  - /schema_curriculum@_here_
   - _self_
 # Contact made easy early, the evaluated env (set C) from fade_fraction on. Chosen for set C, where
 # a random prober rarely comes within 0.15 m of anyone (docs/design.md "The contact model"). The aids fade

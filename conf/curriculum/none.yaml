@@ -1,4 +1,4 @@
 defaults:
-  - base_curriculum
+  - /schema_curriculum@_here_
   - _self_
 # No training aid: the prober trains in the env it is evaluated in (the schema's defaults, isli/config.py).

@@ -1,5 +1,5 @@
 defaults:
-  - base_env
+  - /schema_env@_here_
   - _self_
 # The iSLI swarm, parameter set C: set A (docs/design.md "The swarm model"), a cohesive
 # flock that reaches its goal, with the bounded push of docs/design.md "The contact model".

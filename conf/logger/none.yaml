@@ -1,5 +1,5 @@
 defaults:
-  - base_logger
+  - /schema_logger@_here_
   - _self_
 # local files only (metrics.parquet, summary.json); no wandb at all
 name: none

@@ -60,8 +60,7 @@ def condensed_hydra_error(text: str) -> str:
         else:
             in_options = False
             lines.append(line)
-    shown = [o for o in options if not o.startswith("base_")]  # the schemas' bases are not choices
-    return "; ".join(lines) + (f"; allowed: {', '.join(shown)}" if shown else "")
+    return "; ".join(lines) + (f"; allowed: {', '.join(options)}" if options else "")
 
 
 def mark_task_started() -> None:
@@ -118,9 +117,28 @@ def drop_closed_loop_noise() -> None:
     sys.unraisablehook, threading.excepthook = on_unraisable, on_thread
 
 
+class Terminated(KeyboardInterrupt):
+    """SIGTERM, which a scheduler sends at a time limit or on pre-emption: it stops a run the way Ctrl-C does."""
+
+
+def _raise_terminated(signum, frame):
+    raise Terminated()
+
+
+def stop_on_sigterm() -> None:
+    """SIGTERM raises Terminated in the main thread, so the run's record ends `interrupted` and resumes, instead
+    of the process dying with its record left `running`. Only the main thread may set a handler."""
+    import signal
+    import threading
+
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _raise_terminated)
+
+
 def outcome(call: Callable[[], object]) -> ExitCode:
     """Run `call()` and map how it ended to an exit code, printing one line for anything but success."""
     drop_closed_loop_noise()
+    stop_on_sigterm()
     try:
         call()
         return ExitCode.OK
@@ -130,6 +148,9 @@ def outcome(call: Callable[[], object]) -> ExitCode:
     except RunFailed as err:
         error_line(str(err))
         return ExitCode.RUN_FAILED
+    except Terminated:
+        error_line("terminated (SIGTERM); the run record says `interrupted`, and the same command resumes it")
+        return ExitCode.TERMINATED
     except KeyboardInterrupt:
         error_line("interrupted; the run record says `interrupted`, and the same command resumes it")
         return ExitCode.INTERRUPTED
@@ -151,7 +172,7 @@ def leave(code: int) -> None:
     """Exit with `code`. After a failure or an interrupt the run's record, log and wandb run are already
     closed, so the interpreter's teardown is skipped: background threads of a checkpoint save cut short by
     Ctrl-C otherwise print hundreds of "Event loop is closed" tracebacks after the one line."""
-    if code in (ExitCode.RUN_FAILED, ExitCode.INTERRUPTED):
+    if code in (ExitCode.RUN_FAILED, ExitCode.INTERRUPTED, ExitCode.TERMINATED):
         exit_with(code)
     sys.exit(code)
 

@@ -11,3 +11,4 @@ class ExitCode(IntEnum):
     SWEEP_PARTIAL = 3  # a multirun in which some jobs completed and others did not
     BUSY = 4           # the run folder is held by another live process (rerun later, or add --wait)
     INTERRUPTED = 130  # Ctrl-C: the record says `interrupted`; the same command resumes
+    TERMINATED = 143   # SIGTERM (a scheduler's time limit or pre-emption): as Ctrl-C, `interrupted`, resumable

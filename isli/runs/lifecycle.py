@@ -107,9 +107,9 @@ def run_lifecycle(record: RunRecord, wait: bool = False, log: Callable[[str], No
             log(f"[isli] taking over {record.path.name}: it was left running by pid {left.get('pid', '?')} on "
                 f"{left.get('host', '?')} (last heartbeat {age:.0f} s ago), whose process is gone")
         yield life
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM as isli.runs.cli.Terminated
         if life.started:
-            _record_end(record, "interrupted", "KeyboardInterrupt: rerun the same command to resume")
+            _record_end(record, "interrupted", f"{type(stop).__name__}: rerun the same command to resume")
         raise
     except BaseException as err:
         if not life.started:
