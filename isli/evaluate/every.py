@@ -23,7 +23,7 @@ from pathlib import Path
 
 from isli import CONF_DIR
 from isli.evaluate.config import EVAL_EXPERIMENTS
-from isli.runs.record import SHIPPED_ROOT, best_train_run, run_index
+from isli.runs.record import SHIPPED_ROOT, best_train_run, passed_over, run_index
 from isli.runs.cli import OneLineParser
 
 
@@ -55,9 +55,11 @@ def best_tgr_run(root: str | Path) -> dict:
         raise SelectionError(f"no runs under {str(root)!r}: train one first (make train)")
     best = best_train_run(index, arch="tgr")
     if best is None:
+        skipped = passed_over(index, arch="tgr")
         found = ", ".join(f"{r.run_id} ({r.arch}, {r.status})" for r in index.itertuples() if r.job_type == "train")
-        raise SelectionError(f"no completed TGR training run with a final_return under {str(root)!r}; "
-                             f"train runs there: {found or 'none'} (make train)")
+        raise SelectionError(f"no completed TGR training run that counts under {str(root)!r}; "
+                             + (f"passed over: {'; '.join(skipped)}" if skipped else f"train runs there: {found or 'none'}")
+                             + " (make train)")
     return best.to_dict()
 
 
@@ -70,7 +72,7 @@ def choose_run(root: str | Path, shipped_root: str | Path) -> tuple[str, str]:
             best = best_tgr_run(shipped_root)
         except SelectionError:
             raise err from None
-        where = f"no trained TGR run under {str(root)!r}; using the shipped prober"
+        where = f"{err}; using the shipped prober"
     share = best.get("final_leader_share")
     share_text = f"final leader share {share:.3f}, " if share is not None and share == share else ""
     return str(best["path"]), (f"{where}: {best['run_id']} ({share_text}final_return {best['final_return']:.2f}, "
