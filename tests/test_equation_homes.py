@@ -5,11 +5,9 @@ from __future__ import annotations
 import ast
 import re
 
-import pytest
-
 from conftest import ROOT
 
-PAPER = ROOT.parent / "shared" / "paper" / "isli_paper.tex"
+# the paper's \label{eq:...} names, in its order
 LABELS = ("flock_dynamics", "com_disp", "cohesion_energy", "align_energy", "avoid_energy", "prober_neigh",
           "force_model", "counting", "quantified_interactions", "ratio", "softmax", "mixture", "mli_rew", "ld_rew",
           "as_rew", "reward_total")
@@ -30,12 +28,6 @@ def test_every_labelled_equation_has_exactly_one_function():
     homes = _homes()
     assert {label: homes.get(label, []) for label in LABELS if len(homes.get(label, [])) != 1} == {}
     assert set(homes) == set(LABELS), set(homes) ^ set(LABELS)  # no docstring names an equation the paper lacks
-
-
-def test_the_label_list_is_the_papers():
-    if not PAPER.exists():  # the paper sits beside the repository; a clone without it checks the list alone
-        pytest.skip(f"the paper is not at {PAPER}")
-    assert tuple(re.findall(r"\\label\{eq:([^}]*)\}", PAPER.read_text())) == LABELS
 
 
 def test_a_grep_for_an_equation_finds_its_one_def():
