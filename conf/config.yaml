@@ -48,8 +48,8 @@ hydra:
         curriculum=contact|none         training aids that fade into the trained env
         num_seeds=K                     K probers trained side by side in one program (vmap over seeds)
         seed=S  ppo.total_timesteps=T  env.num_agents=N  env.v_max=V  logger=none  output_root=DIR
-        progress=false                  silent: no bar and no progress lines (without a terminal, progress=true
-                                        prints a line every train.progress_every_s seconds)
+        progress=false                  no bar and no progress lines, only the closing one (without a terminal,
+                                        progress=true prints a line every train.progress_every_s seconds)
         --wait                          wait for a run folder another process holds, instead of exiting 4
         +sweep=grid_search|arch_comparison  with -m: the paper's Table I grid, or the encoder comparison
 

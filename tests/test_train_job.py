@@ -219,3 +219,16 @@ def test_orbax_save_wait_warning_is_silenced_and_other_warnings_pass(tmp_path, m
     messages = [r.getMessage() for r in caplog.records]
     assert "another orbax warning" in messages
     assert not [m for m in messages if SAVE_WAIT_WARNING in m]
+
+
+def test_a_finished_training_closes_with_its_status_figures_record_and_next_command(tmp_path):
+    from isli.train.job import closing_line
+
+    path = tmp_path / "runs" / "tgr-1"
+    summary = {"run_id": "tgr-1", "status": "completed", "env_steps": 5996544, "final_return": 1634.27417,
+               "final_leader_share": 0.28354}
+    assert closing_line(summary, path) == (
+        f"[isli] run tgr-1 completed: 5,996,544 env steps per seed, final return 1634.27, final leader share 0.284; "
+        f"record {path}; next: python -m isli.evaluate +experiment=confidence_n19 run={path}")
+    quiet = closing_line({**summary, "final_return": None, "final_leader_share": float("nan")}, path)
+    assert quiet.startswith("[isli] run tgr-1 completed: 5,996,544 env steps per seed; record ")  # nothing unknown

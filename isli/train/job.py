@@ -115,8 +115,22 @@ def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | N
                        preset=cfg.preset_name, num_seeds=cfg.num_seeds, overrides=overrides,
                        created=previous.get("created", time.time()), machine=machine_description(), hydra_dir=hydra_dir)
             summary = _train(cfg, container, life, run_id, overrides)
-    select_after(cfg, record.path)  # outside the lifecycle: a selection that fails cannot mark the finished run failed
+    if summary is not previous:  # outside the lifecycle, as the selection: neither can mark the finished run failed
+        print(closing_line(summary, record.path), flush=True)
+    select_after(cfg, record.path)
     return summary
+
+
+def closing_line(summary: dict, path: Path) -> str:
+    """What a finished training says last, progress or not: its status, its figures, its record, the next command."""
+    def shown(key: str, text: str) -> str:  # None (no episode ended in the final window) and nan say nothing
+        value = summary.get(key)
+        return text.format(value) if isinstance(value, (int, float)) and value == value else ""
+
+    return (f"[isli] run {summary.get('run_id')} {summary.get('status')}: "
+            f"{shown('env_steps', '{:,} env steps per seed')}{shown('final_return', ', final return {:.2f}')}"
+            f"{shown('final_leader_share', ', final leader share {:.3f}')}; record {path}; "
+            f"next: python -m isli.evaluate +experiment=confidence_n19 run={path}")
 
 
 def _resume(cfg, record, checkpoints, fresh, num_updates: int):
