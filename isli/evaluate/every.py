@@ -2,10 +2,11 @@
 
     python -m isli.evaluate.every [--run RUN] [--root outputs] [--quick] [--only NAME ...] [-- OVERRIDES]
 
-The best run is --run (a run id or folder), else the completed `train` run of arch tgr with the
-highest final_return among those trained for the most env steps in the run index under --root: a
-short grid-search run's return over a handful of episodes is no evidence against a long run's.
-Each experiment runs in its own process,
+The best run is --run (a run id or folder), else isli.runs.record.best_train_run over the TGR runs of the
+index under --root: among the completed runs that count as trained probers (not the smoke preset, at least
+1M env steps; the line names each run passed over and why), the longest-trained, then the highest final
+leader share, then the highest final_return. With none there, the same rule over the runs committed with
+the repository (--shipped-root). Each experiment runs in its own process,
 `python -m isli.evaluate +experiment=NAME run=RUN output_root=ROOT`, one after the other, and the
 line it ends with says where its record landed. An experiment that is already completed is
 skipped by isli.evaluate.cli itself. --quick shrinks every experiment (few episodes, a coarse grid,
@@ -47,9 +48,8 @@ class SelectionError(ValueError):
 
 
 def best_tgr_run(root: str | Path) -> dict:
-    """The completed TGR train run that best targets the leader among the longest-trained ones (an index row):
-    the highest final leader share of interactions (the identification's training-time proxy), then the
-    highest final_return."""
+    """The best TGR train run under `root` by isli.runs.record.best_train_run (an index row); SelectionError
+    naming the runs passed over, and why, when none counts."""
     index = run_index(root)
     if index.empty:
         raise SelectionError(f"no runs under {str(root)!r}: train one first (make train)")
