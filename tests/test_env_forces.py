@@ -85,3 +85,10 @@ def test_the_env_runs_the_same_on_either_force_path():
 def test_a_bad_force_path_is_rejected_in_one_line():
     with pytest.raises(ValueError, match=r"env.forces = 'numeric' is invalid: must be one of \('by_hand', 'autodiff'\)"):
         make_params({"forces": "numeric"})
+
+
+def test_the_force_path_names_a_config_may_hold_are_the_force_paths():
+    from isli.env.energy import FORCE_PATHS
+    from isli.env.fields import FORCE_PATH_NAMES
+
+    assert tuple(FORCE_PATHS) == FORCE_PATH_NAMES

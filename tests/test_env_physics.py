@@ -5,7 +5,9 @@ import numpy as np
 import pytest
 
 from isli.env import EnvParams, make_params
+from isli.env import contact as C
 from isli.env import dynamics as D
+from isli.env import energy as E
 from isli.env import geometry as G
 
 P = make_params({"leader_rule": "boid"})  # set C, boid leader (whose terms these check): w_al 2.3, w_sep 1, w_coh 2, d_al 1.8, d_sep 0.5, alpha 3, w_L 12, w_F 1
@@ -17,28 +19,28 @@ SET_A = {"r_p": 0.3, "push_cap": None}  # the paper's unbounded 1/d push (docs/d
 def _energy(params, x, y, theta, leader=0, u_goal=(1.0, 0.0), scale=0.0):
     x, y, theta = (jnp.asarray(v, jnp.float32) for v in (x, y, theta))
     il = jnp.arange(x.shape[0]) == leader
-    return D.total_energy(x, y, theta, il, jnp.asarray(u_goal, jnp.float32), jnp.float32(scale), params)
+    return E.total_energy(x, y, theta, il, jnp.asarray(u_goal, jnp.float32), jnp.float32(scale), params)
 
 
 def _grads(params, x, y, theta, leader=0, u_goal=(1.0, 0.0), scale=0.0):
     x, y, theta = (jnp.asarray(v, jnp.float32) for v in (x, y, theta))
     il = jnp.arange(x.shape[0]) == leader
-    return D.energy_gradients(x, y, theta, il, jnp.asarray(u_goal, jnp.float32), jnp.float32(scale), params)
+    return E.energy_gradients(x, y, theta, il, jnp.asarray(u_goal, jnp.float32), jnp.float32(scale), params)
 
 
 # ------------------------------------------------------------------------------ alignment
 def test_alignment_zero_for_parallel_and_grows_as_headings_turn_apart():
     # d = 0.9 = d_al / 2: (1 - 0.5)^3 / 3 * 2.3 = 0.0958333 times (1 - cos)^2
     d = jnp.float32(0.9)
-    assert float(D.align_pair_energy(d, jnp.float32(1.0), P)) == 0.0
-    assert float(D.align_pair_energy(d, jnp.float32(0.0), P)) == pytest.approx(2.3 / 3 * 0.125, rel=1e-5)
-    assert float(D.align_pair_energy(d, jnp.float32(-1.0), P)) == pytest.approx(2.3 / 3 * 0.125 * 4, rel=1e-5)
+    assert float(E.align_pair_energy(d, jnp.float32(1.0), P)) == 0.0
+    assert float(E.align_pair_energy(d, jnp.float32(0.0), P)) == pytest.approx(2.3 / 3 * 0.125, rel=1e-5)
+    assert float(E.align_pair_energy(d, jnp.float32(-1.0), P)) == pytest.approx(2.3 / 3 * 0.125 * 4, rel=1e-5)
     angles = np.linspace(0, np.pi, 7)
-    e = [float(D.align_pair_energy(d, jnp.cos(jnp.float32(a)), P)) for a in angles]
+    e = [float(E.align_pair_energy(d, jnp.cos(jnp.float32(a)), P)) for a in angles]
     assert np.all(np.diff(e) > 0)
     # zero at and beyond d_al
-    assert float(D.align_pair_energy(jnp.float32(1.8), jnp.float32(-1.0), P)) == 0.0
-    assert float(D.align_pair_energy(jnp.float32(2.5), jnp.float32(-1.0), P)) == 0.0
+    assert float(E.align_pair_energy(jnp.float32(1.8), jnp.float32(-1.0), P)) == 0.0
+    assert float(E.align_pair_energy(jnp.float32(2.5), jnp.float32(-1.0), P)) == 0.0
 
 
 def test_alignment_in_total_energy_counts_each_pair_once():
@@ -49,10 +51,10 @@ def test_alignment_in_total_energy_counts_each_pair_once():
 
 # ------------------------------------------------------------------------------ separation
 def test_separation_zero_beyond_d_sep_and_hand_value_inside():
-    assert float(D.separate_pair_energy(jnp.float32(0.5), P)) == 0.0
-    assert float(D.separate_pair_energy(jnp.float32(0.8), P)) == 0.0
+    assert float(E.separate_pair_energy(jnp.float32(0.5), P)) == 0.0
+    assert float(E.separate_pair_energy(jnp.float32(0.8), P)) == 0.0
     # d = 0.25: 1/3 (1 - 0.5)^3 = 0.0416667
-    assert float(D.separate_pair_energy(jnp.float32(0.25), P)) == pytest.approx(0.125 / 3, rel=1e-5)
+    assert float(E.separate_pair_energy(jnp.float32(0.25), P)) == pytest.approx(0.125 / 3, rel=1e-5)
 
 
 def test_separation_force_hand_value():
@@ -86,7 +88,7 @@ def test_cohesion_displacement_hand_value():
     x = jnp.array([0.0, 1.0, 1.0])
     y = jnp.array([0.0, 0.0, 1.0])
     il = jnp.array([True, False, False])
-    tx, ty = D.cohesion_displacement(x, y, *D.pairwise(x, y), il, P)
+    tx, ty = E.cohesion_displacement(x, y, *G.pairwise(x, y), il, P)
     # A: (w_F (p_B - p_A) + w_L (p_L - p_A)) / (w_F + w_L) = ((0,1) + 12 (-1,0)) / 13
     # B: ((0,-1) + 12 (-1,-1)) / 13
     np.testing.assert_allclose(np.asarray(tx)[1:], [-12 / 13, -12 / 13], rtol=1e-6)
@@ -94,9 +96,9 @@ def test_cohesion_displacement_hand_value():
 
 
 def test_cohesion_energy_hand_value():
-    assert float(D.cohere_agent_energy(jnp.float32(1.0), P)) == 0.0
-    assert float(D.cohere_agent_energy(jnp.float32(0.0), P)) == pytest.approx(1.0)  # 0.5 * 2 * 1
-    assert float(D.cohere_agent_energy(jnp.float32(-1.0), P)) == pytest.approx(4.0)
+    assert float(E.cohere_agent_energy(jnp.float32(1.0), P)) == 0.0
+    assert float(E.cohere_agent_energy(jnp.float32(0.0), P)) == pytest.approx(1.0)  # 0.5 * 2 * 1
+    assert float(E.cohere_agent_energy(jnp.float32(-1.0), P)) == pytest.approx(4.0)
 
 
 def test_lone_follower_turns_toward_the_leader():
@@ -112,7 +114,7 @@ def test_lone_follower_turns_toward_the_leader():
     @jax.jit
     def turn(theta):
         def body(theta, _):
-            _, _, g = D.energy_gradients(x, y, theta, il, jnp.zeros(2), jnp.float32(0.0), params)
+            _, _, g = E.energy_gradients(x, y, theta, il, jnp.zeros(2), jnp.float32(0.0), params)
             theta = theta - 0.0125 * g
             return theta, theta[1]
         return jax.lax.scan(body, theta, None, length=400)[1]
@@ -125,7 +127,7 @@ def test_lone_follower_turns_toward_the_leader():
 
 # ------------------------------------------------------------------------------ boid leader's goal energy
 def test_goal_heading_energy_and_torque_scale():
-    assert float(D.goal_heading_energy(jnp.float32(0.0), jnp.float32(0.5), P)) == pytest.approx(0.5 * 9 * 0.5)
+    assert float(E.goal_heading_energy(jnp.float32(0.0), jnp.float32(0.5), P)) == pytest.approx(0.5 * 9 * 0.5)
     u, s = D.goal_steering(jnp.array([0.15, 0.0]), P)
     np.testing.assert_allclose(np.asarray(u), [1.0, 0.0])
     assert float(s) == pytest.approx(0.5)
@@ -200,12 +202,12 @@ def test_interaction_force_is_one_over_d_inside_r_p_and_zero_outside():
     p_p = jnp.array([1.0, 1.0])
     x = jnp.array([1.2, 1.0, 1.0, 1.31, 1.0])
     y = jnp.array([1.0, 0.9, 1.3, 1.0, 1.0])  # d = 0.2, 0.1, 0.3 (edge, inside), 0.31 (outside), 0 (coincident)
-    fx, fy = D.interaction_force(x, y, p_p, 0.3)
+    fx, fy = C.interaction_force(x, y, p_p, 0.3)
     mag = np.hypot(np.asarray(fx), np.asarray(fy))
     np.testing.assert_allclose(mag, [5.0, 10.0, 1 / 0.3, 0.0, 0.0], rtol=1e-4)
     # directed away from the prober
     assert float(fx[0]) > 0 and float(fy[1]) < 0 and float(fy[2]) > 0
-    assert np.asarray(D.count_interactions(x, y, p_p, 0.3)).tolist() == [1, 1, 1, 0, 1]  # d <= r_p counts
+    assert np.asarray(C.count_interactions(x, y, p_p, 0.3)).tolist() == [1, 1, 1, 0, 1]  # d <= r_p counts
 
 
 def test_prober_recoil_is_minus_the_sum_of_the_forces():
@@ -214,7 +216,7 @@ def test_prober_recoil_is_minus_the_sum_of_the_forces():
     p_p = jnp.zeros(2)
     v_p = jnp.array([0.1, -0.2])
     il = jnp.array([False, False, True])
-    fx, fy = D.interaction_force(x, y, p_p, params.r_p)
+    fx, fy = C.interaction_force(x, y, p_p, params.r_p)
     _, _, _, p_p1, _ = D.swarm_substep(x, y, jnp.zeros(3), p_p, jnp.zeros(2), v_p, jnp.array([20.0, 0.0]), il,
                                        params, 0.01)
     expected = 0.01 * (np.asarray(v_p) - np.array([float(fx.sum()), float(fy.sum())]))
@@ -243,7 +245,7 @@ def test_euler_substeps_follow_the_dynamics():
     v_l = D.leader_velocity_boid(goal - jnp.array([x[2], y[2]]), integ, D.followers_mean(x, y, il),
                                  jnp.array([x[2], y[2]]), params)
     u, s = D.goal_steering(v_l, params)
-    gx, gy, gt = D.energy_gradients(x, y, th, il, u, s, params)
+    gx, gy, gt = E.energy_gradients(x, y, th, il, u, s, params)
     h = 0.0125
     x1, y1, th1, _, _ = D.swarm_substep(x, y, th, p_p, integ, jnp.zeros(2), goal, il, params, h)
     np.testing.assert_allclose(np.asarray(x1), np.asarray(x + h * (-gx + 0.3 * jnp.cos(th))), rtol=1e-6, atol=1e-7)
@@ -268,7 +270,7 @@ def test_dense_pair_layout_matches_the_flat_one(monkeypatch):
     flat = _grads(params, x, y, theta, leader=5, scale=0.7)
     e_flat = _energy(params, x, y, theta, leader=5, scale=0.7)
     monkeypatch.setattr(G, "DENSE_PAIRS_ABOVE", 4)
-    assert D.pair_weights(8).shape == (8, 8)
+    assert G.pair_weights(8).shape == (8, 8)
     dense = _grads(params, x, y, theta, leader=5, scale=0.7)
     assert float(_energy(params, x, y, theta, leader=5, scale=0.7)) == pytest.approx(float(e_flat), rel=1e-5)
     for a, b in zip(flat, dense):
@@ -282,22 +284,22 @@ def test_push_cap_bounds_each_push_and_the_recoil_by_hand():
     # agent 0 at 0.1 m on +x: 1/d = 10 m/s -> capped to 0.15 m/s along +x
     # agent 1 at 0.12 m on +y: 1/0.12 = 8.33 m/s -> capped to 0.15 m/s along +y; agent 2 is out of reach
     x, y = jnp.array([0.1, 0.0, 3.0]), jnp.array([0.0, 0.12, 3.0])
-    fx, fy, recoil = D.push_forces(x, y, jnp.zeros(2), params)
+    fx, fy, recoil = C.push_forces(x, y, jnp.zeros(2), params)
     np.testing.assert_allclose(np.asarray(fx), [0.15, 0.0, 0.0], atol=1e-7)
     np.testing.assert_allclose(np.asarray(fy), [0.0, 0.15, 0.0], atol=1e-7)
     # recoil = the sum (0.15, 0.15), norm 0.212 > 0.15 -> scaled to 0.15 / sqrt(2) each
     np.testing.assert_allclose(np.asarray(recoil), [0.15 / np.sqrt(2)] * 2, rtol=1e-6)
     # a push below the cap is the paper's 1/d: an agent at 0.1 m with v_max 0.3 and cap 40 -> 10 m/s
     loose = make_params({"num_agents": 3, "push_cap": 40.0})
-    fx, _, _ = D.push_forces(x, y, jnp.zeros(2), loose)
+    fx, _, _ = C.push_forces(x, y, jnp.zeros(2), loose)
     assert float(fx[0]) == pytest.approx(10.0, rel=1e-6)
 
 
 def test_an_infinite_push_cap_is_the_papers_push_bit_for_bit():
     params = make_params({"num_agents": 3, **SET_A})
     x, y = jnp.array([0.2, 0.0, 5.0]), jnp.array([0.0, 0.1, 5.0])
-    fx0, fy0 = D.interaction_force(x, y, jnp.zeros(2), params.r_p)
-    fx, fy, recoil = D.push_forces(x, y, jnp.zeros(2), params)
+    fx0, fy0 = C.interaction_force(x, y, jnp.zeros(2), params.r_p)
+    fx, fy, recoil = C.push_forces(x, y, jnp.zeros(2), params)
     assert np.array_equal(np.asarray(fx), np.asarray(fx0)) and np.array_equal(np.asarray(fy), np.asarray(fy0))
     assert np.array_equal(np.asarray(recoil), np.array([float(fx0.sum()), float(fy0.sum())], np.float32))
 

@@ -11,7 +11,7 @@ import dataclasses
 import math
 from typing import Any, Optional
 
-from isli.env.fields import FORCE_PATHS, LEADER_RULES, EnvFields
+from isli.env.fields import FORCE_PATH_NAMES, LEADER_RULES, EnvFields
 
 
 SET_C = {
@@ -93,8 +93,8 @@ def _check_ranges(v: dict) -> None:
     at_least("hide_step", -1)
     if v["leader_rule"] not in LEADER_RULES:
         _fail("leader_rule", v["leader_rule"], f"must be one of {LEADER_RULES}")
-    if v["forces"] not in FORCE_PATHS:
-        _fail("forces", v["forces"], f"must be one of {FORCE_PATHS}")
+    if v["forces"] not in FORCE_PATH_NAMES:
+        _fail("forces", v["forces"], f"must be one of {FORCE_PATH_NAMES}")
     # a swarm or prober that cannot move trains nothing; it once ran to "completed" with v_max = 0
     for name in ("d_coh", "d_al", "d_sep", "r_p", "dt", "term_dist", "spawn_ref_agents", "v_max", "prober_v_max"):
         at_least(name, 0.0, strict=True)

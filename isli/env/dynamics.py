@@ -1,20 +1,18 @@
 """Swarm physics: the leader controller and the Euler integration of paper eq. (flock_dynamics).
 
 The energy lives in `isli.env.energy`, the prober's contact in `isli.env.contact`, the vector
-helpers and the pair layout in `isli.env.geometry`; their names are re-exported here.
+helpers and the pair layout in `isli.env.geometry`.
 """
 from __future__ import annotations
 
 import jax
 import jax.numpy as jnp
 
-from isli.env.contact import count_interactions, interaction_force, push_forces  # noqa: F401
-from isli.env.energy import (FORCE_PATHS, align_pair_energy, cohere_agent_energy, cohesion_displacement,  # noqa: F401
-                             energy_gradients, goal_heading_energy, separate_pair_energy, total_energy)
-from isli.env.geometry import (DENSE_PAIRS_ABOVE, clip_norm, leader_position, pair_difference,  # noqa: F401
-                               pair_gather, pair_matrices, pair_weights, pairwise, rotate, safe_div, safe_hypot,
-                               safe_norm, safe_unit, to_agents, wrap_angle)
-from isli.env.params import BOID_RULES, EnvParams
+from isli.env.contact import push_forces
+from isli.env.energy import FORCE_PATHS
+from isli.env.fields import BOID_RULES
+from isli.env.geometry import clip_norm, leader_position, rotate, safe_div, safe_norm, safe_unit, wrap_angle
+from isli.env.params import EnvParams
 
 
 # --------------------------------------------------------------------------- leader controller

@@ -11,7 +11,8 @@ import jax.numpy as jnp
 
 from isli.env.geometry import (_well, leader_position, pair_gather, pair_weights, pairwise, safe_div, safe_hypot,
                                to_agents)
-from isli.env.params import BOID_RULES, EnvParams
+from isli.env.fields import BOID_RULES
+from isli.env.params import EnvParams
 
 def align_pair_energy(dist, n_dot, params: EnvParams):
     """paper eq. align_energy: Alignment energy of a pair at distance dist with n_i . n_j = n_dot (broadcasts).

@@ -11,6 +11,8 @@ import jax.numpy as jnp
 import numpy as np
 
 from isli.env import dynamics, observation, reward
+from isli.env.contact import count_interactions
+from isli.env.geometry import safe_norm, wrap_angle
 from isli.env.params import EnvParams, EnvState
 from isli.env.types import NUM_ACTIONS
 
@@ -58,11 +60,11 @@ def _reset_state(key, params: EnvParams) -> EnvState:
     goal_bearing = jnp.pi * (2.0 * u_g[0] - 1.0)
     goal_dist = params.goal_dist_min + (params.goal_dist_max - params.goal_dist_min) * u_g[1]
     goal = goal_dist * jnp.stack([jnp.cos(goal_bearing), jnp.sin(goal_bearing)])
-    theta = dynamics.wrap_angle(goal_bearing + (2.0 * u_head - 1.0) * params.spawn_heading_spread)
-    prober_bearing = dynamics.wrap_angle(goal_bearing + (2.0 * u_g[2] - 1.0) * params.prober_bearing_spread)
+    theta = wrap_angle(goal_bearing + (2.0 * u_head - 1.0) * params.spawn_heading_spread)
+    prober_bearing = wrap_angle(goal_bearing + (2.0 * u_g[2] - 1.0) * params.prober_bearing_spread)
     prober_dist = params.prober_dist_min + (params.prober_dist_max - params.prober_dist_min) * u_g[3]
     p_p = prober_dist * jnp.stack([jnp.cos(prober_bearing), jnp.sin(prober_bearing)])
-    theta_p = dynamics.wrap_angle(prober_bearing + jnp.pi)
+    theta_p = wrap_angle(prober_bearing + jnp.pi)
     leader = jnp.minimum(jnp.floor(u_g[4] * n), n - 1).astype(jnp.int32)
     p_obs = observation.observed_positions(k_noise, p, params)
     is_leader = jnp.arange(n) == leader
@@ -78,7 +80,7 @@ def _reset_state(key, params: EnvParams) -> EnvState:
         q=jnp.zeros(n, jnp.int32),
         p_obs=p_obs,
         p_obs_prev=p_obs,
-        d_leader_prev=dynamics.safe_norm(p_p - _leader_position(p, is_leader)),
+        d_leader_prev=safe_norm(p_p - _leader_position(p, is_leader)),
         k=jnp.zeros((), jnp.int32),
         ep_return=jnp.zeros((), jnp.float32),
         ep_length=jnp.zeros((), jnp.int32),
@@ -106,12 +108,12 @@ def _step_state(key, state: EnvState, action, params: EnvParams):
     p, theta, p_p, theta_p, integ = dynamics.integrate_policy_step(
         state.p, state.theta, state.p_p, state.theta_p, state.integ, v_cmd, state.goal, is_leader, params
     )
-    q = state.q + dynamics.count_interactions(p[:, 0], p[:, 1], p_p, params.r_p)  # once per policy step, at its end
+    q = state.q + count_interactions(p[:, 0], p[:, 1], p_p, params.r_p)  # once per policy step, at its end
     k = state.k + 1
     visible = observation.visible_agents(p, p_p, k, params)
     p_obs = observation.observed_positions(key, p, params)
 
-    d_leader = dynamics.safe_norm(p_p - _leader_position(p, is_leader))
+    d_leader = safe_norm(p_p - _leader_position(p, is_leader))
     r_mli = reward.mli_reward(q, visible, state.leader, d_leader, state.d_leader_prev, params)
     r_ld = reward.leader_distance_penalty(p_p, _leader_position(p, is_leader))
     r_as = reward.action_smoothing_penalty(state.v_cmd, v_cmd)
@@ -160,10 +162,10 @@ def _episode_end(p, p_p, goal, k, params: EnvParams):
     time limit K = max_steps, as in the paper; with goal_tol > 0 also the flock centre within goal_tol of the goal
     (an option: a flock that outruns the prober would otherwise end the episode before any contact)."""
     centroid = jnp.mean(p, axis=0)
-    prober_lost = dynamics.safe_norm(p_p - centroid) > params.term_dist
+    prober_lost = safe_norm(p_p - centroid) > params.term_dist
     # With the option on, the flock arriving ends the task for good (no later reward exists), so it is a
     # true termination, not a time limit: PPO must not bootstrap through it.
-    reached_goal = (params.goal_tol > 0) & (dynamics.safe_norm(centroid - goal) <= params.goal_tol)
+    reached_goal = (params.goal_tol > 0) & (safe_norm(centroid - goal) <= params.goal_tol)
     terminated = prober_lost | reached_goal
     truncated = (k >= params.max_steps) & ~terminated
     return terminated, truncated, reached_goal, prober_lost

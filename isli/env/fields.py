@@ -10,7 +10,7 @@ import dataclasses
 
 LEADER_RULES = ("boid", "boid_arrive", "paper")
 BOID_RULES = ("boid", "boid_arrive")  # the leader is a boid steered by a goal-heading energy (not the paper's law)
-FORCE_PATHS = ("by_hand", "autodiff")  # isli.env.energy.FORCE_PATHS
+FORCE_PATH_NAMES = ("by_hand", "autodiff")  # the keys of isli.env.energy.FORCE_PATHS (tests/test_env_forces.py)
 
 
 def static(default):

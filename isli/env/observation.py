@@ -11,7 +11,7 @@ import jax
 import jax.numpy as jnp
 
 from isli.env.contact import visible_share
-from isli.env.dynamics import rotate, safe_norm, safe_unit
+from isli.env.geometry import rotate, safe_norm, safe_unit
 from isli.env.params import EnvParams
 from isli.env.types import Graph
 

@@ -9,9 +9,7 @@ from typing import Optional
 import jax.numpy as jnp
 from flax import struct
 
-from isli.env.fields import BOID_RULES, FORCE_PATHS, LEADER_RULES, EnvFields
-
-__all__ = ["BOID_RULES", "FORCE_PATHS", "LEADER_RULES", "EnvFields", "EnvParams", "EnvState"]
+from isli.env.fields import EnvFields
 
 
 @struct.dataclass

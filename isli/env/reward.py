@@ -8,7 +8,7 @@ from __future__ import annotations
 import jax.numpy as jnp
 
 from isli.env.contact import visible_share
-from isli.env.dynamics import safe_norm
+from isli.env.geometry import safe_norm
 from isli.env.params import EnvParams
 
 
