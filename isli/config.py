@@ -51,7 +51,7 @@ class PPOConfig:
     # prober acts on its observation); 0 = the paper's PPO
     imitation_coef: float = 0.0
     # the oracle the imitation loss imitates (isli.train.privileged.TEACHERS): station keeping holds 0.6 r_p from the
-    # leader; interception also leads it on the flock's course, which the paper's leader law needs (README, parameters)
+    # leader; interception also leads it on the flock's course, which the paper's leader law needs (isli/env/PARAMS.md, leader_rule)
     imitation_teacher: str = "oracle_station"
     # beyond the paper: PPO learns from the env's reward times this (the value in those units; logged returns stay the
     # env's). The value clip (clip_eps, in value units) and the gradient clip assume O(1) values; at N = 15 the

@@ -8,7 +8,8 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 SOURCES = [*ROOT.glob("isli/**/*.py"), *ROOT.glob("isli/**/*.md"), *ROOT.glob("conf/**/*.yaml"),
            *ROOT.glob("experiments/*.yaml"), *ROOT.glob("sweeps/*.yaml"), *ROOT.glob("bench/*.py"),
-           *ROOT.glob("tests/*.py"), ROOT / "README.md", ROOT / "results" / "README.md", ROOT / "bench" / "RESULTS.md"]
+           *ROOT.glob("tests/*.py"), *ROOT.glob("docs/*.md"), ROOT / "README.md", ROOT / "results" / "README.md",
+           ROOT / "bench" / "RESULTS.md", ROOT / "outputs" / "README.md"]
 DOC_PATH = re.compile(r"docs/[\w./-]*\w")
 SECTION = re.compile(r'docs/design\.md[,:]? \(?"([^"]+)"')
 
@@ -34,3 +35,12 @@ def test_the_check_finds_a_missing_file_and_a_missing_section():
     assert SECTION.findall('docs/design.md "No such part" and docs/design.md ("The leader")') == \
         ["No such part", "The leader"]
     assert "No such part" not in _headings() and "The leader" in _headings()
+
+
+def test_the_readme_is_read_in_five_minutes():
+    """At most 150 lines: what it is, the two commands, the results against the paper, the gallery, the map of the
+    packages; the rest lives in docs/, each page linked from it."""
+    text = (ROOT / "README.md").read_text()
+    assert len(text.splitlines()) <= 150
+    for page in sorted((ROOT / "docs").glob("*.md")):
+        assert f"docs/{page.name}" in text, f"README links no docs/{page.name}"

@@ -29,7 +29,7 @@ class EnvFields:
     # --- static: shapes and code paths -------------------------------------------------------
     num_agents: int = static(15)  # N, swarm size
     num_substeps: int = static(4)  # Euler substeps per policy step
-    # the paper's leader law (its oracle bound at v_max 0.5 is 91% against 50% and 71% for the boid leaders, README)
+    # the paper's leader law (its oracle bound at v_max 0.5 is 91% against 50% and 71% for the boid leaders, PARAMS.md)
     leader_rule: str = static("paper")  # "paper" | "boid" | "boid_arrive"
     forces: str = static("by_hand")  # -grad E: "by_hand" | "autodiff" (reference)
 

@@ -1,4 +1,4 @@
-"""The exit codes of every `python -m isli.*` command, one convention for the whole CLI (README, "Exit codes")."""
+"""The exit codes of every `python -m isli.*` command, one convention for the whole CLI (docs/usage.md, "Exit codes")."""
 from __future__ import annotations
 
 from enum import IntEnum
