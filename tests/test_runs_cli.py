@@ -1,4 +1,4 @@
-"""One exit-code convention for the whole CLI (isli.runs.exit_codes, README "Exit codes"), help that describes
+"""One exit-code convention for the whole CLI (isli.runs.exit_codes, docs/usage.md "Exit codes"), help that describes
 the program, and the slurm path run here through submitit's local executor."""
 from __future__ import annotations
 

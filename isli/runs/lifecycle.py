@@ -85,6 +85,15 @@ class Lifecycle:
         return self.record.update_summary(status="completed", **fields)
 
 
+def portable_path(path: str | Path | None, root: str | Path) -> str | None:
+    """`path` as the record stores it: relative to `root` where it lies inside, so a copied or committed record
+    names no folder of the machine that wrote it."""
+    if path is None:
+        return None
+    path, root = Path(path).absolute(), Path(root).absolute()
+    return str(path.relative_to(root)) if path.is_relative_to(root) else str(path)
+
+
 def _record_end(record: RunRecord, status: str, error: str, **fields) -> str:
     """Write the end status; where the record itself cannot be written, say so in the returned note."""
     try:
@@ -115,7 +124,7 @@ def run_lifecycle(record: RunRecord, wait: bool = False, log: Callable[[str], No
         if not life.started:
             raise
         log_path = write_traceback(record, traceback.format_exc())
-        note = _record_end(record, "failed", one_line(err), traceback_log=str(log_path))
+        note = _record_end(record, "failed", one_line(err), traceback_log=portable_path(log_path, record.path))
         raise RunFailed(f"run {record.path.name} failed: {one_line(err)} (run folder {record.path}; "
                         f"traceback in {log_path}){note}") from err
     finally:

@@ -20,7 +20,7 @@ from omegaconf import DictConfig, OmegaConf
 from isli.config import to_container, typed
 from isli.runs.cli import leave, outcome
 from isli.runs.exit_codes import ExitCode
-from isli.runs.lifecycle import Lifecycle, run_lifecycle
+from isli.runs.lifecycle import Lifecycle, portable_path, run_lifecycle
 from isli.runs.progress import Progress
 from isli.runs.record import RunRecord, machine_description, run_id_for
 from isli.train.checks import validate_run_config
@@ -113,7 +113,8 @@ def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | N
             record.write_config(container)
             life.start(run_id=run_id, job_type="train", arch=cfg.arch.name, sweep=cfg.sweep_name,
                        preset=cfg.preset_name, num_seeds=cfg.num_seeds, overrides=overrides,
-                       created=previous.get("created", time.time()), machine=machine_description(), hydra_dir=hydra_dir)
+                       created=previous.get("created", time.time()), machine=machine_description(),
+                       hydra_dir=portable_path(hydra_dir, cfg.output_root))
             summary = _train(cfg, container, life, run_id, overrides)
     if summary is not previous:  # outside the lifecycle, as the selection: neither can mark the finished run failed
         print(closing_line(summary, record.path), flush=True)
