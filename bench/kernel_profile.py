@@ -37,7 +37,7 @@ from omegaconf import OmegaConf  # noqa: E402
 
 from isli import CONF_DIR  # noqa: E402
 from isli.models.encoders import get_encoder  # noqa: E402
-from isli.models.synthetic import random_graph  # noqa: E402
+from tests.graphs import random_graph  # noqa: E402
 
 _INSTR = re.compile(r"^\s*%?([\w.\-]+) = .*?op_name=\"([^\"]+)\"", re.M)
 _SHAPE = re.compile(r"^\s*%?([\w.\-]+) = (\(?[a-z]+\d*\[[\d,]*\])", re.M)

@@ -47,7 +47,7 @@ def _setup(preset: str, name: str):
     sys.path.insert(0, str(ROOT))
     from bench.param_counts import preset_model
     from isli.models import make_actor_critic
-    from isli.models.synthetic import random_graph
+    from tests.graphs import random_graph
 
     net = make_actor_critic({"name": name}, preset_model(preset))
     obs = random_graph(0, (1, 1), N_AGENTS)
@@ -62,7 +62,7 @@ def child_latency(presets: list[str], calls: int) -> None:
     import numpy as np
 
     from isli.models import ENCODER_NAMES
-    from isli.models.synthetic import random_graph
+    from tests.graphs import random_graph
 
     for preset in presets:
         for name in ENCODER_NAMES:
@@ -98,7 +98,7 @@ def child_throughput(presets: list[str], batch: int, reps: int) -> None:
     import numpy as np
 
     from isli.models import ENCODER_NAMES
-    from isli.models.synthetic import random_graph
+    from tests.graphs import random_graph
 
     rng = np.random.default_rng(0)
     obs = jax.tree.map(jnp.asarray, random_graph(2, (T_TRAIN, batch), N_AGENTS))

@@ -19,7 +19,7 @@ ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, str(ROOT))
 
 from isli.models import ENCODER_NAMES, ModelConfig, make_actor_critic  # noqa: E402
-from isli.models.synthetic import random_graph  # noqa: E402
+from tests.graphs import random_graph  # noqa: E402
 
 PARTS = ("encoder", "s5", "actor", "critic")
 

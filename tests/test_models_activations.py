@@ -6,7 +6,7 @@ import numpy as np
 
 from isli.models.activations import relu, step_gt
 from isli.models.relation_net import RelationNet
-from isli.models.synthetic import random_graph
+from graphs import random_graph
 
 EDGE_VALUES = np.array([0.0, -0.0, 1e-45, -1e-45, 1e-38, -1e-38, 0.5, -0.5, 1.0, -1.0, 3.7, 1e30, -1e30,
                         np.finfo(np.float32).max, -np.finfo(np.float32).max, np.inf, -np.inf], np.float32)

@@ -7,7 +7,7 @@ import pytest
 from omegaconf import OmegaConf
 
 from isli.models import ENCODER_NAMES, ArchConfig, ModelConfig, get_encoder, make_actor_critic, validate
-from isli.models.synthetic import random_graph
+from graphs import random_graph
 
 ARCH_DIR = Path(__file__).resolve().parents[1] / "conf" / "arch"
 SMALL = dict(d_model=16, n_layers=1, ssm_size=4, blocks=1, hidden=4, gat_heads=2, t2v_dim=2,

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from isli.models import ENCODER_NAMES, ModelConfig, make_actor_critic
-from isli.models.synthetic import random_graph
+from graphs import random_graph
 
 SMALL = ModelConfig(d_model=16, n_layers=2, ssm_size=8, blocks=2, hidden=8, gat_heads=2, t2v_dim=4,
                     head_hidden=16, head_layers=1)

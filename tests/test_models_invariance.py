@@ -11,7 +11,7 @@ import pytest
 
 from isli.env.types import Graph
 from isli.models import ENCODER_NAMES, ModelConfig, make_actor_critic
-from isli.models.synthetic import graph_from_parts, random_graph
+from graphs import graph_from_parts, random_graph
 
 SMALL = ModelConfig(d_model=16, n_layers=2, ssm_size=8, blocks=2, hidden=8, gat_heads=2, t2v_dim=4,
                     head_hidden=16, head_layers=1)

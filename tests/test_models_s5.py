@@ -9,7 +9,7 @@ import scipy.linalg
 
 from isli.models import ModelConfig, make_actor_critic
 from isli.models.s5 import S5Stack, apply_ssm, discretize_zoh, init_Lambda_V, make_hippo_n
-from isli.models.synthetic import random_graph
+from graphs import random_graph
 
 
 def hippo_n_matrix(n):

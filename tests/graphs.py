@@ -1,4 +1,5 @@
-"""Synthetic observation graphs that follow the isli.env.types.Graph contract, for tests and benchmarks.
+"""Synthetic observation graphs that follow the isli.env.types.Graph contract, for the tests and the benchmarks
+(bench/ imports it as tests.graphs).
 
 Built with numpy on the host (no compiles); leaves come back as numpy arrays, which jit accepts.
 """
