@@ -34,6 +34,8 @@ def test_help_describes_the_program(tmp_path, module, needles):
 @pytest.mark.parametrize("module,args,code", [
     ("isli.train", ["+arch=no_such_arch"], ExitCode.USAGE),  # Hydra composition error: exit 2, not Hydra's 1
     ("isli.train", ["+arch=schema_arch"], ExitCode.USAGE),  # the schema every arch file extends is no arch
+    ("isli.train", ["+arch=ds", *SMOKE, "+ppo.lrr=1"], ExitCode.USAGE),  # an appended key the schema lacks
+    ("isli.evaluate", [f"run={SHIPPED}", "+eval.estimator.nope=1"], ExitCode.USAGE),  # it once evaluated anyway
     ("isli.train", ["+arch=ds", "no_such_key=1"], ExitCode.USAGE),
     ("isli.train", ["+arch=ds", *SMOKE, "num_seeds=0"], ExitCode.USAGE),
     ("isli.train", ["+arch=ds", *SMOKE, "env.v_max=0"], ExitCode.USAGE),

@@ -131,8 +131,31 @@ def _check_estimator_fit(est) -> None:
         raise EvalConfigError(f"eval.estimator.temperature = {est.temperature} must be a finite number >= 0")
 
 
+def unknown_keys(node, schema: type, prefix: str) -> list[str]:
+    """The keys of `node` that the dataclass `schema` (and its nested dataclasses) does not declare, by full name.
+    Hydra lets `+eval.KEY=...` append a key to a typed node; nothing would read it."""
+    import dataclasses
+    import typing
+
+    hints = typing.get_type_hints(schema)
+    found = []
+    for key in node.keys():
+        if key not in hints:
+            found.append(f"{prefix}.{key}")
+        elif dataclasses.is_dataclass(hints[key]) and OmegaConf.is_dict(node[key]):
+            found += unknown_keys(node[key], hints[key], f"{prefix}.{key}")
+    return found
+
+
 def validate_eval(ev) -> None:
-    """Every check that types cannot do; raises EvalConfigError."""
+    """The schema once more (an appended `+eval.KEY=...` passes Hydra's composition), then every check that types
+    cannot do; raises EvalConfigError."""
+    from isli.evaluate.schema import EvalConfig
+
+    unknown = unknown_keys(ev, EvalConfig, "eval")
+    if unknown:
+        raise EvalConfigError(f"{', '.join(unknown)}: no such key of the evaluation config "
+                              "(python -m isli.evaluate run=RUN --cfg job shows every key)")
     grid_num_agents(ev)
     grid_v_max(ev)
     action_repeats(ev)

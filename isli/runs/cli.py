@@ -96,6 +96,13 @@ def is_closed_loop_noise(err: BaseException | None) -> bool:
     return isinstance(err, RuntimeError) and str(err) == CLOSED_LOOP
 
 
+def is_schema_error(err: BaseException) -> bool:
+    """An OmegaConf key or type error of the typed schema (a misspelt or appended key, a wrong type)."""
+    from omegaconf.errors import OmegaConfBaseException
+
+    return isinstance(err, OmegaConfBaseException)
+
+
 def drop_closed_loop_noise() -> None:
     """Keep such echoes off the terminal: they arrive as unraisable exceptions or uncaught thread exceptions,
     and would otherwise follow the command's one `error:` line. Any other exception is reported as before."""
@@ -158,6 +165,9 @@ def outcome(call: Callable[[], object]) -> ExitCode:
         error_line(" ".join(str(err).split()))
         return ExitCode.USAGE
     except Exception as err:  # before a run record existed (e.g. an output folder that cannot be written)
+        if is_schema_error(err):  # `+ppo.lrr=1` passes Hydra and fails at the schema: a config error too
+            error_line(condensed_hydra_error(str(err)))
+            return ExitCode.USAGE
         log = Path(tempfile.gettempdir()) / "isli-last-error.log"
         try:
             log.write_text(traceback.format_exc())
