@@ -113,3 +113,18 @@ def test_a_fresh_clone_evaluates_the_run_make_train_trains():
     from isli.runs.record import SHIPPED_ROOT, run_id_for
 
     assert best_tgr_run(SHIPPED_ROOT)["run_id"] == run_id_for(to_container(compose_train(["+arch=tgr"])))
+
+
+def test_the_committed_run_records_name_no_folder_of_the_machine_that_made_them():
+    """Shipped records are portable: every path a summary stores (hydra_dir, overrides' output_root, logs) is
+    relative to the repository or to the record's root."""
+    import json
+
+    from conftest import ROOT
+
+    absolute = []
+    for path in sorted((ROOT / "trained").glob("**/runs/*/summary.json")) + sorted(ROOT.glob("bench/**/summary.json")):
+        for key, value in json.loads(path.read_text()).items():
+            words = str(value).replace("=", " ").split() if isinstance(value, str) else []
+            absolute += [f"{path.relative_to(ROOT)}: {key}" for w in words if w.startswith("/")]
+    assert absolute == []

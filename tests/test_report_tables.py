@@ -8,6 +8,7 @@ import pandas as pd
 import pytest
 
 from isli.report import tables as report
+from isli.report.markdown import headline_markdown
 from isli.estimator.metrics import t_interval
 from isli.evaluate.tables import accuracy_table, conditions_summary, headline, surface_table
 from isli.runs.record import RunRecord
@@ -207,7 +208,7 @@ def test_each_identification_row_stands_beside_its_oracle_bound_and_the_passive_
                           "paper_accuracy": 0.758 if p == "learned" else None, "ece": 0.1, "mean_confidence": 0.9,
                           "identified_fraction": 0.5, "median_time_to_id_s": 10.0, "mean_return": 1.0,
                           "other_posterior": f"snapshot {a:.0%}", "eval_run": "confidence_n19-x"} for p, s, a in rows])
-    table = report.headline_markdown(head).splitlines()
+    table = headline_markdown(head).splitlines()
     cells = [[c.strip() for c in line.split("|")[1:-1]] for line in table]
     col = {name: i for i, name in enumerate(cells[0])}
     learned_c, learned_a = cells[2], cells[6]

@@ -24,7 +24,8 @@ from pathlib import Path
 
 from isli import CONF_DIR
 from isli.evaluate.config import EVAL_EXPERIMENTS
-from isli.runs.record import SHIPPED_ROOT, best_train_run, passed_over, run_index
+from isli.runs.best import best_train_run, passed_over
+from isli.runs.record import SHIPPED_ROOT, run_index
 from isli.runs.cli import OneLineParser
 
 

@@ -12,7 +12,8 @@ import yaml
 
 
 
-from isli.runs.record import best_train_run, read_parquet_file
+from isli.runs.best import best_train_run
+from isli.runs.record import read_parquet_file
 from isli.report.frames import check_trajectory, disconnection_event, headline_rate, learned_isli
 
 # Where one recorded episode is wanted, eval experiments are searched in this order.

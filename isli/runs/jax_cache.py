@@ -32,6 +32,7 @@ def enable_compilation_cache() -> Path | None:
 
 
 _counts = {REQUESTS: 0, HITS: 0}
+_listening = False
 
 
 def _count_cache_use(stats_file: Path) -> None:
@@ -39,9 +40,10 @@ def _count_cache_use(stats_file: Path) -> None:
     events), and append them to `stats_file` at exit. Registered once per process."""
     from jax import monitoring
 
-    if _counts.get("registered"):
+    global _listening
+    if _listening:
         return
-    _counts["registered"] = 1
+    _listening = True
 
     def on_event(event: str, **_) -> None:
         if event in (REQUESTS, HITS):
