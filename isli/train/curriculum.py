@@ -29,7 +29,7 @@ def validate_curriculum(curriculum):
     return (fade, tuple(starts)) if starts else None
 
 
-def curriculum_params(curriculum, env_params, update, num_updates: int):
+def curriculum_params(curriculum, env_params, update, num_updates):
     """The env of PPO update `update` (traced, so no recompile): each aided field moves linearly from
     its start to env_params' value, reached after fade_fraction of num_updates and kept from then on.
 
@@ -40,6 +40,6 @@ def curriculum_params(curriculum, env_params, update, num_updates: int):
     import jax.numpy as jnp  # here, not above: validate_curriculum runs before JAX loads
 
     fade, starts = curriculum
-    progress = jnp.clip(update / max(fade * num_updates, 1.0), 0.0, 1.0)
+    progress = jnp.clip(update / jnp.maximum(fade * num_updates, 1.0), 0.0, 1.0)
     changes = {name: start + (getattr(env_params, name) - start) * progress for name, start in starts}
     return env_params.replace(**changes)

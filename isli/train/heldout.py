@@ -13,6 +13,8 @@ heldout_s (the probe's wall time, not counted in wall_time_s). bench/time_to_ski
 """
 from __future__ import annotations
 
+from functools import partial
+
 import jax
 import jax.numpy as jnp
 
@@ -30,30 +32,33 @@ def make_heldout(setup, seed: int, num_agents: int, v_max: float, episodes: int,
     env_params = setup.env_params.replace(num_agents=int(num_agents), v_max=float(v_max), hide_mask=None)
     policy = make_policy("learned", env_params, net=setup.net, greedy=True)
     keys = jax.random.split(jax.random.fold_in(jax.random.PRNGKey(seed), int(stream)), episodes)
-    steps = int(env_params.max_steps)
+    probe = jax.jit(jax.vmap(partial(_probe_one_seed, policy, int(env_params.max_steps)), in_axes=(0, None, None)))
+    # the env's numbers and the episodes' keys are arguments, not constants: one program per shape
+    return lambda params: probe(params, env_params, keys)
 
-    def one_seed(params):
-        obs, state = jax.vmap(isli_env.reset, in_axes=(0, None))(keys, env_params)
-        first = jnp.ones((episodes,), bool)
-        ended = jnp.zeros((episodes,), bool)
-        score = (jnp.zeros((episodes,)), jnp.zeros((episodes,)))
 
-        def body(c, k):
-            carry, obs, state, first, ended, (hit, share) = c
-            step_keys = jax.vmap(lambda e: jax.random.fold_in(e, k))(keys)
-            carry, action = policy.act(params, carry, obs, first, step_keys)
-            obs, state, _, done, info = jax.vmap(isli_env.step_env, in_axes=(0, 0, 0, None))(
-                step_keys, state, action, env_params)
-            now = done & ~ended  # each episode is scored once, at its first end
-            hit = jnp.where(now, info["argmax_correct"], hit)
-            share = jnp.where(now, info["leader_share"], share)
-            return (carry, obs, state, jnp.zeros_like(first), ended | done, (hit, share)), None
+def _probe_one_seed(policy, steps: int, params, env_params, keys):
+    """One seed's probe: greedy episodes of `steps` steps from `keys`, each scored at its first end."""
+    episodes = keys.shape[0]
+    obs, state = jax.vmap(isli_env.reset, in_axes=(0, None))(keys, env_params)
+    first = jnp.ones((episodes,), bool)
+    ended = jnp.zeros((episodes,), bool)
+    score = (jnp.zeros((episodes,)), jnp.zeros((episodes,)))
 
-        init = (policy.init_carry(episodes), obs, state, first, ended, score)
-        (*_, (hit, share)), _ = jax.lax.scan(body, init, jnp.arange(steps))
-        return {"heldout_argmax_q": jnp.mean(hit), "heldout_leader_share": jnp.mean(share)}
+    def body(c, k):
+        carry, obs, state, first, ended, (hit, share) = c
+        step_keys = jax.vmap(lambda e: jax.random.fold_in(e, k))(keys)
+        carry, action = policy.act(params, carry, obs, first, step_keys)
+        obs, state, _, done, info = jax.vmap(isli_env.step_env, in_axes=(0, 0, 0, None))(
+            step_keys, state, action, env_params)
+        now = done & ~ended  # each episode is scored once, at its first end
+        hit = jnp.where(now, info["argmax_correct"], hit)
+        share = jnp.where(now, info["leader_share"], share)
+        return (carry, obs, state, jnp.zeros_like(first), ended | done, (hit, share)), None
 
-    return jax.jit(jax.vmap(one_seed))
+    init = (policy.init_carry(episodes), obs, state, first, ended, score)
+    (*_, (hit, share)), _ = jax.lax.scan(body, init, jnp.arange(steps))
+    return {"heldout_argmax_q": jnp.mean(hit), "heldout_leader_share": jnp.mean(share)}
 
 
 def probe_due(done: int, n: int, every: int, num_updates: int) -> bool:

@@ -12,13 +12,15 @@ from typing import Callable
 
 import jax
 import jax.numpy as jnp
+import optax
 from flax.training.train_state import TrainState
 
 from isli import env as isli_env
 from isli.train.curriculum import curriculum_params
 from isli.env.types import Graph
 from isli.train.privileged import leader_loss, leader_offset, teacher_action
-from isli.train.setup import EPISODE_METRICS, LOSS_METRICS, STEP_METRICS, RunnerState, Setup, Transition, make_setup
+from isli.train.setup import (EPISODE_METRICS, LOSS_METRICS, STEP_METRICS, RunnerState, Setup, Transition, make_setup,
+                               optimiser, traced_values, with_traced)
 
 # ----------------------------------------------------------------------------- acting
 
@@ -155,12 +157,15 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
 
 
 def update_minibatch(setup: Setup, train_state: TrainState, minibatch):
-    """One gradient step on a minibatch of whole sequences."""
+    """One gradient step on a minibatch of whole sequences (TrainState.apply_gradients, with the optimiser of
+    the setup's traced numbers rather than the one the state was created with)."""
     init_carry, batch, advantages, targets = minibatch
     grads, stats = jax.grad(partial(ppo_loss, setup), has_aux=True)(
         train_state.params, init_carry, batch, advantages, targets
     )
-    return train_state.apply_gradients(grads=grads), stats
+    updates, opt_state = optimiser(setup.ppo, setup.num_updates).update(grads, train_state.opt_state, train_state.params)
+    params = optax.apply_updates(train_state.params, updates)
+    return train_state.replace(step=train_state.step + 1, params=params, opt_state=opt_state), stats
 
 
 def update_epoch(setup: Setup, state, _):
@@ -248,9 +253,18 @@ def make_train(cfg) -> tuple[Setup, Callable, Callable]:
     """Return (setup, init(keys), chunk(runners, n)): both jitted and vmapped over a leading seed axis.
 
     `train(key)` for a single seed is `train_chunk(setup, init_runner(setup, key), setup.num_updates)`,
-    a pure function: `jax.vmap` over keys gives independent seeds for free.
+    a pure function: `jax.vmap` over keys gives independent seeds for free. The setup's traced numbers
+    (isli.train.setup.traced_values) are arguments of both programs, so they compile once per shape.
     """
     setup = make_setup(cfg)
-    init = jax.jit(jax.vmap(partial(init_runner, setup)))
-    chunk = jax.jit(jax.vmap(partial(train_chunk, setup), in_axes=(0, None)), static_argnums=1)
-    return setup, init, chunk
+    values = traced_values(setup)
+
+    def init_one(values, key):
+        return init_runner(with_traced(setup, values), key)
+
+    def chunk_one(values, runner, num_updates):
+        return train_chunk(with_traced(setup, values), runner, num_updates)
+
+    init = jax.jit(jax.vmap(init_one, in_axes=(None, 0)))
+    chunk = jax.jit(jax.vmap(chunk_one, in_axes=(None, 0, None)), static_argnums=2)
+    return setup, partial(init, values), partial(chunk, values)

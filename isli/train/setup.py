@@ -1,12 +1,19 @@
 """The frozen pieces of a PPO run: its config checked, the network, the optimiser, the env params and
 the curriculum (Setup), and the types the update carries (Transition, RunnerState).
 
+The numbers that set no shape and no code path (TRACED_PPO, the env params' leaves, the number of updates)
+enter the compiled programs as arguments, not as constants (`traced_values`, `with_traced`): one program then
+serves every learning rate, discount, speed or run length of the same shapes, and a run whose shapes were
+compiled before, in this process or in the persistent cache, compiles nothing.
+
 Shapes: T = ppo.num_steps (rollout length = S5 training sequence), B = ppo.num_envs.
 """
 from __future__ import annotations
 
 from dataclasses import dataclass
 from typing import Any, NamedTuple
+
+import dataclasses
 
 import flax.linen as nn
 import jax
@@ -23,6 +30,9 @@ from isli.train.curriculum import validate_curriculum
 # per-step quantities averaged over the episodes that end inside an update
 EPISODE_METRICS = ("episode_return", "episode_length", "leader_share", "argmax_correct")
 STEP_METRICS = ("r_mli", "r_ld", "r_as")
+# PPO numbers that are arguments of the compiled update; the others set shapes or code paths (leader_coef and
+# imitation_coef switch a loss term on at > 0) and are compiled in
+TRACED_PPO = ("lr", "gamma", "gae_lambda", "clip_eps", "vf_coef", "ent_coef", "max_grad_norm", "reward_scale")
 LOSS_METRICS = ("loss_total", "loss_actor", "loss_value", "entropy", "approx_kl", "clip_frac", "loss_leader",
                 "loss_imitation")
 
@@ -61,7 +71,7 @@ class Setup:
     ppo: PPOConfig
     net: nn.Module
     env_params: Any
-    tx: optax.GradientTransformation
+    tx: optax.GradientTransformation  # the optimiser with this config's numbers (isli.train.setup.optimiser)
     num_updates: int
     curriculum: Any = None  # isli.config.CurriculumConfig or None: training aids that fade into env_params
 
@@ -76,15 +86,39 @@ def make_setup(cfg) -> Setup:
     validate_ppo(ppo)
     steps_per_update = ppo.num_envs * ppo.num_steps
     num_updates = max(1, ppo.total_timesteps // steps_per_update)
-    grad_steps = num_updates * ppo.update_epochs * ppo.num_minibatches
-    lr = optax.linear_schedule(ppo.lr, 0.0, grad_steps) if ppo.anneal_lr else ppo.lr
-    tx = optax.chain(optax.clip_by_global_norm(ppo.max_grad_norm), optax.adam(lr, eps=1e-5))
+    tx = optimiser(ppo, num_updates)
     net = make_actor_critic(cfg.arch, cfg.model)
     check_leader_head(ppo, net)
     curriculum = cfg.get("curriculum") if hasattr(cfg, "get") else getattr(cfg, "curriculum", None)
     curriculum = validate_curriculum(curriculum)
     return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates,
                  curriculum=curriculum)
+
+
+def optimiser(ppo: PPOConfig, num_updates) -> optax.GradientTransformation:
+    """Global-norm clip, then Adam at ppo.lr decayed linearly to 0 over all gradient steps (ppo.anneal_lr).
+
+    lr, max_grad_norm and num_updates may be traced: the state's structure depends on anneal_lr alone."""
+    grad_steps = num_updates * ppo.update_epochs * ppo.num_minibatches
+
+    def linear_decay(count):  # optax.linear_schedule(lr, 0, grad_steps), with grad_steps allowed to be traced
+        return ppo.lr * (1 - jnp.clip(count, 0, grad_steps) / grad_steps)
+
+    lr = linear_decay if ppo.anneal_lr else ppo.lr
+    return optax.chain(optax.clip_by_global_norm(ppo.max_grad_norm), optax.adam(lr, eps=1e-5))
+
+
+def traced_values(setup: Setup) -> dict:
+    """The setup's numbers that the compiled programs take as arguments (see the module docstring)."""
+    return {"ppo": {name: jnp.float32(getattr(setup.ppo, name)) for name in TRACED_PPO},
+            "env_params": setup.env_params, "num_updates": jnp.int32(setup.num_updates)}
+
+
+def with_traced(setup: Setup, values: dict) -> Setup:
+    """The setup with `traced_values` put back (as tracers inside a jitted function); its tx stays the
+    concrete optimiser, which only gives TrainState.create the optimiser state's structure."""
+    ppo = dataclasses.replace(setup.ppo, **values["ppo"])
+    return dataclasses.replace(setup, ppo=ppo, env_params=values["env_params"], num_updates=values["num_updates"])
 
 
 def seed_keys(seed: int, num_seeds: int):

@@ -1,0 +1,69 @@
+"""What a smoke training compiles when another run of the same shapes compiled before: wall seconds, compile
+requests and persistent-cache hits, side by side in one run.
+
+    .venv/bin/python bench/compile_reuse.py
+
+In a fresh cache folder it runs `python -m isli.train +arch=ds preset=smoke` once cold, then the same shapes with
+another length, other PPO numbers and other env numbers, and the cold command again. The learning rate, discount,
+clip, coefficients, the env's numbers and the number of updates are arguments of the compiled programs
+(isli/train/setup.py, traced_values), so every warm variant should be answered from disk: hits = requests.
+"""
+from __future__ import annotations
+
+import os
+import subprocess
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+
+from machine import machine  # noqa: E402
+
+from isli.runs.jax_cache import cache_use  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+BASE = ("+arch=ds", "preset=smoke", "logger=none", "progress=false", "ppo.total_timesteps=256")
+VARIANTS = {
+    "cold": (),
+    "another length (ppo.total_timesteps=512)": ("ppo.total_timesteps=512",),
+    "other PPO numbers (lr, ent_coef, gamma)": ("ppo.lr=1e-4", "ppo.ent_coef=0.02", "ppo.gamma=0.95"),
+    "other env numbers (v_max, r_p, w_mli)": ("env.v_max=0.5", "env.r_p=0.2", "env.w_mli=1.0"),
+    "the cold command again": (),
+}
+
+
+def timed_run(overrides: tuple, cache: Path, work: Path) -> tuple[float, int, int]:
+    """(wall s, compile requests, persistent-cache hits) of one training process."""
+    stats = work / "stats.jsonl"
+    stats.unlink(missing_ok=True)
+    env = dict(os.environ, JAX_PLATFORMS="cpu", PYTHONPATH=str(ROOT), ISLI_JAX_CACHE=str(cache),
+               ISLI_JAX_CACHE_STATS=str(stats))
+    out = work / "outputs"
+    start = time.perf_counter()
+    done = subprocess.run([sys.executable, "-m", "isli.train", *BASE, *overrides, f"output_root={out}"], cwd=work,
+                          env=env, capture_output=True, text=True)
+    took = time.perf_counter() - start
+    if done.returncode != 0:
+        raise SystemExit(f"{' '.join(overrides) or 'cold'}: exit {done.returncode}: {done.stderr[-2000:]}")
+    subprocess.run(["rm", "-rf", str(out)], check=True)  # each variant trains from scratch
+    _, requests, hits = cache_use(stats)
+    return took, requests, hits
+
+
+def main() -> None:
+    with tempfile.TemporaryDirectory() as tmp:
+        work = Path(tmp)
+        results = {name: timed_run(overrides, work / "cache", work) for name, overrides in VARIANTS.items()}
+    cold = results["cold"][0]
+    print(f"# {machine()}")
+    print("| smoke training (+arch=ds preset=smoke) | wall s | / cold | compile requests | answered from disk |")
+    print("|---|---|---|---|---|")
+    for name, (took, requests, hits) in results.items():
+        print(f"| {name} | {took:.1f} | {took / cold:.2f} | {requests} | {hits} |")
+
+
+if __name__ == "__main__":
+    main()
