@@ -206,6 +206,33 @@ def test_ctrl_c_or_sigterm_ends_in_one_line_and_an_interrupted_record_that_resum
     assert record.checkpoint_dir.exists() and not list(record.path.glob(".*.tmp"))
 
 
+def test_ctrl_c_while_jax_compiles_stops_the_run_at_the_next_chance(tmp_path):
+    # an empty compilation cache: the first programs compile for tens of seconds, and the signal lands in that
+    # time, where Python may run its handler inside a compiler callback that drops the exception
+    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1", f"output_root={tmp_path}"]
+    record = _record(tmp_path, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1")
+    env = dict(_env(), ISLI_JAX_CACHE=str(tmp_path / "empty-cache"))
+    child = subprocess.Popen([sys.executable, "-c", _WITH_SIGINT, *args], cwd=tmp_path, env=env,
+                             stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
+    try:
+        deadline = time.time() + 300
+        while time.time() < deadline and record.read_summary().get("status") != "running":
+            time.sleep(0.2)
+        time.sleep(2.0)  # inside make_train's compilations: nothing is cached
+        assert not record.read_summary().get("updates_done"), "the first chunk ended before the signal was sent"
+        child.send_signal(signal.SIGINT)
+        _, err = child.communicate(timeout=300)  # without the next-chance check, training went on to 1M steps
+    finally:
+        if child.poll() is None:
+            child.kill()
+            child.wait(30)
+    assert child.returncode == 130, err[-3000:]
+    assert [text for text in err.splitlines() if text.startswith("error:")] == [
+        "error: interrupted; the run record says `interrupted`, and the same command resumes it"], err[-3000:]
+    summary = record.read_summary()
+    assert summary["status"] == "interrupted" and not summary.get("updates_done")
+
+
 def test_a_damaged_summary_is_named_and_hides_no_other_run(tmp_path, capsys):
     import shutil
 

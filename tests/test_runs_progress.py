@@ -52,3 +52,11 @@ def test_progress_false_prints_nothing():
 
 def test_clock_text():
     assert clock_text(3725.4) == "1:02:05" and clock_text(None) == "-" and clock_text(float("inf")) == "-"
+
+
+def test_what_is_left_is_the_pace_so_far_over_the_work_still_to_do():
+    from isli.runs.progress import remaining
+
+    assert remaining(30.0, 1, 4) == "25% done, about 0:01:30 left"  # 30 s per unit, 3 units to go
+    assert remaining(10.0, 0, 4) == "0% done, about - left"  # no pace yet
+    assert remaining(99.0, 4, 4) == "100% done"

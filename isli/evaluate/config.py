@@ -18,7 +18,7 @@ from omegaconf import OmegaConf
 from isli.evaluate.schema import EvaluateConfig
 from isli.estimator.names import FEATURES, TIME_SCALES
 from isli.estimator.names import MODES as POSTERIOR_MODES
-from isli.probers.names import PROBERS  # the names eval.probers may hold
+from isli.probers.names import PROBERS, WATCHES  # the names eval.probers may hold
 REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound", "oracle_intercept": "oracle bound",
               "motion_classifier": "passive classifier", "random": "random prober",
               "learned_head": "its leader head driving station keeping"}
@@ -109,6 +109,20 @@ def action_repeats(ev) -> list[int]:
         raise EvalConfigError(f"eval.action_repeat = {reps}: each must be an integer >= 1 "
                               "(1 = the 20 Hz training rate, 4 = 5 Hz)")
     return list(dict.fromkeys(reps))
+
+
+def planned_work(ev, episode_steps: int) -> int:
+    """Agent-steps an evaluation simulates (each of N + 1 bodies per env step), for progress and ETAs only:
+    the test rollouts of every prober kind, setting and rate over the grid, and the calibration rollouts of
+    the probers that fit a likelihood. Trained seeds multiply both alike, so they are left out."""
+    kinds = list(dict.fromkeys(WATCHES.get(p, p) for p in ev.probers))
+    fitted = list(dict.fromkeys(WATCHES.get(p, p) for p in ev.probers if p not in WATCHES))
+    conditions = len(ev.env_settings) * len(action_repeats(ev))
+    test = len(kinds) * len(grid_v_max(ev)) * ev.episodes * sum(n + 1 for n in grid_num_agents(ev))
+    est = ev.estimator
+    fit_vs = len(est.fit_v_max) if est.fit_v_max is not None else 1
+    fit = len(fitted) * fit_vs * est.fit_episodes * sum(n + 1 for n in dict.fromkeys(int(n) for n in est.fit_num_agents))
+    return int(conditions * (test + fit) * episode_steps)
 
 
 def _check_estimator_fit(est) -> None:

@@ -27,6 +27,7 @@ from isli.evaluate.config import EVAL_EXPERIMENTS
 from isli.runs.best import best_train_run, passed_over
 from isli.runs.record import SHIPPED_ROOT, run_index
 from isli.runs.cli import OneLineParser
+from isli.runs.progress import remaining
 
 
 # the surface first: it is the longest and the one most worth having if the rest is stopped
@@ -80,17 +81,27 @@ def choose_run(root: str | Path, shipped_root: str | Path) -> tuple[str, str]:
                                 f"preset {best.get('preset')}, {best['path']})")
 
 
-def record_path(overrides: list[str]) -> Path:
-    """The eval record folder `python -m isli.evaluate OVERRIDES` writes (composed here, not run)."""
+def composed(overrides: list[str]) -> tuple[Path, int]:
+    """(the eval record folder `python -m isli.evaluate OVERRIDES` writes, its planned work in agent-steps per
+    episode step, isli.evaluate.config.planned_work), composed here, not run."""
     from hydra import compose, initialize_config_dir
 
-    from isli.evaluate.config import register_eval_configs
+    from isli.evaluate.config import planned_work, register_eval_configs
     from isli.evaluate.cli import record_path_for
 
     register_eval_configs()
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         cfg = compose("evaluate", overrides=overrides)
-    return record_path_for(cfg)
+    steps = int(cfg.eval.env.get("max_steps", 1) or 1)  # relative weights: every experiment plays the same run
+    return record_path_for(cfg), planned_work(cfg.eval, steps)
+
+
+def pace_line(done: list, plan: list, elapsed: float) -> str:
+    """'k of n experiments done in T; about M min left': the pace so far over the work still planned."""
+    work_done = sum(work for name, *_, work in plan if name in done)
+    total = sum(work for *_, work in plan)
+    return (f"[evaluate_all] {len(done)} of {len(plan)} experiments done in {elapsed / 60:.0f} min; "
+            + remaining(elapsed, work_done, total))
 
 
 def _arguments(argv: list[str]):
@@ -120,6 +131,7 @@ def _report(results: list, names: list) -> int:
         status = json.loads(summary.read_text()).get("status") if summary and summary.exists() else None
         mark = "ok  " if code == 0 else "FAIL"
         print(f"  {mark} {name:<20} {wall:7.0f} s  {status or '-':<10} {record or '-'}")
+    print(f"[evaluate_all] total: {sum(r[2] for r in results) / 60:.1f} min for {len(results)} experiment(s)")
     failed = [r for r in results if r[1] != 0]
     if failed:
         print(f"[evaluate_all] {len(failed)} experiment(s) failed: {', '.join(r[0] for r in failed)}", file=sys.stderr)
@@ -147,25 +159,31 @@ def main(argv: list[str] | None = None) -> int:
     except SelectionError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
-    results = []
+    plan, results = [], []
     for name in names:
         overrides = [f"+experiment={name}", f"run={run}", f"output_root={args.root}"]
         overrides += (QUICK_ALL + QUICK.get(name, []) if args.quick else []) + extra
         try:
-            record = record_path(overrides)
+            plan.append((name, overrides, *composed(overrides)))
         except Exception as err:  # a bad override or run: the child would fail the same way
             print(f"error: {name}: {err}", file=sys.stderr)
             results.append((name, 2, 0.0, None))
             if not args.keep_going:
-                break
-            continue
+                return _report(results, names)
+    total = sum(work for *_, work in plan) or 1
+    print(f"[evaluate_all] {len(plan)} experiments, in this order (share of the simulated work): "
+          + ", ".join(f"{name} {work / total:.0%}" for name, *_, work in plan), flush=True)
+    start, done = time.perf_counter(), []
+    for name, overrides, record, _ in plan:
         print(f"\n[evaluate_all] python -m isli.evaluate {' '.join(overrides)}\n[evaluate_all]   -> {record}",
               flush=True)
-        start = time.perf_counter()
+        began = time.perf_counter()
         code = subprocess.run([sys.executable, "-m", "isli.evaluate", *overrides], env=dict(os.environ)).returncode
-        results.append((name, code, time.perf_counter() - start, record))
+        results.append((name, code, time.perf_counter() - began, record))
         if code != 0 and not args.keep_going:
             break
+        done.append(name)
+        print(pace_line(done, plan, time.perf_counter() - start), flush=True)
     return _report(results, names)
 
 

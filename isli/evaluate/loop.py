@@ -18,9 +18,9 @@ from isli.probers.policy import KINDS
 from isli.probers.registry import WATCHES, make_policy, rollout_prober
 from isli.evaluate.source import EvalError, Source
 from isli.estimator.names import MODES as POSTERIOR_MODES
+from isli.runs.cli import raise_if_stopped
+from isli.runs.progress import remaining
 from isli.runs.record import RunRecord
-
-
 
 
 # ------------------------------------------------------------------------------------------- the evaluation
@@ -194,7 +194,9 @@ class Evaluation:
         ev = self.ev
         frames = []
         primary = (ev.probers[0], ev.env_settings[0], self.ars[0])
-        for setting, ar, kind, names in self.conditions():
+        conditions = list(self.conditions())
+        total, done, start = len(conditions) * sum(n + 1 for n in self.ns), 0, time.perf_counter()
+        for setting, ar, kind, names in conditions:
             if any(name not in WATCHES for name in names):  # fitted first, on their own calibration episodes
                 self.likelihoods(kind, setting, ar)
             if any(name in WATCHES for name in names):
@@ -202,11 +204,13 @@ class Evaluation:
             for n in self.ns:
                 t0 = time.perf_counter()
                 new = self.run_condition(setting, ar, kind, names, n, primary)
+                raise_if_stopped()  # a Ctrl-C while its programs compiled
+                done += n + 1
                 acc = pd.concat(new).groupby("prober", sort=False)["correct"].mean()
                 self.log(f"[eval] {ev.name}: N = {n}, {len(self.vs)} speeds x {ev.episodes} episodes, "
                          f"setting {setting}, {1 / (self.dt * ar):g} Hz: accuracy "
                          + ", ".join(f"{p} {a:.0%}" for p, a in acc.items())
-                         + f" ({time.perf_counter() - t0:.0f} s)")
+                         + f" ({time.perf_counter() - t0:.0f} s; {remaining(time.perf_counter() - start, done, total)})")
                 frames += new
         episodes = pd.concat(frames, ignore_index=True)
         episodes.insert(episodes.columns.get_loc("episode") + 1, "episode_uid",

@@ -89,11 +89,19 @@ class OneLineParser(argparse.ArgumentParser):
 CLOSED_LOOP = "Event loop is closed"
 
 
+_stops: list[int] = []  # the stop signals that arrived in this process (SIGINT, SIGTERM)
+
+
 def is_closed_loop_noise(err: BaseException | None) -> bool:
     """A read or write that orbax left in flight when it gave up (a damaged checkpoint, an interrupt) completes
     later on a tensorstore thread and finds its event loop closed. That is an echo of the failure already
     reported in one line, not a second failure."""
     return isinstance(err, RuntimeError) and str(err) == CLOSED_LOOP
+
+
+def is_deferred_stop(err: BaseException | None) -> bool:
+    """A stop signal's exception that a callback dropped (see raise_if_stopped, which raises it again)."""
+    return isinstance(err, KeyboardInterrupt) and bool(_stops)
 
 
 def is_schema_error(err: BaseException) -> bool:
@@ -105,7 +113,8 @@ def is_schema_error(err: BaseException) -> bool:
 
 def drop_closed_loop_noise() -> None:
     """Keep such echoes off the terminal: they arrive as unraisable exceptions or uncaught thread exceptions,
-    and would otherwise follow the command's one `error:` line. Any other exception is reported as before."""
+    and would otherwise follow the command's one `error:` line. A deferred stop (is_deferred_stop) is kept off
+    too: the loop raises it at its next chance. Any other exception is reported as before."""
     import threading
 
     unraisable, thread = sys.unraisablehook, threading.excepthook
@@ -113,7 +122,7 @@ def drop_closed_loop_noise() -> None:
         return
 
     def on_unraisable(args):
-        if not is_closed_loop_noise(args.exc_value):
+        if not (is_closed_loop_noise(args.exc_value) or is_deferred_stop(args.exc_value)):
             unraisable(args)
 
     def on_thread(args):
@@ -128,24 +137,43 @@ class Terminated(KeyboardInterrupt):
     """SIGTERM, which a scheduler sends at a time limit or on pre-emption: it stops a run the way Ctrl-C does."""
 
 
-def _raise_terminated(signum, frame):
-    raise Terminated()
+def _stop_exception(signum: int) -> KeyboardInterrupt:
+    import signal
+
+    return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
 
 
-def stop_on_sigterm() -> None:
-    """SIGTERM raises Terminated in the main thread, so the run's record ends `interrupted` and resumes, instead
-    of the process dying with its record left `running`. Only the main thread may set a handler."""
+def _raise_stop(signum, frame):
+    _stops.append(signum)
+    raise _stop_exception(signum)
+
+
+def stop_on_signals() -> None:
+    """Ctrl-C raises KeyboardInterrupt (unless the shell started the process with SIGINT ignored, as it does a
+    background job) and SIGTERM raises Terminated in the main thread, so the run's record ends
+    `interrupted` and resumes, instead of the process dying with its record left `running`; each signal is also
+    remembered for raise_if_stopped. Only the main thread may set a handler."""
     import signal
     import threading
 
     if threading.current_thread() is threading.main_thread():
-        signal.signal(signal.SIGTERM, _raise_terminated)
+        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not where the shell ignores it
+            signal.signal(signal.SIGINT, _raise_stop)
+        signal.signal(signal.SIGTERM, _raise_stop)
+
+
+def raise_if_stopped() -> None:
+    """Raise the stop a signal asked for, at the loop's next chance. While XLA compiles, Python runs a signal
+    handler inside whatever callback the compiler calls (JAX's gc callback among them), which prints the
+    exception and drops it: without this, a Ctrl-C during compilation was lost in 3 of 5 tries."""
+    if _stops:
+        raise _stop_exception(_stops[0])
 
 
 def outcome(call: Callable[[], object]) -> ExitCode:
     """Run `call()` and map how it ended to an exit code, printing one line for anything but success."""
     drop_closed_loop_noise()
-    stop_on_sigterm()
+    stop_on_signals()
     try:
         call()
         return ExitCode.OK

@@ -42,6 +42,14 @@ def clock_text(seconds: float | None) -> str:
     return f"{hours}:{rest // 60:02d}:{rest % 60:02d}"
 
 
+def remaining(elapsed: float, done: float, total: float) -> str:
+    """'40% done, about 0:12:00 left': the pace so far (work per second) applied to the work still to do."""
+    if done >= total:
+        return "100% done"
+    left = elapsed * (total - done) / done if done > 0 else None
+    return f"{done / total:.0%} done, about {clock_text(left)} left"
+
+
 class Progress:
     """Progress of one training run in steps per seed; `update` after every chunk, `close` at the end."""
 

@@ -18,7 +18,7 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from isli.config import to_container, typed
-from isli.runs.cli import leave, outcome
+from isli.runs.cli import leave, outcome, raise_if_stopped
 from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import Lifecycle, portable_path, run_lifecycle
 from isli.runs.progress import Progress
@@ -214,6 +214,7 @@ def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -
                                   keep_every=cfg.train.keep_every_updates)
         runners, done, metrics, wall = _resume(cfg, record, checkpoints, init(seed_keys(cfg.seed, cfg.num_seeds)),
                                                setup.num_updates)
+        raise_if_stopped()  # a Ctrl-C during the init program's compilation
         progress = Progress(cfg.progress, setup.num_updates * steps_per_update, done * steps_per_update, run_id,
                             num_seeds=cfg.num_seeds, every_s=cfg.train.progress_every_s)
         chunks_done, compiled_sizes = 0, set()
@@ -223,6 +224,7 @@ def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -
             start = time.perf_counter()
             runners, chunk_metrics = chunk(runners, n)
             chunk_metrics = jax.device_get(chunk_metrics)
+            raise_if_stopped()  # a Ctrl-C while this chunk compiled or ran: stop before recording it
             elapsed = time.perf_counter() - start
             rows = chunk_rows(chunk_metrics, done, steps_per_update, elapsed, wall)
             check_finite(rows)
