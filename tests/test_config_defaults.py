@@ -127,4 +127,9 @@ def test_the_committed_run_records_name_no_folder_of_the_machine_that_made_them(
         for key, value in json.loads(path.read_text()).items():
             words = str(value).replace("=", " ").split() if isinstance(value, str) else []
             absolute += [f"{path.relative_to(ROOT)}: {key}" for w in words if w.startswith("/")]
+    # each run's config (its output_root) and orbax's commit markers of every checkpoint step
+    for pattern in ("**/runs/*/config.yaml", "**/runs/*/checkpoints/**/commit_success.txt"):
+        for path in sorted((ROOT / "trained").glob(pattern)) + sorted((ROOT / "bench").glob(pattern)):
+            absolute += [f"{path.relative_to(ROOT)}: {line.strip()}" for line in path.read_text().splitlines()
+                         if line.split(":", 1)[-1].split()[-1:] and line.split()[-1].startswith("/")]
     assert absolute == []

@@ -9,6 +9,7 @@ import jax
 import orbax.checkpoint as ocp
 
 SAVE_WAIT_WARNING = "Waiting for previous save to complete"
+COMMIT_MARKER = "commit_success.txt"  # orbax's marker of a finished step: it reads whether the file exists, not its text
 
 
 class _NoSaveWaitWarning(logging.Filter):
@@ -39,6 +40,14 @@ class Checkpoints:
         """Write synchronously: a checkpoint that returns is on disk."""
         self._manager.save(int(step), args=ocp.args.StandardSave(tree), force=True)
         self._manager.wait_until_finished()
+        self._portable_markers(int(step))
+
+    def _portable_markers(self, step: int) -> None:
+        """Orbax writes the absolute folder of the step into its markers; name it from the run folder instead, so
+        that a record committed or copied elsewhere holds no folder of the machine that made it."""
+        run = self.directory.parent
+        for marker in (self.directory / str(step)).rglob(COMMIT_MARKER):
+            marker.write_text(f"Checkpoint commit was successful to {marker.parent.relative_to(run)}")
 
     def restore(self, like: Any, step: int | None = None) -> Any:
         """Restore into the structure, shapes and dtypes of `like` (a live pytree)."""
