@@ -92,13 +92,13 @@ def time_scoring(out, envp, repeats=2):
     # a likelihood from synthetic shares (the untrained prober rarely interacts): the cost is the same
     rng = np.random.default_rng(0)
     fake = rng.dirichlet(np.ones(prop.shape[-1]), size=(8, 64))
-    lik = fit_likelihood(dataset_from_episodes(fake, rng.integers(0, prop.shape[-1], 8), horizon=prop.shape[1]))
+    lik = fit_likelihood(dataset_from_episodes(fake, rng.integers(0, prop.shape[-1], 8), horizon=prop.shape[1], feature="raw"))
     vis = np.asarray(out.visible[0])
     lengths = np.asarray(out.length[0])
     leader = np.asarray(out.leader[0])
     t0 = time.perf_counter()
     for _ in range(repeats):
-        post = posterior_to_end(lik, prop, vis, lengths)
+        post = posterior_to_end(lik, prop, vis, lengths, mode="recursive")
         identify(post)
         first_stay_above(post[np.arange(len(leader)), :, leader], 0.9)
     return (time.perf_counter() - t0) / (repeats * prop.shape[0])

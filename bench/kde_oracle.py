@@ -32,7 +32,7 @@ def main() -> None:
     test = evaluate_policy(policy, None, params, [0.3], e, jax.random.PRNGKey(200), batch_size=e)
     data = dataset_from_episodes(fit.proportions[0, 0], fit.leader[0, 0], fit.visible[0, 0], feature="scaled",
                                  step_stride=10)
-    post = posterior_to_end(fit_likelihood(data), test.proportions[0, 0], test.visible[0, 0], test.length[0, 0])
+    post = posterior_to_end(fit_likelihood(data), test.proportions[0, 0], test.visible[0, 0], test.length[0, 0], mode="recursive")
     lead, q = test.leader[0, 0], test.counts[0, 0, :, -1]
     print(f"set C, N = 19, {e} fit + {e} test episodes: KDE (fitted at N = 19) "
           f"{(post[:, -1].argmax(-1) == lead).mean():.1%}, argmax q {(q.argmax(-1) == lead).mean():.1%}")

@@ -37,7 +37,7 @@ def fit_synthetic(leader_weight, seed):
         R, L = synth(rng, 40, 200, N, leader_weight)
         eps += list(R)
         leaders += list(L)
-    ds = features.dataset_from_episodes(eps, np.array(leaders), step_stride=2)
+    ds = features.dataset_from_episodes(eps, np.array(leaders), step_stride=2, feature="raw")
     return kde.fit_likelihood(ds, time_bins=16, grid_size=48, max_points=2000, seed=seed)
 
 
@@ -64,14 +64,15 @@ def hand_table():
 def test_feature_scaled_raw_and_edge_cases():
     R = np.array([[0.0, 0.0, 0.0], [0.5, 0.25, 0.25], [0.5, 0.25, 0.25]])
     mask = np.array([[1, 1, 1], [1, 1, 1], [0, 1, 1]], bool)
-    x = features.interaction_feature(R, mask, "scaled")
+    x = features.interaction_feature(R, mask, feature="scaled")
     # no interaction yet: everybody average; hidden agent: 0; renormalised over the visible
     np.testing.assert_allclose(x, [[1, 1, 1], [1.5, 0.75, 0.75], [0, 1, 1]])
-    raw = features.interaction_feature(R, mask, "raw")
+    raw = features.interaction_feature(R, mask, feature="raw")
     np.testing.assert_allclose(raw, [[1 / 3] * 3, [0.5, 0.25, 0.25], [0, 0.5, 0.5]])
     # counts give the same feature as shares
-    np.testing.assert_allclose(features.interaction_feature(R * 40, mask, "scaled"), x)
-    np.testing.assert_allclose(features.interaction_feature(R, mask), raw)  # raw is the default
+    np.testing.assert_allclose(features.interaction_feature(R * 40, mask, feature="scaled"), x)
+    with pytest.raises(TypeError, match="feature"):  # no default of its own: eval.estimator.feature chooses
+        features.interaction_feature(R, mask)
 
 
 def test_dataset_mixed_sizes_masks_and_padding():
@@ -99,10 +100,10 @@ def test_dataset_mixed_sizes_masks_and_padding():
     np.testing.assert_allclose(dsp.feature, ds0.feature)
     np.testing.assert_array_equal(dsp.is_leader, ds0.is_leader)
     # stride keeps every other step
-    assert len(features.dataset_from_episodes(R5, [0], step_stride=2)) == 10 * 5
+    assert len(features.dataset_from_episodes(R5, [0], step_stride=2, feature="raw")) == 10 * 5
     # defaults: the raw share (sums to 1 over the visible once there is an interaction), sqrt time
-    dr = features.dataset_from_episodes([R7[0]], [2], masks=[m7]).to_frame()
-    assert features.dataset_from_episodes([R7[0]], [2]).feature_name == "raw"
+    dr = features.dataset_from_episodes([R7[0]], [2], masks=[m7], feature="raw").to_frame()
+    assert features.dataset_from_episodes([R7[0]], [2], feature="raw").feature_name == "raw"
     sums = dr.groupby("step")["feature"].sum()
     np.testing.assert_allclose(sums[R7[0].sum(-1) > 0], 1.0)
     np.testing.assert_allclose(dr.time, np.sqrt(dr.step / 29))
@@ -114,7 +115,7 @@ def test_dataset_mixed_sizes_masks_and_padding():
 def test_informative_posterior_converges_to_true_leader(informative):
     rng = np.random.default_rng(10)
     R, L = synth(rng, 100, 200, 6, 3.0)  # held out, and a swarm size not in training
-    post = posterior.posterior_batch(informative, R)
+    post = posterior.posterior_batch(informative, R, mode="recursive")
     ident = posterior.identify(post)
     acc = metrics.accuracy(ident.prediction, L)
     assert acc.accuracy >= 0.9, acc
@@ -135,15 +136,15 @@ def test_uninformative_is_chance_and_temperature_calibrates(uninformative):
     N = 6
     R_cal, L_cal = synth(rng, 150, 200, N, 1.0)
     R, L = synth(rng, 200, 200, N, 1.0)
-    post1 = posterior.posterior_batch(uninformative, R)
+    post1 = posterior.posterior_batch(uninformative, R, mode="recursive")
     ident1 = posterior.identify(post1)
     acc = metrics.accuracy(ident1.prediction, L)
     assert abs(acc.accuracy - 1 / N) < 0.1, acc
     # the literal recursion turns KDE noise into confidence; a temperature fitted on separate
     # episodes brings the confidence back to about 1/N
-    tau = posterior.fit_temperature(uninformative, R_cal, L_cal)
+    tau = posterior.fit_temperature(uninformative, R_cal, L_cal, mode="recursive")
     assert tau < 0.1
-    ident = posterior.identify(posterior.posterior_batch(uninformative, R, temperature=tau))
+    ident = posterior.identify(posterior.posterior_batch(uninformative, R, temperature=tau, mode="recursive"))
     assert ident.confidence.mean() < 1 / N + 0.1
     correct = ident.prediction == L
     assert (metrics.expected_calibration_error(ident.confidence, correct)
@@ -154,7 +155,7 @@ def test_snapshot_mode_is_accurate_and_calibrated_without_temperature(informativ
     rng = np.random.default_rng(12)
     R, L = synth(rng, 150, 200, 6, 3.0)
     ident_s = posterior.identify(posterior.posterior_batch(informative, R, mode="snapshot"))
-    ident_r = posterior.identify(posterior.posterior_batch(informative, R))
+    ident_r = posterior.identify(posterior.posterior_batch(informative, R, mode="recursive"))
     assert (ident_s.prediction == L).mean() >= (ident_r.prediction == L).mean() - 0.02
     assert (ident_s.prediction == L).mean() >= 0.9
     assert metrics.expected_calibration_error(ident_s.confidence, ident_s.prediction == L) < 0.1
@@ -226,7 +227,7 @@ def test_feature_boundary_at_zero_is_reflected(time_bins):
 def test_time_bins_one_is_unconditioned():
     rng = np.random.default_rng(4)
     R, L = synth(rng, 20, 100, 5, 3.0)
-    lk = kde.fit_likelihood(features.dataset_from_episodes(R, L), time_bins=1, grid_size=32, max_points=1000)
+    lk = kde.fit_likelihood(features.dataset_from_episodes(R, L, feature="raw"), time_bins=1, grid_size=32, max_points=1000)
     assert lk.log_ratio_table.shape == (1, 32)
     np.testing.assert_array_equal(lk.log_ratio(0.0, [0.5, 2.0]), lk.log_ratio(1.0, [0.5, 2.0]))
 
@@ -238,12 +239,12 @@ def test_two_step_bayes_update_by_hand():
     lk = hand_table()
     R = np.array([[2 / 3, 1 / 3, 0.0],   # x = [2, 1, 0] -> ratios [3, 1, 0.5]
                   [1 / 3, 2 / 3, 0.0]])  # x = [1, 2, 0] -> ratios [1, 3, 0.5]
-    p = posterior.posterior(lk, R)
+    p = posterior.posterior(lk, R, mode="recursive")
     # step 0: 1/3 * [3, 1, 0.5] normalised = [2/3, 2/9, 1/9]
     # step 1: [2/3 * 1, 2/9 * 3, 1/9 * 0.5] = [12, 12, 1] / 18 -> [12, 12, 1] / 25
     np.testing.assert_allclose(p, [[2 / 3, 2 / 9, 1 / 9], [12 / 25, 12 / 25, 1 / 25]], rtol=1e-12)
     # temperature 0.5 takes the square root of every ratio
-    p_half = posterior.posterior(lk, R, temperature=0.5)
+    p_half = posterior.posterior(lk, R, temperature=0.5, mode="recursive")
     u = np.sqrt([3.0, 1.0, 0.5]) * np.sqrt([1.0, 3.0, 0.5])
     np.testing.assert_allclose(p_half[1], u / u.sum(), rtol=1e-12)
     # snapshot: the fixed prior times the current step's ratio only
@@ -254,7 +255,7 @@ def test_two_step_bayes_update_by_hand():
     np.testing.assert_allclose(p[0] * np.array([1 / 3, 3.0, 1.0]) / np.sum(p[0] * np.array([1 / 3, 3.0, 1.0])),
                                p_snap[1], rtol=1e-12)
     # a prior replaces the uniform start
-    p_pr = posterior.posterior(lk, R[:1], prior=[0.2, 0.4, 0.4])
+    p_pr = posterior.posterior(lk, R[:1], prior=[0.2, 0.4, 0.4], mode="recursive")
     u = np.array([0.2 * 3, 0.4 * 1, 0.4 * 0.5])
     np.testing.assert_allclose(p_pr[0], u / u.sum(), rtol=1e-12)
 
@@ -266,17 +267,17 @@ def test_hidden_agent_drops_out_and_rest_renormalise_by_hand():
                   [0.4, 0.6, 0.0],        # still hidden: visible [1, 0] -> x = [2, 0] -> [3, 0.5]
                   [1 / 3, 1 / 3, 1 / 3]])  # agent 0 back, x = [1, 1, 1]: no evidence
     mask = np.array([[1, 1, 1], [0, 1, 1], [0, 1, 1], [1, 1, 1]], bool)
-    p = posterior.posterior(lk, R, mask)
+    p = posterior.posterior(lk, R, mask, mode="recursive")
     expected = np.array([[2 / 3, 2 / 9, 1 / 9],
                          [0.0, 2 / 3, 1 / 3],          # [2/9, 1/9] renormalised
                          [0.0, 12 / 13, 1 / 13],       # [2/3 * 3, 1/3 * 0.5] = [2, 1/6]
                          [12 / 25, 12 / 25, 1 / 25]])  # frozen belief of agent 0 (1/3 * 3) returns
     np.testing.assert_allclose(p, expected, rtol=1e-12, atol=1e-15)
     # hidden from the start: the prior is 1/N_visible
-    p0 = posterior.posterior(lk, np.zeros((1, 3)), np.array([[1, 1, 0]], bool))
+    p0 = posterior.posterior(lk, np.zeros((1, 3)), np.array([[1, 1, 0]], bool), mode="recursive")
     np.testing.assert_allclose(p0, [[0.5, 0.5, 0.0]])
     # nobody visible: a row of zeros, not NaN
-    pz = posterior.posterior(lk, R[:2], np.array([[1, 1, 1], [0, 0, 0]], bool))
+    pz = posterior.posterior(lk, R[:2], np.array([[1, 1, 1], [0, 0, 0]], bool), mode="recursive")
     np.testing.assert_array_equal(pz[1], 0.0)
 
 
@@ -288,12 +289,12 @@ def test_rows_sum_to_one_over_visible_and_batch_equals_loop(informative):
         a, s, d = rng.integers(6), rng.integers(120), rng.integers(1, 120)
         masks[e, s:s + d, a] = False
     prior = rng.random((7, 6)) + 0.1
-    post = posterior.posterior_batch(informative, R, masks, prior=prior, temperature=0.7, chunk_size=3)
+    post = posterior.posterior_batch(informative, R, masks, prior=prior, temperature=0.7, chunk_size=3, mode="recursive")
     assert np.all(np.isfinite(post))
     np.testing.assert_allclose(post.sum(-1), 1.0, rtol=1e-12)
     assert np.all(post[~masks] == 0.0)
     for e in range(7):
-        np.testing.assert_allclose(post[e], posterior.posterior(informative, R[e], masks[e], prior[e], 0.7),
+        np.testing.assert_allclose(post[e], posterior.posterior(informative, R[e], masks[e], prior[e], 0.7, mode="recursive"),
                                    rtol=1e-12, atol=1e-300)
 
 
@@ -301,7 +302,7 @@ def test_extreme_inputs_stay_finite(informative):
     # huge shares, a single agent with all interactions, and a long episode: no NaN, no overflow
     R = np.zeros((3000, 4))
     R[1:, 0] = 1.0
-    p = posterior.posterior(informative, R * 1e6)
+    p = posterior.posterior(informative, R * 1e6, mode="recursive")
     assert np.all(np.isfinite(p)) and np.allclose(p.sum(-1), 1.0)
 
 
@@ -376,7 +377,7 @@ def test_ece_and_reliability_hand():
 def test_summarize_reports_the_metrics_of_its_own_prediction(informative):
     rng = np.random.default_rng(6)
     R, L = synth(rng, 10, 100, 5, 3.0)
-    post = posterior.posterior_batch(informative, R)
+    post = posterior.posterior_batch(informative, R, mode="recursive")
     s = posterior.summarize(post, L)
     ident = posterior.identify(post)  # the same tie-breaking stream (rng 0) as summarize's
     correct = ident.prediction == L
@@ -402,22 +403,22 @@ def _ds(is_leader):
     (lambda: kde.fit_likelihood(_ds([])), "empty"),
     (lambda: kde.fit_likelihood(_ds([False] * 5)), "no leader rows"),
     (lambda: kde.fit_likelihood(_ds([True] * 5)), "no follower rows"),
-    (lambda: features.dataset_from_episodes([], []), "no episodes"),
-    (lambda: features.dataset_from_episodes(np.zeros((2, 5, 3)), [0]), "leaders has 1"),
-    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [3]), r"leaders\[0\] = 3"),
-    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.ones((1, 5, 2))), "masks"),
-    (lambda: features.dataset_from_episodes(np.zeros((1, 0, 3)), [0]), "K = 0"),
-    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.zeros((1, 5, 3))), "empty"),
-    (lambda: features.dataset_from_episodes(np.full((1, 5, 3), np.nan), [0]), "finite"),
+    (lambda: features.dataset_from_episodes([], [], feature="raw"), "no episodes"),
+    (lambda: features.dataset_from_episodes(np.zeros((2, 5, 3)), [0], feature="raw"), "leaders has 1"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [3], feature="raw"), r"leaders\[0\] = 3"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.ones((1, 5, 2)), feature="raw"), "masks"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 0, 3)), [0], feature="raw"), "K = 0"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], masks=np.zeros((1, 5, 3)), feature="raw"), "empty"),
+    (lambda: features.dataset_from_episodes(np.full((1, 5, 3), np.nan), [0], feature="raw"), "finite"),
     (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], feature="log"), "'log'"),
-    (lambda: posterior.posterior(hand_table(), np.zeros((0, 3))), "K = 0"),
-    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), np.ones((4, 2))), r"mask has shape \(4, 2\)"),
-    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), prior=[0.5, 0.5]), "prior has 2"),
-    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), temperature=-1.0), "-1.0"),
-    (lambda: posterior.posterior_batch(hand_table(), np.zeros((4, 3))), "3 dims"),
+    (lambda: posterior.posterior(hand_table(), np.zeros((0, 3)), mode="recursive"), "K = 0"),
+    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), np.ones((4, 2)), mode="recursive"), r"mask has shape \(4, 2\)"),
+    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), prior=[0.5, 0.5], mode="recursive"), "prior has 2"),
+    (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), temperature=-1.0, mode="recursive"), "-1.0"),
+    (lambda: posterior.posterior_batch(hand_table(), np.zeros((4, 3)), mode="recursive"), "3 dims"),
     (lambda: posterior.posterior(hand_table(), np.zeros((4, 3)), mode="online"), "'online'"),
-    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], time_scale="log"), "'log'"),
-    (lambda: posterior.fit_temperature(hand_table(), np.zeros((2, 4, 3)), [0]), "leaders has 1"),
+    (lambda: features.dataset_from_episodes(np.zeros((1, 5, 3)), [0], time_scale="log", feature="raw"), "'log'"),
+    (lambda: posterior.fit_temperature(hand_table(), np.zeros((2, 4, 3)), [0], mode="recursive"), "leaders has 1"),
     (lambda: metrics.time_to_identification([0.5, 0.9], threshold=1.0), "1.0"),
     (lambda: metrics.time_to_identification([0.5, 0.9], threshold=0.0), "0.0"),
     (lambda: metrics.time_to_identification([], threshold=0.9), "K = 0"),

@@ -297,13 +297,13 @@ def test_posterior_is_cut_at_each_episode_end():
     lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
     prop = np.zeros((1, 10, 3))
     prop[0, :, 0] = 1.0  # agent 0 holds every interaction: evidence for it at every step
-    post = posterior_to_end(lik, prop, np.ones_like(prop, bool), np.array([4]))
+    post = posterior_to_end(lik, prop, np.ones_like(prop, bool), np.array([4]), mode="recursive")
     np.testing.assert_allclose(post[0, 4:], np.broadcast_to(post[0, 3], (6, 3)))  # frozen after the end
     assert post[0, 3, 0] > post[0, 0, 0]
     vis = np.ones_like(prop, bool)
     vis[0, :2] = False  # nobody in view for two steps, then agent 0 again
     vis[0, 5:7] = False  # and once more in the middle
-    post = posterior_to_end(lik, prop, vis, np.array([10]))
+    post = posterior_to_end(lik, prop, vis, np.array([10]), mode="recursive")
     np.testing.assert_allclose(post[0, :2], 1 / 3)  # before anyone was seen: chance
     np.testing.assert_allclose(post[0, 5], post[0, 4])  # out of view: the last belief is held
     np.testing.assert_allclose(post.sum(-1), 1.0)
@@ -318,8 +318,8 @@ def test_temperature_fit_on_ragged_episodes_tempers_misleading_evidence():
     lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
     props = [np.tile([1.0, 0.0, 0.0], (k, 1)) for k in (4, 7, 10, 5)]  # agent 0 always holds the interactions
     masks = [np.ones_like(p, bool) for p in props]
-    honest = fit_temperature_ragged(lik, props, masks, [0, 0, 0, 0])
-    misled = fit_temperature_ragged(lik, props, masks, [0, 1, 0, 2])  # half the time it is someone else
+    honest = fit_temperature_ragged(lik, props, masks, [0, 0, 0, 0], mode="recursive")
+    misled = fit_temperature_ragged(lik, props, masks, [0, 1, 0, 2], mode="recursive")  # half the time it is someone else
     assert misled < 1.0 < honest <= 10.0
 
 
@@ -332,14 +332,14 @@ def test_temperature_fit_takes_episodes_of_several_swarm_sizes():
     lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
     small = [np.tile([1.0, 0.0, 0.0], (k, 1)) for k in (4, 7, 10, 5)]
     leaders = [0, 1, 0, 2]
-    alone = fit_temperature_ragged(lik, small, [np.ones_like(p, bool) for p in small], leaders)
+    alone = fit_temperature_ragged(lik, small, [np.ones_like(p, bool) for p in small], leaders, mode="recursive")
     # the same episodes with two more agents that are never in view: they add no evidence, so the fit is unchanged
     padded = [np.concatenate([p, np.zeros((len(p), 2))], 1) for p in small[:2]] + small[2:]
     masks = [np.concatenate([np.ones_like(p, bool), np.zeros((len(p), 2), bool)], 1) for p in small[:2]]
     masks += [np.ones_like(p, bool) for p in small[2:]]
-    assert fit_temperature_ragged(lik, padded, masks, leaders) == pytest.approx(alone, rel=1e-6)
+    assert fit_temperature_ragged(lik, padded, masks, leaders, mode="recursive") == pytest.approx(alone, rel=1e-6)
     wide = [np.tile([1.0, 0.0, 0.0, 0.0, 0.0], (6, 1))] + small  # a visible 5-agent episode beside 3-agent ones
-    honest = fit_temperature_ragged(lik, wide, [np.ones_like(p, bool) for p in wide], [0, 0, 0, 0, 0])
+    honest = fit_temperature_ragged(lik, wide, [np.ones_like(p, bool) for p in wide], [0, 0, 0, 0, 0], mode="recursive")
     assert 1.0 < honest <= 10.0
 
 
@@ -376,7 +376,7 @@ def test_the_evaluation_posterior_follows_eval_estimator_mode():
     snap = posterior_to_end(lik, props, vis, np.array([3]), mode="snapshot")
     np.testing.assert_allclose(snap[0, :3], np.exp(ev[:3]) / np.exp(ev[:3]).sum(-1, keepdims=True))
     np.testing.assert_allclose(snap[0, 3], snap[0, 2])  # held after the end
-    rec = posterior_to_end(lik, props, vis, np.array([3]))
+    rec = posterior_to_end(lik, props, vis, np.array([3]), mode="recursive")
     cum = ev[:3].cumsum(0)
     np.testing.assert_allclose(rec[0, :3], np.exp(cum) / np.exp(cum).sum(-1, keepdims=True))
 

@@ -92,7 +92,7 @@ def test_passive_prober_never_interacts_and_scores_chance(trained):
     assert (out.counts == 0).all(), "the ghost touched an agent"
     flat = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 1.0]), np.zeros((1, 2)), EPISODE_STEPS)
     prop = out.proportions[0, 0]
-    post = posterior_to_end(flat, prop, out.visible[0, 0], out.length[0, 0])
+    post = posterior_to_end(flat, prop, out.visible[0, 0], out.length[0, 0], mode="recursive")
     np.testing.assert_allclose(post, 1.0 / N)
     pred = identify(post).prediction
     acc = float(np.mean(pred == out.leader[0, 0]))

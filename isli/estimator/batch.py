@@ -8,7 +8,7 @@ import hashlib
 import numpy as np
 
 
-def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0, chunk=64, mode="recursive"):
+def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0, chunk=64, *, mode: str):
     """The posterior (E, K, N) over each episode's own steps (isli.estimator.posterior.posterior: the paper's
     recursion, or the snapshot); after its end, its final row is held.
 
@@ -33,7 +33,7 @@ def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0,
     return np.where(rows >= lengths[:, None, None], final, out)
 
 
-def fit_temperature_ragged(likelihood, proportions, masks, leaders, bounds=(1e-3, 10.0), mode="recursive") -> float:
+def fit_temperature_ragged(likelihood, proportions, masks, leaders, bounds=(1e-3, 10.0), *, mode: str) -> float:
     """The evidence temperature minimising the mean -log final posterior of the true leader.
 
     Like isli.estimator.fit_temperature, for episodes of different lengths and swarm sizes (lists of

@@ -1,37 +1,21 @@
 """Interaction features and the estimator's training set (paper, policy.tex "Final leader identification
 task"): an agent's share of the interactions, at a time on a fixed horizon.
 
-Choices the paper leaves open, and what this module does
---------------------------------------------------------
-* Feature (``feature="raw"``, this module's default): x_i = R_i / sum_{visible} R, agent i's share of the
-  interactions with the visible agents. ``feature="scaled"`` gives N_vis * x_i, the share relative
-  to the average visible agent (1 = average; its mean over the visible agents is 1 for every N).
-  Scaling looks like the way to let one likelihood serve every N, because it keeps the followers on
-  one scale. It also widens their spread ~ N (Var ~ N / #interactions), though, and moves the
-  leader's value with N. On synthetic episodes (tests/test_estimator.py's generator and its fit
-  settings, 600 held-out episodes each, likelihood fit on two swarm sizes) the two features tied
-  when the test N was
-  inside the training range. Trained on N = 10 and 15 and tested on N = 19 (the paper's setting),
-  they tied too: 0.66 vs 0.64 with the recursion, 0.74 vs 0.74 with the snapshot. Tested far
-  outside it (trained on N = 5 and 7, tested on N = 19), raw won: 0.64 vs 0.52 for a prober that
-  favours the leader 3:1, and 0.97 vs 0.43 for a prober that puts a fixed 25% of its interactions
-  on the leader, whose raw share is then the same for every N. So raw is this module's default.
-  On the trained prober's own data (``bench/kde_learned.py``) scaled was 1.5 points more accurate
-  with the recursion (71.0% against 69.5%) and tied with the snapshot, so the evaluation uses
-  scaled (``eval.estimator.feature``, isli/evaluate/schema.py). Before any
-  interaction (sum R = 0) every visible agent gets the uniform value (1/N_vis, or 1 for
-  "scaled"), so that step carries no evidence. Shares are renormalised over the visible agents, so
-  raw counts q can be passed in place of R: only ratios matter.
-* Time: a fixed horizon in steps (default the longest training episode) maps step k to
-  k / (horizon - 1) in [0, 1], then ``time_scale="sqrt"`` (default) takes its square root. The
-  horizon is fixed rather than per-episode K because episodes end early at the goal and the
-  estimator runs online without knowing when its episode will end; steps past the horizon use the
-  last time column. Why time matters: a young episode's shares are noise (one interaction gives one
-  agent x = N) and late shares are concentrated, so the densities depend strongly on k. Why sqrt:
-  interactions accrue ~ k and the densities change fastest early, so one KDE bandwidth on a linear
-  axis smears later, more decisive evidence into the first steps. On synthetic data with a known
-  answer (a single interaction at step 0, true posterior 3/8 for that agent) the linear axis gave
-  0.93 and the sqrt axis 0.39 (raw feature), with the same final accuracy.
+Choices the paper leaves open
+-----------------------------
+* Feature: ``feature="raw"`` gives x_i = R_i / sum_{visible} R, agent i's share of the interactions with
+  the visible agents; ``feature="scaled"`` gives N_vis * x_i, the share relative to the average visible
+  agent (1 = average). Neither is a default here: the caller passes ``eval.estimator.feature``
+  (isli/evaluate/schema.py: scaled, 1.5 points more accurate on the trained prober's own data).
+  Before any interaction every visible agent gets the uniform value (1/N_vis, or 1 for "scaled"), so
+  that step carries no evidence; shares are renormalised over the visible agents, so counts q may be
+  passed in place of R.
+* Time: a fixed horizon in steps maps step k to k / (horizon - 1) in [0, 1], and ``time_scale="sqrt"``
+  takes its square root, because interactions accrue ~ k and the densities change fastest early; the
+  horizon is fixed because the estimator runs online without knowing when its episode will end, and
+  steps past it use the last time column.
+The measurements behind both choices (synthetic episodes with a known answer, and the trained prober's
+interactions): bench/RESULTS.md, "The estimator's feature, time axis and posterior".
 """
 from __future__ import annotations
 
@@ -58,7 +42,7 @@ def visible_shares(counts, mask=None) -> np.ndarray:
     return q / np.where(total > 0, total, 1.0)
 
 
-def interaction_feature(proportions, mask=None, feature: str = "raw") -> np.ndarray:
+def interaction_feature(proportions, mask=None, *, feature: str) -> np.ndarray:
     """Per-agent feature from shares R (or counts q): (..., N) -> (..., N); 0 where hidden."""
     if feature not in FEATURES:
         raise ValueError(f"feature must be one of {FEATURES}, got {feature!r}")
@@ -181,9 +165,9 @@ def _episode_rows(e: int, r, m, n_real, lead: int, feature: str, step_stride: in
         n_e = n_real
     if not 0 <= lead < n_e:
         raise ValueError(f"leaders[{e}] = {lead} is outside [0, {n_e})")
-    share = interaction_feature(r, vis, "raw")
+    share = interaction_feature(r, vis, feature="raw")
     share = np.where((np.where(vis, r, 0.0).sum(-1, keepdims=True) > 0) & vis, share, 0.0)
-    x = interaction_feature(r, vis, feature)
+    x = interaction_feature(r, vis, feature=feature)
     keep = np.zeros(k_e, dtype=bool)
     keep[::int(step_stride)] = True
     kk, ii = np.nonzero(vis & keep[:, None])
@@ -191,8 +175,8 @@ def _episode_rows(e: int, r, m, n_real, lead: int, feature: str, step_stride: in
             "episode": np.full(kk.shape, e, dtype=np.int64), "num_visible": vis.sum(-1)[kk].astype(np.int64)}
 
 
-def dataset_from_episodes(proportions, leaders, masks=None, num_agents=None, horizon: int | None = None,
-                          feature: str = "raw", step_stride: int = 1,
+def dataset_from_episodes(proportions, leaders, masks=None, num_agents=None, horizon: int | None = None, *,
+                          feature: str, step_stride: int = 1,
                           time_scale: str = "sqrt") -> InteractionDataset:
     """Rows over visible agents from episodes: proportions (E, K, N) or a list of (K_e, N_e).
 

@@ -1,16 +1,13 @@
 """The recursive Bayes posterior over who leads, its temperature, and the identification read from it
 (paper, policy.tex "Final leader identification task"; sim_results.tex "Leader identification").
 
-Choices the paper leaves open, and what this module does
---------------------------------------------------------
-* Posterior: ``mode="recursive"`` (default) is the paper's literal recursion, where the posterior
-  becomes the prior. ``mode="snapshot"`` is Bayes' rule with the fixed prior p(L_0) and the
-  likelihood of the current cumulative feature. With the raw feature, across the 12 synthetic
-  settings above (3 probers, including an uninformative one; 2 training ranges; 2 test sizes), the
-  snapshot was never less accurate than the recursion and matched the argmax of the final share.
-  At temperature 1 its ECE was lower in 11 of the 12 (median 0.03, against 0.36 for the
-  recursion). The exception was the far extrapolation with the focused prober: 0.25 against 0.03.
-  See ``posterior``.
+Choices the paper leaves open
+-----------------------------
+* Posterior: ``mode="recursive"`` is the paper's literal recursion, where the posterior becomes the prior;
+  ``mode="snapshot"`` is Bayes' rule with the fixed prior p(L_0) and the likelihood of the current
+  cumulative feature, which counts each interaction once. Neither is a default here: the caller passes
+  ``eval.estimator.mode`` (isli/evaluate/schema.py: snapshot). See ``posterior``; the synthetic
+  comparison is in bench/RESULTS.md, "The estimator's feature, time axis and posterior".
 """
 from __future__ import annotations
 
@@ -40,7 +37,7 @@ def step_evidence(likelihood: KDELikelihood, proportions, mask=None) -> np.ndarr
     """
     r = np.asarray(proportions, np.float64)
     vis = np.ones(r.shape, bool) if mask is None else np.asarray(mask, bool)
-    x = interaction_feature(r, vis, likelihood.feature_name)
+    x = interaction_feature(r, vis, feature=likelihood.feature_name)
     t = likelihood.time_of_step(np.arange(r.shape[-2]))[:, None]
     return np.where(vis, likelihood.log_ratio(t, x), 0.0)
 
@@ -97,10 +94,10 @@ def _check_mode(mode: str) -> str:
 
 
 def posterior(likelihood: KDELikelihood, proportions, mask=None, prior=None,
-              temperature: float = 1.0, mode: str = "recursive") -> np.ndarray:
+              temperature: float = 1.0, *, mode: str) -> np.ndarray:
     """Bayes posterior p(L_k = j | q_{0:k}) per step: proportions (K, N) -> (K, N).
 
-    mode="recursive" (the paper's literal scheme, the default): the posterior becomes the prior,
+    mode="recursive" (the paper's literal scheme): the posterior becomes the prior,
         log p_k(j) = log p_{k-1}(j) + temperature * e_k(j) - log Z_k,
     with p_{-1} the prior (uniform over the visible agents by default: the paper's 1/N) and e_k the
     step evidence (``step_evidence``: agent j's log ratio); row k already holds step k's evidence.
@@ -141,7 +138,7 @@ def _posterior_core(likelihood, r, vis, log_prior, temperature, mode) -> np.ndar
 
 
 def posterior_batch(likelihood: KDELikelihood, proportions, masks=None, prior=None,
-                    temperature: float = 1.0, mode: str = "recursive", chunk_size: int = 64) -> np.ndarray:
+                    temperature: float = 1.0, *, mode: str, chunk_size: int = 64) -> np.ndarray:
     """``posterior`` over episodes: proportions (E, K, N) -> (E, K, N), vectorised in chunks.
 
     prior: None (uniform over the visible), (N,) for all episodes, or (E, N).
@@ -162,7 +159,7 @@ def posterior_batch(likelihood: KDELikelihood, proportions, masks=None, prior=No
 
 
 def fit_temperature(likelihood: KDELikelihood, proportions, leaders, masks=None, prior=None,
-                    mode: str = "recursive", bounds: tuple[float, float] = (1e-4, 10.0)) -> float:
+                    *, mode: str, bounds: tuple[float, float] = (1e-4, 10.0)) -> float:
     """Temperature minimising the mean -log final posterior of the true leader over (E, K, N).
 
     Fit it on episodes not used to fit the likelihood. Only the final evidence (cumulative for

@@ -44,7 +44,7 @@ def episode_rows(condition: dict, ro, s: int, seed_label: int, dt: float) -> pd.
     })
 
 
-def estimator_posterior(ro, s: int, likelihood, temperature: float, tie_parts: tuple, mode: str = "recursive"):
+def estimator_posterior(ro, s: int, likelihood, temperature: float, tie_parts: tuple, *, mode: str):
     """(posterior (V*E, K, N), visible (V*E, K, N), Identification) of seed s's test episodes."""
     V, E = ro.v_max.size, ro.episode.size
     prop = ro.proportions[s].reshape((V * E,) + ro.counts.shape[-2:])
