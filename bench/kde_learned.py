@@ -23,11 +23,10 @@ import jax
 import numpy as np
 
 from isli import env as isli_env
-from isli.estimator.batch import fit_temperature_ragged
 from isli.estimator.features import dataset_from_episodes
 from isli.estimator.kde import fit_likelihood
 from isli.estimator.metrics import expected_calibration_error
-from isli.estimator.posterior import posterior_batch
+from isli.estimator.posterior import fit_temperature, posterior_batch
 from isli.evaluate.rollout import evaluate_policy
 from isli.evaluate.schema import EstimatorConfig
 from isli.evaluate.source import load_source
@@ -88,7 +87,8 @@ def main() -> None:
                                      step_stride=10)
         lik = fit_likelihood(data)
         for mode in ("recursive", "snapshot"):
-            temp_fit = fit_temperature_ragged(lik, *trimmed(val), mode=mode)
+            val_props, val_masks, val_leaders = trimmed(val)
+            temp_fit = fit_temperature(lik, val_props, val_leaders, val_masks, mode=mode)
             for label, temp in (("1 (paper)", 1.0), (f"{temp_fit:.3g} (fitted)", temp_fit)):
                 final = held(posterior_batch(lik, test[0], test[1], temperature=temp, mode=mode), test[3])
                 conf, correct = final.max(-1), final.argmax(-1) == lead

@@ -162,7 +162,7 @@ def test_snapshot_mode_is_accurate_and_calibrated_without_temperature(informativ
     R0, L0 = synth(rng, 150, 200, 6, 1.0)
     ident0 = posterior.identify(posterior.posterior_batch(uninformative, R0, mode="snapshot"))
     assert ident0.confidence.mean() < 1 / 6 + 0.1  # stays near 1/N with no temperature
-    # the evidence of an uninformative prober is noise, so the fit shrinks it to the bound (1e-4); the informative
+    # the evidence of an uninformative prober is noise, so the fit shrinks it to the bound (1e-3); the informative
     # prober's wants more weight than 1 (the fit reaches its upper bound 10 here)
     assert posterior.fit_temperature(uninformative, R0, L0, mode="snapshot") < 0.05
     assert posterior.fit_temperature(informative, R, L, mode="snapshot") > 1.0

@@ -1,6 +1,7 @@
-"""The KDE estimator (isli.estimator) over batches of episodes of different lengths, as the evaluation scores them:
-the posterior held to each episode's end, the evidence temperature fitted on ragged episodes, the tie
-breaker, and the disconnection recovery times (definitions: isli/evaluate/cli.py's docstring)."""
+"""The KDE estimator (isli.estimator) over batches of episodes of different lengths, as the evaluation scores
+them: the posterior held to each episode's end, the tie breaker, and the disconnection recovery times
+(definitions: isli/evaluate/cli.py's docstring). The temperature fit takes ragged episodes itself
+(isli.estimator.posterior.fit_temperature)."""
 from __future__ import annotations
 
 import hashlib
@@ -31,41 +32,6 @@ def posterior_to_end(likelihood, proportions, visible, lengths, temperature=1.0,
     rows = np.arange(K)[None, :, None]
     final = out[np.arange(E), lengths - 1][:, None, :]
     return np.where(rows >= lengths[:, None, None], final, out)
-
-
-def fit_temperature_ragged(likelihood, proportions, masks, leaders, bounds=(1e-3, 10.0), *, mode: str) -> float:
-    """The evidence temperature minimising the mean -log final posterior of the true leader.
-
-    Like isli.estimator.fit_temperature, for episodes of different lengths and swarm sizes (lists of
-    (K_e, N_e)): each episode's evidence is summed over its own steps ("recursive") or read at its own last
-    step ("snapshot"). Fit it on episodes not used for the KDE.
-    """
-    from scipy import special
-    from scipy.optimize import minimize_scalar
-
-    from isli.estimator.posterior import step_evidence
-
-    width = max(np.shape(p)[-1] for p in proportions)  # episodes of several swarm sizes: pad to the largest N
-    ev = np.zeros((len(proportions), width))  # (E, N_max) cumulative evidence; padded agents are never visible
-    final_vis = np.zeros((len(proportions), width), bool)
-    for e, (p, m) in enumerate(zip(proportions, masks)):
-        n = np.shape(p)[-1]
-        evidence = step_evidence(likelihood, p, m)
-        ev[e, :n] = evidence.sum(0) if mode == "recursive" else evidence[-1]
-        final_vis[e, :n] = np.asarray(m, bool)[-1]
-    rows, lead = np.arange(len(leaders)), np.asarray(leaders, int)
-    keep = final_vis[rows, lead]
-    if not keep.any():
-        return 1.0
-    ev, final_vis, lead = ev[keep], final_vis[keep], lead[keep]
-    rows = np.arange(len(lead))
-
-    def nll(log_t):
-        a = np.where(final_vis, np.exp(log_t) * ev, -np.inf)
-        return float(np.mean(special.logsumexp(a, axis=-1) - a[rows, lead]))
-
-    res = minimize_scalar(nll, bounds=(np.log(bounds[0]), np.log(bounds[1])), method="bounded")
-    return float(np.exp(res.x))
 
 
 def tie_breaker(*parts) -> np.random.Generator:

@@ -158,39 +158,50 @@ def posterior_batch(likelihood: KDELikelihood, proportions, masks=None, prior=No
     return out
 
 
-def fit_temperature(likelihood: KDELikelihood, proportions, leaders, masks=None, prior=None,
-                    *, mode: str, bounds: tuple[float, float] = (1e-4, 10.0)) -> float:
-    """Temperature minimising the mean -log final posterior of the true leader over (E, K, N).
+# chosen: the fit's search interval; the lower end is evidence 1000x weaker than the paper's recursion, which an
+# uninformative prober's noise reaches, the upper end 10x stronger (an informative prober's fit reaches it)
+TEMPERATURE_BOUNDS = (1e-3, 10.0)
 
-    Fit it on episodes not used to fit the likelihood. Only the final evidence (cumulative for
-    "recursive", last step for "snapshot") is needed, so each trial temperature costs O(E N).
+
+def fit_temperature(likelihood: KDELikelihood, proportions, leaders, masks=None, *, mode: str,
+                    bounds: tuple[float, float] = TEMPERATURE_BOUNDS) -> float:
+    """The evidence temperature minimising the mean -log final posterior of the true leader.
+
+    proportions: (E, K, N), or a list of (K_e, N_e) for episodes of different lengths and swarm sizes; masks
+    likewise (None: all visible). Each episode's evidence is summed over its own steps ("recursive") or read
+    at its own last step ("snapshot"), so each trial temperature costs O(E N). An episode whose true leader
+    is out of view at its end is left out; with none left the evidence keeps temperature 1. Fit it on
+    episodes not used to fit the likelihood.
     """
-    r, vis = _check_posterior_inputs(proportions, masks, 3)
     mode = _check_mode(mode)
-    E, _, N = r.shape
+    episodes = list(proportions)
+    views = [None] * len(episodes) if masks is None else list(masks)
     leaders = np.asarray(leaders).reshape(-1).astype(np.intp)
-    if leaders.shape[0] != E:
-        raise ValueError(f"leaders has {leaders.shape[0]} entries, proportions have E = {E}")
-    if np.any((leaders < 0) | (leaders >= N)):
-        raise ValueError(f"leaders must be in [0, {N}); got {leaders.min()}..{leaders.max()}")
+    if leaders.shape[0] != len(episodes):
+        raise ValueError(f"leaders has {leaders.shape[0]} entries, proportions have E = {len(episodes)}")
     lo, hi = bounds
     if not 0 < lo < hi:
         raise ValueError(f"bounds must satisfy 0 < low < high, got {bounds!r}")
-    if mode == "recursive":  # (E, N) final cumulative evidence, in chunks
-        ev = np.concatenate([step_evidence(likelihood, r[s:s + 64], vis[s:s + 64]).sum(axis=1)
-                             for s in range(0, E, 64)])
-    else:  # the last step's evidence at its own time (a lone last row would be read at step 0)
-        ev = np.concatenate([step_evidence(likelihood, r[s:s + 64], vis[s:s + 64])[:, -1]
-                             for s in range(0, E, 64)])
-    final_vis = vis[:, -1, :]
-    rows = np.arange(E)
-    if not np.all(final_vis[rows, leaders]):
-        raise ValueError("every true leader must be visible at the final step to fit a temperature")
-    lp = _log_prior(prior, N, (E,))
+    width = max(np.shape(p)[-1] for p in episodes)  # several swarm sizes: pad to the largest N
+    ev = np.zeros((len(episodes), width))  # padded agents are never visible
+    final_vis = np.zeros((len(episodes), width), bool)
+    for e, (p, m) in enumerate(zip(episodes, views)):
+        r, vis = _check_posterior_inputs(p, m, 2)
+        n = r.shape[-1]
+        if not 0 <= leaders[e] < n:
+            raise ValueError(f"leaders[{e}] = {leaders[e]} must be in [0, {n})")
+        evidence = step_evidence(likelihood, r, vis)
+        ev[e, :n] = evidence.sum(0) if mode == "recursive" else evidence[-1]
+        final_vis[e, :n] = vis[-1]
+    keep = final_vis[np.arange(len(leaders)), leaders]
+    if not keep.any():
+        return 1.0
+    ev, final_vis, lead = ev[keep], final_vis[keep], leaders[keep]
+    rows = np.arange(len(lead))
 
     def nll(log_t: float) -> float:
-        a = np.where(final_vis, lp + np.exp(log_t) * ev, -np.inf)
-        return float(np.mean(special.logsumexp(a, axis=-1) - a[rows, leaders]))
+        a = np.where(final_vis, np.exp(log_t) * ev, -np.inf)
+        return float(np.mean(special.logsumexp(a, axis=-1) - a[rows, lead]))
 
     res = minimize_scalar(nll, bounds=(np.log(lo), np.log(hi)), method="bounded")
     return float(np.exp(res.x))

@@ -8,7 +8,6 @@ import time
 
 import numpy as np
 
-from isli.estimator.batch import fit_temperature_ragged
 from isli.probers.policy import KINDS
 
 SPLIT_TEST, SPLIT_FIT = 0, 1  # disjoint key streams: test episodes never serve the fit
@@ -27,6 +26,7 @@ def likelihoods(evaluation, kind: str, setting: str, action_repeat: int) -> list
     """One fitted KDE likelihood (and temperature) per trained seed (1 for a scripted prober)."""
     from isli.estimator.kde import KDELikelihood, fit_likelihood
     from isli.estimator.features import dataset_from_episodes
+    from isli.estimator.posterior import fit_temperature
 
     est = evaluation.ev.estimator
     fit_ar = int(est.fit_action_repeat) if est.fit_action_repeat is not None else action_repeat
@@ -67,8 +67,8 @@ def likelihoods(evaluation, kind: str, setting: str, action_repeat: int) -> list
         temp = float(est.temperature)
         if est.fit_temperature and note == "kde":
             held = list(range(1, len(props), 2))
-            temp = fit_temperature_ragged(lik, [props[i] for i in held], [masks[i] for i in held],
-                                          [leaders[i] for i in held], mode=est.mode)
+            temp = fit_temperature(lik, [props[i] for i in held], [leaders[i] for i in held],
+                                   [masks[i] for i in held], mode=est.mode)
         lik.save(evaluation.record.path / f"likelihood-{kind}-{setting}-ar{fit_ar}-seed{evaluation.seed_label(kind, s)}.npz")
         out.append((lik, temp, note))
     evaluation.log(f"[eval] fitted the {kind} likelihood ({setting}, action repeat {fit_ar}) on "
