@@ -206,6 +206,29 @@ def test_ctrl_c_or_sigterm_ends_in_one_line_and_an_interrupted_record_that_resum
     assert record.checkpoint_dir.exists() and not list(record.path.glob(".*.tmp"))
 
 
+def test_a_disk_that_stays_full_ends_in_one_line_a_failed_record_and_no_unfinished_checkpoint(tmp_path):
+    import json
+
+    disk = tmp_path / "disk"  # 400 kB: room for the record and about one smoke checkpoint, never for the run
+    disk.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)], capture_output=True,
+                             text=True)
+    if mounted.returncode != 0:
+        pytest.skip(f"a small disk needs a tmpfs mount, which this machine refused: {mounted.stderr.strip()}")
+    try:
+        args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=2048", "train.updates_per_chunk=1", f"output_root={disk}"]
+        result = subprocess.run([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
+                                capture_output=True, text=True, timeout=600)
+        lines = [text for text in result.stderr.splitlines() if text.strip()]
+        assert result.returncode == 1 and len(lines) == 1, result.stderr[-3000:]  # no logging tracebacks after it
+        assert lines[0].startswith("error: run ds-") and "No space left on device" in lines[0]
+        summary = json.loads(next((disk / "runs").glob("*/summary.json")).read_text())
+        assert summary["status"] == "failed" and "No space left on device" in summary["error"]
+        assert not list(disk.rglob("*.orbax-checkpoint-tmp*"))  # the save that never committed is gone
+    finally:
+        subprocess.run(["umount", "-l", str(disk)], capture_output=True)
+
+
 def test_ctrl_c_while_jax_compiles_stops_the_run_at_the_next_chance(tmp_path):
     # an empty compilation cache: the first programs compile for tens of seconds, and the signal lands in that
     # time, where Python may run its handler inside a compiler callback that drops the exception
@@ -263,3 +286,14 @@ def test_a_damaged_checkpoint_is_named_with_the_kept_steps_that_may_still_read(t
     assert last.startswith("error: run tgr-a81e9c31f3: checkpoint 1464 under ") and "cannot be read" in last
     assert last.endswith("kept steps that may still read: 1460 (eval.checkpoint=STEP)") and len(last) < 500
     assert not (tmp_path / "out").exists()
+
+
+def test_a_long_error_keeps_what_failed_and_why_in_its_one_line():
+    from isli.runs.lifecycle import ONE_LINE_LIMIT, one_line
+
+    err = ValueError("Failed writing: " + "/deep/folder" * 60 + ": No space left on device [os_error_code='28']")
+    line = one_line(err)
+    assert line.startswith("ValueError: Failed writing: /deep/folder") and " ... " in line
+    assert line.endswith("No space left on device [os_error_code='28']")
+    assert len(line) == len("ValueError: ") + ONE_LINE_LIMIT
+    assert one_line(ValueError("short")) == "ValueError: short"

@@ -174,6 +174,7 @@ def outcome(call: Callable[[], object]) -> ExitCode:
     """Run `call()` and map how it ended to an exit code, printing one line for anything but success."""
     drop_closed_loop_noise()
     stop_on_signals()
+    logging.raiseExceptions = False  # a log file on a full disk: drop its messages, not 180 lines of traceback
     try:
         call()
         return ExitCode.OK

@@ -39,10 +39,12 @@ holds the whole traceback."""
 
 
 def one_line(err: BaseException) -> str:
-    """`Type: message` on one line (OSError keeps its errno text and path), cut at ONE_LINE_LIMIT characters."""
+    """`Type: message` on one line (OSError keeps its errno text and path), cut to ONE_LINE_LIMIT characters in
+    the middle: a long message starts with what failed and ends with why (an OS reason such as "No space left")."""
     text = " ".join(str(err).split()) or "(no message)"
     if len(text) > ONE_LINE_LIMIT:
-        text = text[:ONE_LINE_LIMIT - 3] + "..."
+        head = (ONE_LINE_LIMIT - 5) * 2 // 3
+        text = text[:head] + " ... " + text[-(ONE_LINE_LIMIT - 5 - head):]
     return f"{type(err).__name__}: {text}"
 
 
@@ -52,6 +54,19 @@ def remove_own_temporaries(folder: Path) -> None:
         for tmp in folder.glob(f".*.{os.getpid()}.tmp"):
             with contextlib.suppress(OSError):
                 tmp.unlink()
+
+
+ORBAX_UNFINISHED = "*.orbax-checkpoint-tmp*"  # orbax's folder of a save that has not committed yet
+
+
+def remove_unfinished_checkpoints(record: RunRecord) -> None:
+    """Delete the checkpoint saves that never committed (orbax cannot read them): after a failure, so that a
+    disk that filled up during a save has room for the record's end status."""
+    import shutil
+
+    if record.checkpoint_dir.is_dir():
+        for unfinished in record.checkpoint_dir.glob(ORBAX_UNFINISHED):
+            shutil.rmtree(unfinished, ignore_errors=True)
 
 
 def write_traceback(record: RunRecord, text: str) -> Path:
@@ -123,6 +138,8 @@ def run_lifecycle(record: RunRecord, wait: bool = False, log: Callable[[str], No
     except BaseException as err:
         if not life.started:
             raise
+        remove_own_temporaries(record.path)
+        remove_unfinished_checkpoints(record)
         log_path = write_traceback(record, traceback.format_exc())
         note = _record_end(record, "failed", one_line(err), traceback_log=portable_path(log_path, record.path))
         raise RunFailed(f"run {record.path.name} failed: {one_line(err)} (run folder {record.path}; "
