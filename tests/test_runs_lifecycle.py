@@ -5,6 +5,7 @@ config at once, and a launch that waits for the holder.
 """
 from __future__ import annotations
 
+import contextlib
 import os
 import signal
 import subprocess
@@ -206,16 +207,25 @@ def test_ctrl_c_or_sigterm_ends_in_one_line_and_an_interrupted_record_that_resum
     assert record.checkpoint_dir.exists() and not list(record.path.glob(".*.tmp"))
 
 
-def test_a_disk_that_stays_full_ends_in_one_line_a_failed_record_and_no_unfinished_checkpoint(tmp_path):
-    import json
-
-    disk = tmp_path / "disk"  # 400 kB: room for the record and about one smoke checkpoint, never for the run
-    disk.mkdir()
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=400k", "tmpfs", str(disk)], capture_output=True,
-                             text=True)
+@contextlib.contextmanager
+def small_disk(folder: Path, size: str):
+    """A tmpfs of `size` mounted at folder for the block (skips where this machine refuses the mount)."""
+    folder.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)],
+                             capture_output=True, text=True)
     if mounted.returncode != 0:
         pytest.skip(f"a small disk needs a tmpfs mount, which this machine refused: {mounted.stderr.strip()}")
     try:
+        yield folder
+    finally:
+        subprocess.run(["umount", "-l", str(folder)], capture_output=True)
+
+
+def test_a_disk_that_stays_full_ends_in_one_line_a_failed_record_and_no_unfinished_checkpoint(tmp_path):
+    import json
+
+    # 400 kB: room for the record and about one smoke checkpoint, never for the whole run
+    with small_disk(tmp_path / "disk", "400k") as disk:
         args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=2048", "train.updates_per_chunk=1", f"output_root={disk}"]
         result = subprocess.run([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
                                 capture_output=True, text=True, timeout=600)
@@ -225,8 +235,22 @@ def test_a_disk_that_stays_full_ends_in_one_line_a_failed_record_and_no_unfinish
         summary = json.loads(next((disk / "runs").glob("*/summary.json")).read_text())
         assert summary["status"] == "failed" and "No space left on device" in summary["error"]
         assert not list(disk.rglob("*.orbax-checkpoint-tmp*"))  # the save that never committed is gone
-    finally:
-        subprocess.run(["umount", "-l", str(disk)], capture_output=True)
+
+
+def test_a_disk_full_before_launch_is_exit_1_in_one_line_and_leaves_nothing(tmp_path):
+    with small_disk(tmp_path / "disk", "64k") as disk:
+        (disk / "filler").write_bytes(b"\0" * 60_000)
+        try:  # fill what is left
+            with open(disk / "rest", "wb") as rest:
+                rest.write(b"\0" * 64_000)
+        except OSError:
+            pass
+        result = run_cli("isli.train", "+arch=ds", *SMOKE, f"output_root={disk}", cwd=tmp_path, timeout=300)
+        lines = [text for text in result.stderr.splitlines() if text.strip()]
+        assert result.returncode == 1, result.stderr[-3000:]
+        assert lines == [f"error: OSError: [Errno 28] No space left on device, writing Hydra's log folder under "
+                         f"{disk / 'hydra'}; nothing ran"], result.stderr[-3000:]
+        assert sorted(p.name for p in disk.iterdir()) == ["filler", "rest"]
 
 
 def test_ctrl_c_while_jax_compiles_stops_the_run_at_the_next_chance(tmp_path):

@@ -18,7 +18,7 @@ from isli.probers.policy import KINDS
 from isli.probers.registry import WATCHES, make_policy, rollout_prober
 from isli.evaluate.source import EvalError, Source
 from isli.estimator.names import MODES as POSTERIOR_MODES
-from isli.runs.cli import raise_if_stopped
+from isli.runs.stops import raise_if_stopped
 from isli.runs.progress import remaining
 from isli.runs.record import RunRecord
 

@@ -5,6 +5,7 @@ from __future__ import annotations
 import argparse
 import logging
 import os
+import re
 import shutil
 import sys
 import tempfile
@@ -13,6 +14,7 @@ from pathlib import Path
 from typing import Callable
 
 from isli.runs.exit_codes import ExitCode
+from isli.runs.stops import Terminated, is_deferred_stop, stop_on_signals
 from isli.runs.lifecycle import RunFailed, one_line
 from isli.runs.lock import RunBusy
 
@@ -89,19 +91,11 @@ class OneLineParser(argparse.ArgumentParser):
 CLOSED_LOOP = "Event loop is closed"
 
 
-_stops: list[int] = []  # the stop signals that arrived in this process (SIGINT, SIGTERM)
-
-
 def is_closed_loop_noise(err: BaseException | None) -> bool:
     """A read or write that orbax left in flight when it gave up (a damaged checkpoint, an interrupt) completes
     later on a tensorstore thread and finds its event loop closed. That is an echo of the failure already
     reported in one line, not a second failure."""
     return isinstance(err, RuntimeError) and str(err) == CLOSED_LOOP
-
-
-def is_deferred_stop(err: BaseException | None) -> bool:
-    """A stop signal's exception that a callback dropped (see raise_if_stopped, which raises it again)."""
-    return isinstance(err, KeyboardInterrupt) and bool(_stops)
 
 
 def is_schema_error(err: BaseException) -> bool:
@@ -131,43 +125,6 @@ def drop_closed_loop_noise() -> None:
 
     on_unraisable.drops_closed_loop = True
     sys.unraisablehook, threading.excepthook = on_unraisable, on_thread
-
-
-class Terminated(KeyboardInterrupt):
-    """SIGTERM, which a scheduler sends at a time limit or on pre-emption: it stops a run the way Ctrl-C does."""
-
-
-def _stop_exception(signum: int) -> KeyboardInterrupt:
-    import signal
-
-    return Terminated() if signum == signal.SIGTERM else KeyboardInterrupt()
-
-
-def _raise_stop(signum, frame):
-    _stops.append(signum)
-    raise _stop_exception(signum)
-
-
-def stop_on_signals() -> None:
-    """Ctrl-C raises KeyboardInterrupt (unless the shell started the process with SIGINT ignored, as it does a
-    background job) and SIGTERM raises Terminated in the main thread, so the run's record ends
-    `interrupted` and resumes, instead of the process dying with its record left `running`; each signal is also
-    remembered for raise_if_stopped. Only the main thread may set a handler."""
-    import signal
-    import threading
-
-    if threading.current_thread() is threading.main_thread():
-        if signal.getsignal(signal.SIGINT) is signal.default_int_handler:  # not where the shell ignores it
-            signal.signal(signal.SIGINT, _raise_stop)
-        signal.signal(signal.SIGTERM, _raise_stop)
-
-
-def raise_if_stopped() -> None:
-    """Raise the stop a signal asked for, at the loop's next chance. While XLA compiles, Python runs a signal
-    handler inside whatever callback the compiler calls (JAX's gc callback among them), which prints the
-    exception and drops it: without this, a Ctrl-C during compilation was lost in 3 of 5 tries."""
-    if _stops:
-        raise _stop_exception(_stops[0])
 
 
 def outcome(call: Callable[[], object]) -> ExitCode:
@@ -276,6 +233,7 @@ def hydra_exit(main: Callable[[], None], argv: list[str] | None = None) -> int:
     argv[:] = ["wait=true" if a == WAIT_FLAG else a for a in argv]
     root = Path(_output_root(argv[1:])).absolute()
     existed = {p for p in _folders_a_job_may_make(root) if p.exists()}
+    logs_before = set((root / "hydra").glob("*"))
     problem = unwritable_output_root(argv[1:])
     if problem is not None:
         error_line(f"{problem}; choose a folder this user can write")
@@ -290,10 +248,22 @@ def hydra_exit(main: Callable[[], None], argv: list[str] | None = None) -> int:
     finally:
         held = sys.stderr.release() if isinstance(sys.stderr, _HeldStream) and sys.stderr.holding else ""
         sys.stderr = real
-    if held and code == ExitCode.USAGE:
+    io_error = os_error_line(held) if code == ExitCode.USAGE else None
+    if io_error:  # Hydra could not write its log folder (a full disk): not the command line's fault
+        code = int(ExitCode.RUN_FAILED)
+        error_line(f"{io_error}, writing Hydra's log folder under {root / 'hydra'}; nothing ran")
+        for log_folder in set((root / "hydra").glob("*")) - logs_before:
+            shutil.rmtree(log_folder, ignore_errors=True)
+    elif held and code == ExitCode.USAGE:
         error_line(condensed_hydra_error(held))
     elif held:
         real.write(held)
-    if code == ExitCode.USAGE:
+    if code == ExitCode.USAGE or io_error:
         _remove_debris(root, existed)
     return code
+
+
+def os_error_line(text: str) -> str | None:
+    """The last `OSError: [Errno N] reason` line of a traceback, or None: an I/O failure, not a config error."""
+    lines = [line.strip() for line in text.splitlines() if re.match(r"\s*\w*Error: \[Errno \d+\]", line)]
+    return lines[-1] if lines else None

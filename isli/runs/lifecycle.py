@@ -131,7 +131,7 @@ def run_lifecycle(record: RunRecord, wait: bool = False, log: Callable[[str], No
             log(f"[isli] taking over {record.path.name}: it was left running by pid {left.get('pid', '?')} on "
                 f"{left.get('host', '?')} (last heartbeat {age:.0f} s ago), whose process is gone")
         yield life
-    except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM as isli.runs.cli.Terminated
+    except KeyboardInterrupt as stop:  # Ctrl-C, or SIGTERM as isli.runs.stops.Terminated
         if life.started:
             _record_end(record, "interrupted", f"{type(stop).__name__}: rerun the same command to resume")
         raise

@@ -18,11 +18,12 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from isli.config import to_container, typed
-from isli.runs.cli import leave, outcome, raise_if_stopped
+from isli.runs.cli import leave, outcome
 from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import Lifecycle, portable_path, run_lifecycle
 from isli.runs.progress import Progress
 from isli.runs.record import RunRecord, machine_description, run_id_for
+from isli.runs.stops import raise_if_stopped
 from isli.train.checks import validate_run_config
 from isli.train.heldout import probe_due
 from isli.train.select import select_after
