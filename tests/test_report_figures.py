@@ -470,3 +470,23 @@ def test_plots_draw_tables_and_compute_nothing():
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("isli.estimator"):
                 found.append(f"{path.name}:{node.lineno} imports {node.module}")
     assert found == []
+
+
+def test_every_skip_hint_on_a_fresh_clone_can_be_run_as_printed(tmp_path, monkeypatch, capsys):
+    """Nothing under --root: the figures fall back to the shipped prober, and each figure that cannot be drawn
+    names a command that runs: an evaluation hint names its run (python -m isli.evaluate needs run=)."""
+    import re
+    import shlex
+
+    from conftest import ROOT, compose_eval
+
+    monkeypatch.chdir(ROOT)
+    assert figures.main(["--root", str(tmp_path / "empty"), "--out", str(tmp_path / "figs"),
+                         "--only", "confidence_histograms_n19", "disconnection_timeline", "baseline_comparison"]) == 0
+    hints = re.findall(r"run `([^`]+)`", capsys.readouterr().out)
+    evaluations = [shlex.split(h)[3:] for h in hints if h.startswith("python -m isli.evaluate")]
+    assert len(evaluations) == 3, hints
+    for overrides in evaluations:
+        assert any(o.startswith("run=") for o in overrides), overrides
+        assert (ROOT / next(o for o in overrides if o.startswith("run="))[4:] / "summary.json").is_file()
+        compose_eval(overrides)  # a config the evaluation composes, as printed

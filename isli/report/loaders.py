@@ -3,6 +3,8 @@
 that makes them."""
 from __future__ import annotations
 
+import contextlib
+
 import json
 from pathlib import Path
 
@@ -27,9 +29,18 @@ TRAIN_COMMAND = "make train"
 EVAL_COMMANDS = {"generalization": "make generalize"}
 
 
-def eval_command(experiment: str) -> str:
-    """The command that makes the eval run of one experiment."""
-    return EVAL_COMMANDS.get(experiment, f"python -m isli.evaluate +experiment={experiment}")
+def eval_command(experiment: str, run=None) -> str:
+    """The command that makes the eval run of one experiment, on `run` (a train run's folder) when it is known:
+    `python -m isli.evaluate` needs `run=`, so a hint without it could not be run as printed."""
+    if experiment in EVAL_COMMANDS:
+        return EVAL_COMMANDS[experiment]
+    where = ""
+    if run is not None and not (isinstance(run, float) and run != run):
+        folder = Path(str(run))
+        with contextlib.suppress(ValueError):
+            folder = folder.resolve().relative_to(Path.cwd().resolve())
+        where = f" run={folder}"
+    return f"python -m isli.evaluate +experiment={experiment}{where}"
 
 
 class MissingInputs(Exception):
@@ -76,15 +87,16 @@ def latest_eval_run(index: pd.DataFrame, experiment: str, *files: str) -> pd.Ser
     runs = _select(index, job_type="eval", status="completed", experiment=experiment)
     if runs.empty:
         best = best_train_run(index)
-        on = f" on the best train run {best['run_id']} ({best['path']})" if best is not None else ""
-        raise MissingInputs(f"no completed eval run of experiment {experiment} — run `{eval_command(experiment)}`{on}")
+        on = f" (the best train run, {best['run_id']})" if best is not None else ""
+        command = eval_command(experiment, best["path"] if best is not None else None)
+        raise MissingInputs(f"no completed eval run of experiment {experiment} — run `{command}`{on}")
     runs = _ordered(runs)
     for _, row in runs.iloc[::-1].iterrows():
         if not _has(row, *files):
             return row
     latest = runs.iloc[-1]
     raise MissingInputs(f"eval run {latest['run_id']} ({experiment}) has no {', '.join(_has(latest, *files))}"
-                        f" — run `{eval_command(experiment)}`")
+                        f" — run `{eval_command(experiment, latest.get('source_path'))}`")
 
 
 def machine_of(path) -> str | None:
