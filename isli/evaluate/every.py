@@ -10,7 +10,8 @@ the repository (--shipped-root). Each experiment runs in its own process,
 `python -m isli.evaluate +experiment=NAME run=RUN output_root=ROOT`, one after the other, and the
 line it ends with says where its record landed. An experiment that is already completed is
 skipped by isli.evaluate.cli itself. --quick shrinks every experiment (few episodes, a coarse grid,
-short fits) to check the whole chain in minutes; its records are separate (another config hash).
+short fits) to check the whole chain: on the 2-core Intel Xeon at load 3-4 its first experiment took 5 min
+and the pace line then estimated 54 min for the other five; its records are separate (another config hash).
 """
 from __future__ import annotations
 
@@ -32,7 +33,7 @@ from isli.runs.progress import remaining
 
 # the surface first: it is the longest and the one most worth having if the rest is stopped
 EXPERIMENTS = ("generalization",) + tuple(e for e in EVAL_EXPERIMENTS if e != "generalization")
-# --quick: the same experiments, shrunk (chosen: minutes on 2 CPU cores, every output file still written)
+# --quick: the same experiments, shrunk (chosen: few episodes and a coarse grid, every output file still written)
 QUICK = {
     "generalization": ["eval.num_agents=[6,8,15,19]", "eval.v_max=[0.23,0.3,0.5]", "eval.episodes=4"],
     "confidence_n19": ["eval.episodes=32"],
