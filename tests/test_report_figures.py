@@ -139,18 +139,21 @@ def test_bootstrap_band_brackets_the_mean_and_collapses_for_constant_seeds():
 # ------------------------------------------------------------------ figures from tables
 
 def test_return_curves(tmp_path):
-    written = figures.fig_return_curves(**tables.return_bands(make_metrics(), "sweep arch_comparison"), out_dir=tmp_path,
-                                        footer="cpu preset · 2-core CPU", dpi=DPI)
+    written = figures.fig_return_curves(**tables.return_bands(make_metrics(), "sweep arch_comparison", window=1),
+                                        out_dir=tmp_path, footer="cpu preset · 2-core CPU", dpi=DPI)
     assert_files(written)
     fig = written.figure
-    assert len(fig.axes) == 1
+    assert len(fig.axes) == 2 and not fig.axes[1].axison  # the plot, and the row below it that holds the legend
     ax = fig.axes[0]
     assert len(ax.get_lines()) == 2 and len(ax.collections) == 2  # one line and one band per arch
     title = ax.get_title()
-    assert "mean over seeds" in title and "95% bootstrap CI" in title and "3 seeds each" in title
+    assert "per encoder" in title and "mean over seeds" in title and "95% bootstrap CI" in title
+    assert [t.get_text() for t in fig.axes[1].get_legend().get_texts()] == ["DS (n=3)", "TGR (ours) (n=3)"]
     assert any("cpu preset · 2-core CPU" in t.get_text() for t in fig.texts)
     tgr = next(line for line in ax.get_lines() if line.get_label().startswith("TGR"))
     assert tgr.get_ydata()[-1] == pytest.approx(10 + 5 + 1)  # mean over seeds 0, 1, 2 at the last update
+    smooth = tables.return_bands(make_metrics(), "sweep arch_comparison", window=2)["bands"]
+    assert smooth[smooth["arch"] == "tgr"]["mean"].iloc[-1] == pytest.approx(10 + 4.5 + 1)  # updates 4 and 5
 
 
 def test_generalization_surface_marks_the_training_point(tmp_path):
@@ -170,8 +173,9 @@ def test_generalization_surface_marks_the_training_point(tmp_path):
 
 def test_confidence_histograms(tmp_path):
     e = make_episodes()
-    written = figures.fig_confidence_histograms(**tables.confidence_split(e, "confidence_n19", paper_accuracy=0.758),
-                                                out_dir=tmp_path, dpi=DPI)
+    split = tables.confidence_split(e, "confidence_n19", paper_accuracy=0.758, posterior="snapshot")
+    assert split["ece"] == pytest.approx(expected_calibration_error(e["confidence"], e["correct"]))
+    written = figures.fig_confidence_histograms(**split, out_dir=tmp_path, dpi=DPI)
     assert_files(written)
     assert {p.stem for p in written} == {"confidence_n19"}
     fig = written.figure
@@ -181,6 +185,9 @@ def test_confidence_histograms(tmp_path):
     assert to_rgba(right.patches[0].get_facecolor(), 1) == to_rgba("tab:blue", 1)
     sup = fig.get_suptitle()
     assert f"accuracy {e['correct'].mean():.1%}" in sup and "paper: 75.8%" in sup
+    assert "posterior snapshot (Bayes' rule on the cumulative counts)" in sup and f"ECE {split['ece']:.3f}" in sup
+    unknown = tables.confidence_split(e, "confidence_n19")  # a record that does not say which posterior scored it
+    assert unknown["posterior"] == "posterior mode unknown"
 
 
 def test_posterior_timeline_prefers_n8_then_the_smallest(tmp_path):
@@ -283,6 +290,14 @@ def test_baseline_comparison(tmp_path):
     assert row["chance"] == pytest.approx(1 / 15)
     ax = written.figure.axes[0]
     assert len(ax.patches) == 6 and "chance 1/N" in [h.get_label() for h in ax.collections]
+    assert "pooling N = 15" in written.figure.get_suptitle()
+    # two speeds get two panels, not one pooled bar
+    both = pd.concat([e, make_episodes("baselines", n=8, v=0.5, count=20, probers=("learned",))])
+    written = figures.fig_baseline_comparison(**tables.baseline_accuracy(both), out_dir=tmp_path, dpi=DPI)
+    assert [a.get_title() for a in written.figure.axes] == ["$v_{max}$ = 0.3 m/s", "$v_{max}$ = 0.5 m/s"]
+    assert "pooling N = 8/15 " in written.figure.get_suptitle()
+    fast = written.table[written.table["v_max"] == 0.5]
+    assert list(fast["prober"]) == ["learned"] and fast["chance"].iloc[0] == pytest.approx(1 / 8)
 
 
 # ------------------------------------------------------------------ loaders from run folders
@@ -326,7 +341,8 @@ def runs_root(tmp_path) -> tuple[Path, pd.DataFrame]:
                                            "hide_time_s": None, "hidden_agents": []}},
              experiment="generalization"),
         _run(root, "e-c19", {"episodes.parquet": make_episodes("confidence_n19"),
-                             "reliability.parquet": record_reliability(make_episodes("confidence_n19"))},
+                             "reliability.parquet": record_reliability(make_episodes("confidence_n19")),
+                             "config.yaml": {"eval": {"estimator": {"mode": "recursive"}}}},
              experiment="confidence_n19", paper_accuracy=0.758),
         _run(root, "e-c19f", {"episodes.parquet": make_episodes("confidence_n19_fast", v=0.5),
                               "reliability.parquet": record_reliability(make_episodes("confidence_n19_fast", v=0.5))},
@@ -362,9 +378,9 @@ def test_every_loader_feeds_its_figure(runs_root):
     assert kwargs["traj"]["positions"].shape == (30, 7, 2)
     kwargs, runs = loaders.load_grid_search(index)
     assert list(runs["run_id"]) == ["g0", "g1"] and set(kwargs["metrics"]["run_id"]) == {"g0"}
-    kwargs, _ = loaders.load_targeting_curves(index)
-    labels = set(kwargs["metrics"]["label"])
-    assert "a-tgr (tgr, curriculum, leader head, imitation)" in labels and "g0 (tgr, no curriculum)" in labels
+    kwargs, _ = loaders.load_targeting_curves(index)  # labelled by what tells their recipes apart
+    labels = dict(zip(kwargs["metrics"]["run_id"], kwargs["metrics"]["label"]))
+    assert labels == {"a-ds": "DS, teacher=station", "a-tgr": "TGR (ours), teacher=station", "g0": "TGR (ours), teacher=–"}
 
 
 def test_targeting_curves_weigh_updates_by_their_episodes(tmp_path):
@@ -398,6 +414,7 @@ def test_footer_names_preset_machine_and_run(runs_root):
     assert loaders.provenance(runs) == "cpu preset · 2-core CPU · run e-c19"
     assert loaders.provenance(pd.DataFrame()) == "preset ?"
     assert set(kwargs["episodes"]["prober"]) == {"learned"} and kwargs["paper_accuracy"] == 0.758
+    assert kwargs["posterior"] == "recursive"  # the mode the record was scored with, from its config.yaml
 
 
 def test_return_curves_fall_back_to_all_train_runs(runs_root):
@@ -482,10 +499,11 @@ def test_every_skip_hint_on_a_fresh_clone_can_be_run_as_printed(tmp_path, monkey
 
     monkeypatch.chdir(ROOT)
     assert figures.main(["--root", str(tmp_path / "empty"), "--out", str(tmp_path / "figs"),
-                         "--only", "confidence_histograms_n19", "disconnection_timeline", "baseline_comparison"]) == 0
+                         "--only", "confidence_histograms_n19", "disconnection_timeline", "baseline_comparison",
+                         "reliability_diagram"]) == 0
     hints = re.findall(r"run `([^`]+)`", capsys.readouterr().out)
     evaluations = [shlex.split(h)[3:] for h in hints if h.startswith("python -m isli.evaluate")]
-    assert len(evaluations) == 3, hints
+    assert len(evaluations) == 4, hints
     for overrides in evaluations:
         assert any(o.startswith("run=") for o in overrides), overrides
         assert (ROOT / next(o for o in overrides if o.startswith("run="))[4:] / "summary.json").is_file()

@@ -4,3 +4,6 @@ config checks eval.estimator against these before any of them load."""
 FEATURES = ("scaled", "raw")  # isli.estimator.features.interaction_feature
 TIME_SCALES = ("sqrt", "linear")  # isli.estimator.features.step_time
 MODES = ("recursive", "snapshot")  # isli.estimator.posterior.posterior
+MODE_SUMMARIES = {"snapshot": "Bayes' rule on the cumulative counts",
+                  "recursive": "the paper's recursion, which counts the history again at every step"}
+"""What each posterior mode is, in the words a figure prints beside its name."""

@@ -10,51 +10,64 @@ from collections import Counter
 import numpy as np
 import pandas as pd
 
+from isli.estimator.metrics import expected_calibration_error
+from isli.estimator.names import MODE_SUMMARIES
 from isli.report.frames import baseline_table, bootstrap_mean_ci, final_returns
+from isli.report.recipes import ARCH_LABELS
 
 HPARAMS = {"ppo.clip_eps": "clip", "ppo.ent_coef": "entropy", "model.d_model": "d_model",
            "model.n_layers": "n_layers"}
 """The columns of the paper's Table I grid search, and their names in the table."""
 
 
-def return_bands(metrics: pd.DataFrame, source: str, n_boot: int = 1000) -> dict:
-    """Mean episode return per (arch, update) over seeds, with a 95% bootstrap band where there are several.
+def return_bands(metrics: pd.DataFrame, source: str, window: int = 20, n_boot: int = 1000) -> dict:
+    """Mean episode return per (recipe, update) over that recipe's seeds, each seed's return first averaged over
+    `window` updates, with a 95% bootstrap band where there are several seeds.
 
-    metrics: one row per (run, seed, update) with arch, seed, update, env_steps, episode_return (run_id
-    optional). Curves are aligned on `update`; env_steps is the mean at that update. Returns
-    {"bands": arch, update, env_steps, mean, lo, hi, seeds; "source": source}.
+    metrics: one row per (run, seed, update) with arch, seed, update, env_steps, episode_return, and optionally
+    run_id and recipe (isli.report.recipes; without it each encoder is one recipe, named as the paper does). Curves are aligned on `update`;
+    env_steps is the mean at that update. Returns {"bands": recipe, arch, update, env_steps, mean, lo, hi, seeds;
+    "source": source; "window": window}.
     """
     run = metrics["run_id"].astype(str) if "run_id" in metrics else ""
     df = metrics.dropna(subset=["episode_return"]).assign(unit=run + "/" + metrics["seed"].astype(str))
+    if "recipe" not in df:
+        df = df.assign(recipe=df["arch"].map(lambda arch: ARCH_LABELS.get(arch, arch)))
     frames = []
-    for arch, d in df.groupby("arch", sort=False):
+    for (recipe, arch), d in df.groupby(["recipe", "arch"], sort=False):
         wide = d.pivot_table(index="update", columns="unit", values="episode_return", aggfunc="mean")
+        wide = wide.rolling(window, min_periods=1).mean().where(wide.notna())  # a seed's curve ends where it ends
         seeds = int(d["unit"].nunique())
         lo, hi = bootstrap_mean_ci(wide.to_numpy(), n_boot=n_boot) if seeds > 1 else (np.nan, np.nan)
-        frames.append(pd.DataFrame({"arch": arch, "update": wide.index,
+        frames.append(pd.DataFrame({"recipe": recipe, "arch": arch, "update": wide.index,
                                     "env_steps": d.groupby("update")["env_steps"].mean().reindex(wide.index).to_numpy(),
                                     "mean": wide.mean(axis=1).to_numpy(), "lo": lo, "hi": hi, "seeds": seeds}))
-    return {"bands": pd.concat(frames, ignore_index=True), "source": source}
+    return {"bands": pd.concat(frames, ignore_index=True), "source": source, "window": window}
 
 
 def targeting_curves(metrics: pd.DataFrame, window: int = 20) -> dict:
-    """Per run label: the leader's share of its interactions and the estimator-free accuracy (argmax q) of the
-    episodes that ended in each update, pooled over `window` updates (weighted by the episodes behind each
-    update's mean), and chance 1/N.
+    """Per recipe label, over its seeds: the leader's share of its interactions and the estimator-free accuracy
+    (argmax q) of the episodes that ended in each update, pooled over the seeds and over `window` updates (each
+    update's mean weighted by the episodes behind it), and chance 1/N.
 
-    metrics: one row per (run, seed, update) with label, num_agents, env_steps, leader_share, argmax_correct,
-    episodes_done. Returns {"curves": label, env_steps, leader_share, argmax_correct; "chance"; "window"}.
+    metrics: one row per (run, seed, update) with label, seed, num_agents, env_steps, leader_share, argmax_correct,
+    episodes_done (run_id optional). Returns {"curves": label with its seed count, env_steps, leader_share,
+    argmax_correct; "chance"; "window"}.
     """
+    rates = ("leader_share", "argmax_correct")
     df = metrics[metrics["episodes_done"] > 0]
+    df = df.assign(unit=(df["run_id"].astype(str) if "run_id" in df else "") + "/" + df["seed"].astype(str),
+                   **{f"{c}_count": df[c] * df["episodes_done"] for c in rates})
     frames = []
     for label, d in df.groupby("label", sort=False):
-        d = d.groupby("update").mean(numeric_only=True)
-        n = d["episodes_done"].rolling(window, min_periods=1).sum()
-        pooled = {col: ((d[col] * d["episodes_done"]).rolling(window, min_periods=1).sum() / n).to_numpy()
-                  for col in ("leader_share", "argmax_correct")}
-        frames.append(pd.DataFrame({"label": label, "env_steps": d["env_steps"].to_numpy(), **pooled}))
+        seeds = d["unit"].nunique()
+        sums = d.groupby("update")[["episodes_done", *(f"{c}_count" for c in rates)]].sum().rolling(
+            window, min_periods=1).sum()
+        pooled = {c: (sums[f"{c}_count"] / sums["episodes_done"]).to_numpy() for c in rates}
+        frames.append(pd.DataFrame({"label": f"{label} ({seeds} seed{'s' if seeds > 1 else ''})",
+                                    "env_steps": d.groupby("update")["env_steps"].mean().to_numpy(), **pooled}))
     curves = pd.concat(frames, ignore_index=True) if frames else pd.DataFrame(
-        columns=["label", "env_steps", "leader_share", "argmax_correct"])
+        columns=["label", "env_steps", *rates])
     chance = 1.0 / float(df["num_agents"].iloc[0]) if len(df) else np.nan
     return {"curves": curves, "chance": chance, "window": window}
 
@@ -128,15 +141,21 @@ def reliability_of_records(tables: pd.DataFrame) -> dict:
 
 
 def baseline_accuracy(episodes: pd.DataFrame) -> dict:
-    """Accuracy per (env_setting, prober) with 95% Wilson bounds and chance mean(1/N) (frames.baseline_table)."""
+    """Accuracy per (v_max, env_setting, prober) with 95% Wilson bounds, chance mean(1/N) and the swarm sizes each
+    bar pools (frames.baseline_table)."""
     return {"table": baseline_table(episodes)}
 
 
-def confidence_split(episodes: pd.DataFrame, experiment: str, paper_accuracy: float | None = None) -> dict:
-    """The learned prober's scored episodes of one experiment, its accuracy and chance mean(1/N): the inputs of
+def confidence_split(episodes: pd.DataFrame, experiment: str, paper_accuracy: float | None = None,
+                     posterior: str | None = None) -> dict:
+    """The learned prober's scored episodes of one experiment, its accuracy, chance mean(1/N), the posterior mode
+    that scored them (the record's eval.estimator.mode) with what it is, and its ECE over 10 bins: the inputs of
     the paper's confidence histograms."""
     e = episodes.dropna(subset=["confidence"])
     hit = e["correct"].astype(bool)
+    ece = expected_calibration_error(e["confidence"].to_numpy(), hit.to_numpy()) if len(e) else float("nan")
+    mode = f"{posterior} ({MODE_SUMMARIES[posterior]})" if posterior in MODE_SUMMARIES else "posterior mode unknown"
     return {"episodes": e, "experiment": experiment, "paper_accuracy": paper_accuracy,
             "accuracy": float(hit.mean()) if len(e) else float("nan"), "correct": int(hit.sum()),
-            "chance": float((1.0 / e["num_agents"]).mean()) if len(e) else float("nan")}
+            "chance": float((1.0 / e["num_agents"]).mean()) if len(e) else float("nan"),
+            "posterior": mode, "ece": ece}

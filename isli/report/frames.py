@@ -44,10 +44,13 @@ def headline_rate(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def baseline_table(episodes: pd.DataFrame) -> pd.DataFrame:
-    """Accuracy per (env_setting, prober) with 95% Wilson bounds and the chance level mean(1/N)."""
-    t = (episodes.groupby(["env_setting", "prober"], as_index=False)
+    """Accuracy per (v_max, env_setting, prober) with 95% Wilson bounds, the chance level mean(1/N) and the swarm
+    sizes pooled ("8/15/19"); without a v_max column, per (env_setting, prober)."""
+    keys = [k for k in ("v_max", "env_setting", "prober") if k in episodes]
+    t = (episodes.groupby(keys, as_index=False)
          .agg(correct=("correct", "sum"), episodes=("correct", "size"),
-              chance=("num_agents", lambda n: float((1.0 / n).mean()))))
+              chance=("num_agents", lambda n: float((1.0 / n).mean())),
+              sizes=("num_agents", lambda n: "/".join(str(int(k)) for k in sorted(set(n))))))
     t["accuracy"] = t["correct"] / t["episodes"]
     bounds = [wilson_interval(int(k), int(n)) for k, n in zip(t["correct"], t["episodes"])]
     t["ci_lo"], t["ci_hi"] = [b[0] for b in bounds], [b[1] for b in bounds]

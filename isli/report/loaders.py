@@ -4,19 +4,16 @@ that makes them."""
 from __future__ import annotations
 
 import contextlib
-
 import json
 from pathlib import Path
 
 import numpy as np
 import pandas as pd
-import yaml
-
-
 
 from isli.runs.best import best_train_run
 from isli.runs.record import read_parquet_file
 from isli.report.frames import check_trajectory, disconnection_event, headline_rate, learned_isli
+from isli.report.recipes import label_runs_by_recipe, read_config
 
 # Where one recorded episode is wanted, eval experiments are searched in this order.
 CONFIDENCE_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast")  # one confidence-histogram figure each
@@ -82,14 +79,18 @@ def _has(row, *files: str) -> list[str]:
     return [f for f in files if folder is None or not (folder / f).is_file()]
 
 
+def best_eval_command(index: pd.DataFrame, experiment: str) -> str:
+    """'`python -m isli.evaluate +experiment=NAME run=FOLDER` (the best train run, ID)', as a hint prints it."""
+    best = best_train_run(index)
+    on = f" (the best train run, {best['run_id']})" if best is not None else ""
+    return f"`{eval_command(experiment, best['path'] if best is not None else None)}`{on}"
+
+
 def latest_eval_run(index: pd.DataFrame, experiment: str, *files: str) -> pd.Series:
     """The latest completed eval run of `experiment` whose folder holds all of `files`."""
     runs = _select(index, job_type="eval", status="completed", experiment=experiment)
     if runs.empty:
-        best = best_train_run(index)
-        on = f" (the best train run, {best['run_id']})" if best is not None else ""
-        command = eval_command(experiment, best["path"] if best is not None else None)
-        raise MissingInputs(f"no completed eval run of experiment {experiment} — run `{command}`{on}")
+        raise MissingInputs(f"no completed eval run of experiment {experiment} — run {best_eval_command(index, experiment)}")
     runs = _ordered(runs)
     for _, row in runs.iloc[::-1].iterrows():
         if not _has(row, *files):
@@ -134,7 +135,8 @@ Loaded = tuple[dict, pd.DataFrame]
 
 
 def load_return_curves(index: pd.DataFrame) -> Loaded:
-    """Train runs of sweep arch_comparison (else every train run), metrics concatenated, not failed ones."""
+    """Train runs of sweep arch_comparison (else every train run), metrics concatenated, not failed ones, each row
+    with its recipe's label (isli.report.recipes: seeds of one recipe share it)."""
     train = _select(index, job_type="train")
     if "status" in train:
         train = train[train["status"] != "failed"]
@@ -146,33 +148,30 @@ def load_return_curves(index: pd.DataFrame) -> Loaded:
     runs = runs[[not _has(r, "metrics.parquet") for _, r in runs.iterrows()]]
     if runs.empty:
         raise MissingInputs(f"no metrics.parquet in the train runs ({source}) — run `{SWEEP_COMMANDS['arch_comparison']}`")
-    metrics = pd.concat([_read_parquet(r, "metrics.parquet", run_id=r["run_id"], arch=r["arch"])
-                         for _, r in runs.iterrows()], ignore_index=True)
+    recipes = label_runs_by_recipe(runs)
+    metrics = pd.concat([_read_parquet(r, "metrics.parquet", run_id=r["run_id"], arch=r["arch"],
+                                       recipe=recipes[str(r["run_id"])]) for _, r in runs.iterrows()], ignore_index=True)
     if metrics["episode_return"].isna().all():
         raise MissingInputs(f"the train runs ({source}) logged no episode_return yet — run `{SWEEP_COMMANDS['arch_comparison']}`")
     return {"metrics": metrics, "source": source}, runs
 
 
 def load_targeting_curves(index: pd.DataFrame) -> Loaded:
-    """Train runs whose metrics log the leader share and the argmax-q accuracy, labelled by their aids."""
+    """Train runs whose metrics log the leader share and the argmax-q accuracy, each row with its recipe's label."""
     train = _select(index, job_type="train")
     runs = train[[not _has(r, "metrics.parquet") for _, r in train.iterrows()]] if len(train) else train
     frames = []
     for _, r in runs.iterrows():
         m = _read_parquet(r, "metrics.parquet", run_id=r["run_id"])
-        if "argmax_correct" not in m:
-            continue
-        config_path = Path(str(r["path"])) / "config.yaml"
-        config = (yaml.safe_load(config_path.read_text()) or {}) if config_path.exists() else {}
-        aids = [k for k, v in (config.get("curriculum") or {}).items() if k != "fade_fraction" and v is not None]
-        ppo = config.get("ppo") or {}
-        extras = [name for name, key in (("leader head", "leader_coef"), ("imitation", "imitation_coef"))
-                  if (ppo.get(key) or 0) > 0]
-        label = f"{r['run_id']} ({', '.join([r['arch'], 'curriculum' if aids else 'no curriculum', *extras])})"
-        frames.append(m.assign(label=label, num_agents=(config.get("env") or {}).get("num_agents", np.nan)))
+        if "argmax_correct" in m:
+            num_agents = (read_config(r["path"]).get("env") or {}).get("num_agents", np.nan)
+            frames.append((r, m.assign(num_agents=num_agents)))
     if not frames:
         raise MissingInputs(f"no train run logged argmax_correct yet — run `{TRAIN_COMMAND}`")
-    return {"metrics": pd.concat(frames, ignore_index=True)}, runs
+    used = pd.DataFrame([r for r, _ in frames])
+    recipes = label_runs_by_recipe(used)
+    metrics = pd.concat([m.assign(label=recipes[str(r["run_id"])]) for r, m in frames], ignore_index=True)
+    return {"metrics": metrics}, used
 
 
 def load_grid_search(index: pd.DataFrame) -> Loaded:
@@ -208,7 +207,8 @@ def load_confidence(index: pd.DataFrame, experiment: str) -> Loaded:
     episodes = learned_isli(episodes)
     if episodes.empty:
         raise MissingInputs(f"eval run {run['run_id']} has no episodes of the learned prober — run `{eval_command(experiment)}`")
-    return {"episodes": episodes, "experiment": experiment,
+    estimator = ((read_config(run["path"]).get("eval") or {}).get("estimator") or {})
+    return {"episodes": episodes, "experiment": experiment, "posterior": estimator.get("mode"),
             # the paper's figure lives once, in experiments/<name>.yaml, and each eval summary carries it
             "paper_accuracy": RunRecord(run["path"]).read_summary().get("paper_accuracy")}, run.to_frame().T
 
@@ -285,7 +285,7 @@ def load_reliability(index: pd.DataFrame) -> Loaded:
     tables = _concat_runs(runs, "reliability.parquet", headline_rate)
     if tables.empty:
         raise MissingInputs(f"no reliability table of the learned prober ({', '.join(RELIABILITY_EXPERIMENTS)}) — "
-                            f"run `{eval_command('confidence_n19')}`")
+                            f"run {best_eval_command(index, 'confidence_n19')}")
     return {"tables": tables}, pd.DataFrame(runs)
 
 

@@ -48,13 +48,47 @@ def new_figure(width: float, height: float, footer: str | None, layout: str | No
 
 def add_footer(fig: Figure, footer: str | None, height: float) -> None:
     """Writes the footer (preset · machine · runs) bottom right and keeps the layout clear of it."""
-    text = textwrap.fill(footer or FOOTER_FALLBACK, width=int(fig.get_figwidth() * 16))  # 7 pt: ~16 chars/in
+    text = textwrap.fill(footer or FOOTER_FALLBACK, width=int(fig.get_figwidth() * 16),  # 7 pt: ~16 chars/in
+                         break_on_hyphens=False)  # a run id (tgr-3b1da70046) stays on one line
     frac = min(0.3, FOOTER_HEIGHT_IN * (text.count("\n") + 1) / height)
     engine = fig.get_layout_engine()
     if engine is not None and hasattr(engine, "set"):
         engine.set(rect=(0, frac, 1, 1 - frac))
     fig.text(0.995, frac * 0.3 / (text.count("\n") + 1), text, ha="right", va="bottom",
              fontsize=7, color="0.35")
+
+
+def palette(n: int) -> list:
+    """n distinct colours: the colour-blind palette up to its 10, tab20 past it (a palette repeats past its size)."""
+    return sns.color_palette("colorblind" if n <= 10 else "tab20", max(n, 1))
+
+
+LEGEND_ROW_IN = 0.16  # the height of one legend row at 7 pt
+
+
+def axes_above_legend(fig: Figure, plot_height: float, entries: int, columns: int = 1, panels: int = 1):
+    """`panels` axes side by side over a row kept for a legend of `entries` lines (legend_below fills it), so the
+    legend covers no data and stays clear of the footer. Returns (the axes, the legend's axes)."""
+    rows = -(-entries // columns) + 1
+    grid = fig.add_gridspec(2, panels, height_ratios=[plot_height, LEGEND_ROW_IN * rows])
+    axes = [fig.add_subplot(grid[0, i]) for i in range(panels)]
+    for ax in axes[1:]:
+        ax.sharex(axes[0])
+    legend_ax = fig.add_subplot(grid[1, :])
+    legend_ax.axis("off")
+    return axes, legend_ax
+
+
+def legend_below(legend_ax, ax, columns: int = 1) -> None:
+    """The legend of `ax` drawn in the row axes_above_legend kept for it."""
+    handles, labels = ax.get_legend_handles_labels()
+    legend_ax.legend(handles, labels, loc="upper center", ncols=columns, fontsize=7, frameon=False,
+                     borderaxespad=0.0)
+
+
+def legend_height(entries: int, columns: int = 1) -> float:
+    """Inches a figure grows by for the legend row of axes_above_legend."""
+    return LEGEND_ROW_IN * (-(-entries // columns) + 1)
 
 
 def save_figure(fig: Figure, out_dir: Path | str, stem: str, dpi: int) -> Written:

@@ -49,6 +49,7 @@ def fig_generalization_surface(mean_return: pd.DataFrame, accuracy: pd.DataFrame
                         cbar_kws={"label": label}, **kw)
             ax.set(xlabel="N (agents)", ylabel="$v_{max}$ (m/s)",
                    title=f"{label} (mean over seeds)")
+            ax.tick_params(axis="y", labelrotation=0)  # upright speeds: rotated, 0.45 and 0.48 run into each other
         tp = training_point
         if tp is not None:
             n, v = tp
@@ -58,8 +59,7 @@ def fig_generalization_surface(mean_return: pd.DataFrame, accuracy: pd.DataFrame
             col, row = ns.index(n) + 0.5, (len(vs) - 1 - vs.index(v)) + 0.5
             for ax in (ax_r, ax_a):
                 ax.plot([col], [row], "o", mfc="none", mec="blue", ms=16, mew=2.2,
-                        label=f"training point N={n}, v={v:g}")
-            ax_r.legend(loc="upper right", fontsize=7, framealpha=0.8)
+                        label=f"training point N={n}, v={v:g}")  # named in the title: a legend would cover cells
         eps = episodes
         tp_txt = f"blue: training point N={tp[0]}, $v_{{max}}$={tp[1]:g}" if tp else "training point not on the grid"
         fig.suptitle("Zero-shot generalization of the learned prober over swarm size and speed: "
@@ -68,19 +68,21 @@ def fig_generalization_surface(mean_return: pd.DataFrame, accuracy: pd.DataFrame
 
 
 def fig_confidence_histograms(episodes: pd.DataFrame, experiment: str, out_dir: Path | str, *, accuracy: float,
-                              correct: int, chance: float, paper_accuracy: float | None = None,
-                              footer: str | None = None, dpi: int = 150, bins: int = 20) -> Written:
-    """Confidence of wrong (red, left) and correct (blue, right) predictions, accuracy in the title.
+                              correct: int, chance: float, posterior: str, ece: float,
+                              paper_accuracy: float | None = None, footer: str | None = None, dpi: int = 150,
+                              bins: int = 20) -> Written:
+    """Confidence of wrong (red, left) and correct (blue, right) predictions; the accuracy, the posterior that
+    gave the confidence and its ECE in the title.
 
-    episodes, accuracy, correct, chance: isli.report.figure_tables.confidence_split (the learned prober's
-    scored episodes). Paper Figs. confidence_test / confidence_test_speed.
+    episodes, accuracy, correct, chance, posterior, ece: isli.report.figure_tables.confidence_split (the learned
+    prober's scored episodes). Paper Figs. confidence_test / confidence_test_speed.
     """
     e = episodes
     hit = e["correct"].astype(bool)
     n_agents = sorted(e["num_agents"].unique())
     speeds = sorted(e["v_max"].unique())
     with style():
-        fig = new_figure(8.0, 3.6, footer)
+        fig = new_figure(8.0, 3.8, footer)
         ax_w, ax_c = fig.subplots(1, 2, sharey=True)
         for ax, part, color, what in ((ax_w, e[~hit], "tab:red", "wrong"),
                                       (ax_c, e[hit], "tab:blue", "correct")):
@@ -97,7 +99,8 @@ def fig_confidence_histograms(episodes: pd.DataFrame, experiment: str, out_dir: 
         paper = f" · paper: {paper_accuracy:.1%}" if paper_accuracy is not None else ""
         fig.suptitle(f"{experiment}: N={'/'.join(map(str, n_agents))}, "
                      f"$v_{{max}}$={'/'.join(f'{v:g}' for v in speeds)} m/s · "
-                     f"accuracy {accuracy:.1%} ({correct}/{len(e)}){paper}", fontsize=10)
+                     f"accuracy {accuracy:.1%} ({correct}/{len(e)}){paper}\n"
+                     f"confidence: the posterior {posterior}; ECE {ece:.3f}", fontsize=9)
     return save_figure(fig, out_dir, experiment, dpi)
 
 
@@ -140,33 +143,44 @@ def _ordered(values, order) -> list:
 
 def fig_baseline_comparison(table: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
                             dpi: int = 150) -> Written:
-    """Leader-identification accuracy per prober and env setting, 95% Wilson intervals, chance 1/N.
+    """Leader-identification accuracy per prober and env setting, 95% Wilson intervals, chance 1/N; one panel per
+    v_max, and the title names the swarm sizes each bar pools.
 
-    table: isli.report.figure_tables.baseline_accuracy (env_setting, prober, accuracy, ci_lo, ci_hi, chance).
+    table: isli.report.figure_tables.baseline_accuracy (v_max, env_setting, prober, accuracy, ci_lo, ci_hi, chance,
+    sizes).
     """
-    t = table
+    t = table if "v_max" in table else table.assign(v_max=np.nan)
     settings = _ordered(t["env_setting"], SETTING_ORDER)
     probers = _ordered(t["prober"], PROBER_ORDER)
+    speeds = sorted(t["v_max"].unique())
     colors = dict(zip(probers, sns.color_palette("colorblind", len(probers))))
     group = 0.8
     bar = group / len(probers)
     with style():
-        fig = new_figure(1.9 * len(settings) + 2.8, 4.0, footer)
-        ax = fig.add_subplot()
-        for i, prober in enumerate(probers):
-            d = t[t["prober"] == prober].set_index("env_setting").reindex(settings)
-            x = np.arange(len(settings)) - group / 2 + (i + 0.5) * bar
-            err = np.vstack([d["accuracy"] - d["ci_lo"], d["ci_hi"] - d["accuracy"]])
-            ax.bar(x, d["accuracy"], width=bar * 0.95, color=colors[prober], label=prober)
-            ax.errorbar(x, d["accuracy"], yerr=err, fmt="none", ecolor="0.15", capsize=2, lw=1)
-        for k, setting in enumerate(settings):
-            chance = t.loc[t["env_setting"] == setting, "chance"].iloc[0]  # mean(1/N) of the setting, per prober alike
-            ax.hlines(chance, k - group / 2, k + group / 2, colors="black", linestyles="--", lw=1.2,
-                      label="chance 1/N" if k == 0 else None)
-        ax.set_xticks(range(len(settings)), settings)
-        ax.set(ylim=(0, 1.02), ylabel="leader-identification accuracy", xlabel="environment setting",
-               title="Accuracy per prober (bars: 95% Wilson intervals; dashed: chance 1/N)")
-        ax.legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8)
+        fig = new_figure((1.9 * len(settings) + 0.6) * len(speeds) + 2.2, 4.0, footer)
+        axes = fig.subplots(1, len(speeds), sharey=True, squeeze=False)[0]
+        for ax, speed in zip(axes, speeds):
+            panel = t[(t["v_max"] == speed) | (t["v_max"].isna() & np.isnan(speed))]
+            for i, prober in enumerate(probers):
+                d = panel[panel["prober"] == prober].set_index("env_setting").reindex(settings)
+                x = np.arange(len(settings)) - group / 2 + (i + 0.5) * bar
+                err = np.vstack([d["accuracy"] - d["ci_lo"], d["ci_hi"] - d["accuracy"]])
+                ax.bar(x, d["accuracy"], width=bar * 0.95, color=colors[prober], label=prober)
+                ax.errorbar(x, d["accuracy"], yerr=err, fmt="none", ecolor="0.15", capsize=2, lw=1)
+            for k, setting in enumerate(settings):
+                chance = panel.loc[panel["env_setting"] == setting, "chance"]  # mean(1/N) of the setting
+                if len(chance):
+                    ax.hlines(chance.iloc[0], k - group / 2, k + group / 2, colors="black", linestyles="--", lw=1.2,
+                              label="chance 1/N" if k == 0 else None)
+            ax.set_xticks(range(len(settings)), settings)
+            ax.set(ylim=(0, 1.02), xlabel="environment setting",
+                   title="" if np.isnan(speed) else f"$v_{{max}}$ = {speed:g} m/s")
+        axes[0].set_ylabel("leader-identification accuracy")
+        axes[-1].legend(loc="center left", bbox_to_anchor=(1.0, 0.5), fontsize=8)
+        sizes = "/".join(map(str, sorted({int(n) for cell in t["sizes"] for n in str(cell).split("/")}))) \
+            if "sizes" in t else "?"
+        fig.suptitle(f"Accuracy per prober, each bar pooling N = {sizes} "
+                     "(bars: 95% Wilson intervals; dashed: chance 1/N)", fontsize=10)
     written = save_figure(fig, out_dir, "baseline_comparison", dpi)
     csv = Path(out_dir) / "baseline_comparison.csv"
     t.to_csv(csv, index=False)

@@ -1,44 +1,44 @@
 """Figures from train runs: return curves per architecture (paper Fig. mean_return_plot) and Table I."""
 from __future__ import annotations
 
+import textwrap
 from pathlib import Path
 
 import pandas as pd
 import seaborn as sns
 
-from isli.report.plots.common import Written, new_figure, save_figure, style
+from isli.report.plots.common import (Written, axes_above_legend, legend_below, legend_height, new_figure, palette,
+                                      save_figure, style)
 from isli.report.frames import markdown_table
-
-ARCH_LABELS = {"ds": "DS", "gat_ds": "GAT+DS", "gat_ds_rn": "GAT+(DS+RN)", "tgr": "TGR (ours)"}
+from isli.report.recipes import ARCH_LABELS
 
 
 def fig_return_curves(bands: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
-                      source: str = "sweep arch_comparison", dpi: int = 150) -> Written:
-    """Mean episode return vs env steps per architecture, with a 95% bootstrap CI band across seeds.
+                      source: str = "sweep arch_comparison", window: int = 1, dpi: int = 150) -> Written:
+    """Mean episode return vs env steps, one curve per recipe (in a sweep of encoders: per encoder), with a 95%
+    bootstrap CI band across its seeds.
 
-    bands: isli.report.figure_tables.return_bands (arch, env_steps, mean, lo, hi, seeds).
+    bands: isli.report.figure_tables.return_bands (recipe, arch, env_steps, mean, lo, hi, seeds).
     """
-    archs = sorted(bands["arch"].unique(), key=lambda a: (a == "tgr", str(a)))  # ours last, on top
-    colors = dict(zip(archs, sns.color_palette("colorblind", len(archs))))
-    seeds = {a: int(bands.loc[bands["arch"] == a, "seeds"].iloc[0]) for a in archs}
+    recipes = sorted(bands["recipe"].unique(), key=lambda r: (str(r).startswith("TGR"), str(r)))  # ours last, on top
+    colors = dict(zip(recipes, palette(len(recipes))))
+    seeds = {r: int(bands.loc[bands["recipe"] == r, "seeds"].iloc[0]) for r in recipes}
+    archs = sorted({ARCH_LABELS.get(a, a) for a in bands["arch"]})
     with style():
-        fig = new_figure(6.4, 4.2, footer)
-        ax = fig.add_subplot()
-        for arch in archs:
-            d = bands[bands["arch"] == arch]
-            label = f"{ARCH_LABELS.get(arch, arch)} (n={seeds[arch]})"
-            ax.plot(d["env_steps"], d["mean"], color=colors[arch], lw=1.8, label=label)
-            if seeds[arch] > 1:
-                ax.fill_between(d["env_steps"], d["lo"], d["hi"], color=colors[arch], alpha=0.25, lw=0)
+        fig = new_figure(8.0, 4.0 + legend_height(len(recipes)), footer)
+        (ax,), legend_ax = axes_above_legend(fig, 4.0, len(recipes))
+        for recipe in recipes:
+            d = bands[bands["recipe"] == recipe]
+            ax.plot(d["env_steps"], d["mean"], color=colors[recipe], lw=1.5, label=f"{recipe} (n={seeds[recipe]})")
+            if seeds[recipe] > 1:
+                ax.fill_between(d["env_steps"], d["lo"], d["hi"], color=colors[recipe], alpha=0.25, lw=0)
         ax.set_xlabel("environment steps")
-        ax.set_ylabel("episode return")
-        ax.legend(title="encoder", loc="best")
+        ax.set_ylabel("episode return" + (f" (mean over {window} updates)" if window > 1 else ""))
+        legend_below(legend_ax, ax)
         counts = sorted(set(seeds.values()))
-        n_txt = f"{counts[0]} seeds each" if len(counts) == 1 else (
-            "seeds: " + ", ".join(f"{ARCH_LABELS.get(a, a)} {seeds[a]}" for a in archs))
-        band = "band: 95% bootstrap CI of the mean" if max(counts) > 1 else "single seed: no band"
-        ax.set_title(f"Mean return per graph encoder, {n_txt}\n"
-                     f"{source}; line: mean over seeds; {band}", fontsize=8)
+        band = "band: 95% bootstrap CI of the mean over seeds" if max(counts) > 1 else "single seeds: no band"
+        what = "per encoder" if source.startswith("sweep") else f"per recipe, {', '.join(archs)} · {source}"
+        ax.set_title(textwrap.fill(f"Mean return {what} · n: seeds · {band}", 100), fontsize=8)
     return save_figure(fig, out_dir, "return_curves", dpi)
 
 
@@ -80,16 +80,16 @@ def _grid_markdown(table: pd.DataFrame, footer: str | None) -> str:
 
 def fig_targeting_curves(curves: pd.DataFrame, out_dir: Path | str, *, chance: float, window: int,
                          footer: str | None = None, dpi: int = 150) -> Written:
-    """Does the prober learn to target the leader? Per run: the leader's share of its interactions and the
+    """Does the prober learn to target the leader? Per recipe, its seeds pooled: the leader's share of its interactions and the
     estimator-free accuracy (the most-touched agent is the leader) beside chance 1/N.
 
     curves: isli.report.figure_tables.targeting_curves (label, env_steps, leader_share, argmax_correct).
     """
+    labels = list(dict.fromkeys(curves["label"]))
     with style():
-        fig = new_figure(8.4, 4.0, footer)
-        axes = fig.subplots(1, 2, sharex=True)
-        labels = list(dict.fromkeys(curves["label"]))
-        colors = sns.color_palette("colorblind", max(len(labels), 1))
+        fig = new_figure(8.4, 3.6 + legend_height(len(labels) + 1), footer)
+        axes, legend_ax = axes_above_legend(fig, 3.6, len(labels) + 1, panels=2)
+        colors = palette(len(labels))
         for color, label in zip(colors, labels):
             d = curves[curves["label"] == label]
             for ax, col in zip(axes, ("leader_share", "argmax_correct")):
@@ -99,5 +99,5 @@ def fig_targeting_curves(curves: pd.DataFrame, out_dir: Path | str, *, chance: f
             ax.set_xlabel("environment steps")
             ax.set_title(title, fontsize=9)
         axes[0].set_ylabel(f"per episode (mean over {window} updates)")
-        axes[1].legend(fontsize=6, loc="center right")
+        legend_below(legend_ax, axes[1])
     return save_figure(fig, out_dir, "targeting_curves", dpi)
