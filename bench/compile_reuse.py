@@ -49,7 +49,8 @@ def timed_run(overrides: tuple, cache: Path, work: Path) -> tuple[float, int, in
     if done.returncode != 0:
         raise SystemExit(f"{' '.join(overrides) or 'cold'}: exit {done.returncode}: {done.stderr[-2000:]}")
     subprocess.run(["rm", "-rf", str(out)], check=True)  # each variant trains from scratch
-    _, requests, hits = cache_use(stats)
+    use = cache_use(stats)
+    requests, hits = use.requests, use.hits
     return took, requests, hits
 
 

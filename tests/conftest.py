@@ -45,14 +45,45 @@ def is_end_to_end(item) -> bool:
     return any(sign in source for sign in E2E_SIGNS)
 
 
+_COMPILE_BY_TEST: dict = {}  # test id -> (wall s, compile s in this process), from pytest_runtest_protocol
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    """Time each test (setup, call, teardown) and the compiling in it; CLI children inherit the test's name, so
+    their compile seconds are credited to it too (isli.runs.jax_cache.TEST_ENV)."""
+    import time
+
+    from isli.runs.jax_cache import TEST_ENV, compile_seconds
+
+    os.environ[TEST_ENV] = item.nodeid
+    start, compiled = time.perf_counter(), compile_seconds()
+    yield
+    _COMPILE_BY_TEST[item.nodeid] = (time.perf_counter() - start, compile_seconds() - compiled)
+    os.environ.pop(TEST_ENV, None)
+
+
 def pytest_terminal_summary(terminalreporter):
-    """The persistent compilation cache's hit rate over the session's processes (isli.runs.jax_cache)."""
+    """The persistent compilation cache's hit rate over the session's processes (isli.runs.jax_cache), the seconds
+    spent compiling, and the tests that compile longest."""
     from isli.runs.jax_cache import cache_use
 
-    processes, requests, hits = cache_use(Path(os.environ["ISLI_JAX_CACHE_STATS"]))
-    rate = f"{hits / requests:.0%}" if requests else "-"
-    terminalreporter.write_line(f"JAX compilation cache ({os.environ['ISLI_JAX_CACHE']}): {hits} of {requests} "
-                                f"compile requests answered from disk ({rate}) over {processes} processes")
+    use = cache_use(Path(os.environ["ISLI_JAX_CACHE_STATS"]))
+    rate = f"{use.hits / use.requests:.0%}" if use.requests else "-"
+    terminalreporter.write_line(f"JAX compilation cache ({os.environ['ISLI_JAX_CACHE']}): {use.hits} of {use.requests} "
+                                f"compile requests answered from disk ({rate}) over {use.processes} processes")
+    rows = [(test, wall, compiled + use.compile_s_by_test.get(test, 0.0))
+            for test, (wall, compiled) in _COMPILE_BY_TEST.items()]
+    wall_total = sum(wall for _, wall, _ in rows)
+    stages = ", ".join(f"{name.removesuffix('_duration').removesuffix('_sec')} {s:.0f} s"
+                       for name, s in use.compile_s_by_stage.items())
+    terminalreporter.write_line(f"compiling, all processes: {use.compile_s:.0f} s ({stages}), "
+                                f"against {wall_total:.0f} s of tests")
+    slowest = sorted(rows, key=lambda row: -row[2])[:15]
+    if slowest and slowest[0][2] > 1.0:
+        terminalreporter.write_line("the tests that compile longest: compile s / wall s (children included)")
+        for test, wall, compiled in slowest:
+            terminalreporter.write_line(f"  {compiled:7.1f} / {wall:7.1f}  {test}")
 
 
 def pytest_collection_modifyitems(config, items):

@@ -7,11 +7,20 @@ import atexit
 import json
 import os
 from pathlib import Path
+from typing import NamedTuple
 
 DEFAULT_DIR = Path.home() / ".cache" / "isli" / "jax"
 STATS_ENV = "ISLI_JAX_CACHE_STATS"
-"""A file path: each process that enables the cache appends one JSON line {pid, requests, hits} when it exits."""
+"""A file path: each process that enables the cache appends one JSON line {pid, requests, hits, compile_s, test}
+when it exits."""
+TEST_ENV = "ISLI_JAX_CACHE_TEST"
+"""The name its line carries as `test` (the test suite sets it to the running test, and CLI children inherit it)."""
 REQUESTS, HITS = "/jax/compilation_cache/compile_requests_use_cache", "/jax/compilation_cache/cache_hits"
+COMPILE_EVENTS = ("/jax/core/compile/jaxpr_trace_duration", "/jax/core/compile/jaxpr_to_mlir_module_duration",
+                  "/jax/core/compile/backend_compile_duration", "/jax/compilation_cache/cache_retrieval_time_sec")
+"""What a jitted call costs before it runs: tracing, lowering to MLIR, and XLA's compile or reading it from disk
+(the last event is the part of the backend's time spent reading the cache, reported apart, not added)."""
+SUMMED_EVENTS = COMPILE_EVENTS[:3]
 
 
 def enable_compilation_cache() -> Path | None:
@@ -31,13 +40,13 @@ def enable_compilation_cache() -> Path | None:
     return path
 
 
-_counts = {REQUESTS: 0, HITS: 0}
+_counts = {REQUESTS: 0, HITS: 0, "compile_s": 0.0, **{event: 0.0 for event in COMPILE_EVENTS}}
 _listening = False
 
 
 def _count_cache_use(stats_file: Path) -> None:
-    """Count this process's compile requests that went to the cache and those it answered (JAX's monitoring
-    events), and append them to `stats_file` at exit. Registered once per process."""
+    """Count this process's compile requests that went to the cache, those it answered and the seconds spent
+    compiling (JAX's monitoring events), and append them to `stats_file` at exit. Registered once per process."""
     from jax import monitoring
 
     global _listening
@@ -49,19 +58,52 @@ def _count_cache_use(stats_file: Path) -> None:
         if event in (REQUESTS, HITS):
             _counts[event] += 1
 
+    def on_duration(event: str, duration: float, **_) -> None:
+        if event in COMPILE_EVENTS:
+            _counts[event] += duration
+            _counts["compile_s"] += duration if event in SUMMED_EVENTS else 0.0
+
     def write() -> None:
-        line = {"pid": os.getpid(), "requests": _counts[REQUESTS], "hits": _counts[HITS]}
+        line = {"pid": os.getpid(), "requests": _counts[REQUESTS], "hits": _counts[HITS],
+                "compile_s": round(_counts["compile_s"], 3), "test": os.environ.get(TEST_ENV),
+                **{_short(event): round(_counts[event], 3) for event in COMPILE_EVENTS}}
         with open(stats_file, "a") as out:
             out.write(json.dumps(line) + "\n")
 
     monitoring.register_event_listener(on_event)
+    monitoring.register_event_duration_secs_listener(on_duration)
     atexit.register(write)
 
 
-def cache_use(stats_file: Path) -> tuple[int, int, int]:
-    """(processes, compile requests, cache hits): the lines of `stats_file` that exited processes wrote, and this
-    process's own counts so far."""
+def _short(event: str) -> str:
+    return event.rsplit("/", 1)[-1]  # "backend_compile_duration", ...
+
+
+def compile_seconds() -> float:
+    """Seconds this process has spent tracing, lowering, compiling or loading compiled programs so far."""
+    return _counts["compile_s"]
+
+
+class CacheUse(NamedTuple):
+    processes: int
+    requests: int
+    hits: int
+    compile_s: float
+    compile_s_by_test: dict  # {test name: compile seconds of the processes that ran under it}
+    compile_s_by_stage: dict  # {"jaxpr_trace_duration" | ... : seconds over every process}
+
+
+def cache_use(stats_file: Path) -> CacheUse:
+    """What the exited processes wrote to `stats_file`, with this process's own counts so far (its compile seconds
+    are not split by test: the suite times its own tests itself)."""
     lines = [json.loads(text) for text in stats_file.read_text().splitlines() if text.strip()] \
         if stats_file.exists() else []
-    lines.append({"requests": _counts[REQUESTS], "hits": _counts[HITS]})
-    return len(lines), sum(x["requests"] for x in lines), sum(x["hits"] for x in lines)
+    by_test: dict = {}
+    for line in lines:
+        if line.get("test"):
+            by_test[line["test"]] = by_test.get(line["test"], 0.0) + line.get("compile_s", 0.0)
+    lines.append({"requests": _counts[REQUESTS], "hits": _counts[HITS], "compile_s": _counts["compile_s"],
+                  **{_short(event): _counts[event] for event in COMPILE_EVENTS}})
+    stages = {_short(e): sum(x.get(_short(e), 0.0) for x in lines) for e in COMPILE_EVENTS}
+    return CacheUse(len(lines), sum(x["requests"] for x in lines), sum(x["hits"] for x in lines),
+                    sum(x.get("compile_s", 0.0) for x in lines), by_test, stages)
