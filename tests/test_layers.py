@@ -41,3 +41,59 @@ def test_every_module_of_the_package_has_a_layer():
     modules = {f"isli.{p.stem}" for p in package.glob("*.py") if p.stem != "__init__"}
     modules |= {f"isli.{p.parent.name}" for p in package.glob("*/__init__.py")}
     assert modules - listed == set() and listed - modules == set()
+
+
+def _loop_members() -> set[str]:
+    """The methods of isli.evaluate.loop.Evaluation and the attributes it sets on itself."""
+    import ast
+
+    tree = ast.parse((ROOT / "isli" / "evaluate" / "loop.py").read_text())
+    cls = next(n for n in tree.body if isinstance(n, ast.ClassDef) and n.name == "Evaluation")
+    members = {n.name for n in cls.body if isinstance(n, ast.FunctionDef)}
+    for node in ast.walk(cls):
+        if isinstance(node, ast.Attribute) and isinstance(node.value, ast.Name) and node.value.id == "self":
+            members.add(node.attr)
+    return members
+
+
+def calls_into_the_loop(source: str, members: set[str]) -> list[str]:
+    """Where `source` reaches into an Evaluation: a parameter named `evaluation`, an import of the loop, a call of
+    one of its methods on an object (x.rollouts(...)), or a private attribute of it (x._liks). Imports cannot see a
+    callback handed down as an object, so this reads the call sites."""
+    import ast
+
+    methods = {m for m in members if not m.startswith("__")}
+    found = []
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.arg) and node.arg == "evaluation":
+            found.append(f"{node.lineno}: a parameter named evaluation")
+        elif isinstance(node, ast.ImportFrom) and node.module == "isli.evaluate.loop":
+            found.append(f"{node.lineno}: imports isli.evaluate.loop")
+        elif isinstance(node, ast.Call) and isinstance(node.func, ast.Attribute) and node.func.attr in methods \
+                and isinstance(node.func.value, ast.Name) and node.func.value.id != "self":
+            found.append(f"{node.lineno}: calls {node.func.value.id}.{node.func.attr}()")
+        elif isinstance(node, ast.Attribute) and node.attr.startswith("_") and not node.attr.startswith("__") \
+                and node.attr in members:
+            found.append(f"{node.lineno}: reads .{node.attr}")
+    return found
+
+
+def test_no_module_below_the_evaluation_loop_calls_back_into_it():
+    """The loop owns its caches and hands functions down (calibration, recording): the modules it uses never reach
+    back into an Evaluation, which the import contract cannot see. The check finds the former cut-out's calls."""
+    import ast
+
+    members = _loop_members()
+    loop = ast.parse((ROOT / "isli" / "evaluate" / "loop.py").read_text())
+    below = {alias.name for n in ast.walk(loop) if isinstance(n, ast.ImportFrom) and n.module == "isli.evaluate"
+             for alias in n.names}
+    below |= {n.module.rsplit(".", 1)[-1] for n in ast.walk(loop)
+              if isinstance(n, ast.ImportFrom) and (n.module or "").startswith("isli.evaluate.")}
+    assert {"calibration", "recording", "scoring", "rollout"} <= below
+    found = {name: calls_into_the_loop((ROOT / "isli" / "evaluate" / f"{name}.py").read_text(), members)
+             for name in sorted(below)}
+    assert {name: hits for name, hits in found.items() if hits} == {}
+    former = ("def likelihoods(evaluation, kind):\n    if kind in evaluation._liks:\n        return evaluation._liks[kind]\n"
+              "    ro, *_ = evaluation.rollouts(kind, 'isli', 8)\n")
+    assert sorted(calls_into_the_loop(former, members)) == ["1: a parameter named evaluation", "2: reads ._liks",
+                                                            "3: reads ._liks", "4: calls evaluation.rollouts()"]

@@ -109,10 +109,11 @@ def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunReco
 
     from isli.evaluate.tables import conditions_summary, headline, primary_episodes, write_outputs
 
-    posterior = pd.concat(evaluation.posterior_rows, ignore_index=True) if evaluation.posterior_rows else None
+    kept = evaluation.recording
+    posterior = pd.concat(kept.posterior_rows, ignore_index=True) if kept.posterior_rows else None
     write_outputs(record, ev, episodes, posterior, source.train_num_agents, source.train_v_max)
-    if evaluation.meta is not None:
-        (record.path / "meta.json").write_text(json.dumps(evaluation.meta, indent=2))
+    if kept.meta is not None:
+        (record.path / "meta.json").write_text(json.dumps(kept.meta, indent=2))
     n_bins = ev["estimator"]["calibration_bins"]
     return life.finish(wall_time_s=time.perf_counter() - t0, **headline(primary_episodes(episodes, ev), n_bins),
                        conditions=conditions_summary(episodes, n_bins), notes=evaluation.notes)

@@ -40,13 +40,13 @@ class Evaluation:
         self.batch = int(min(ev.batch_size, max(len(self.vs) * ev.episodes, len(self.fit_vs) * est.fit_episodes)))
         self.dt = None
         self.hide_step = -1
-        self._liks: dict = {}
+        self._liks: dict = {}  # the fitted calibration, per condition (isli.evaluate.calibration)
         self._mcs: dict = {}
-        self.posterior_rows: list = []
-        self.recorded: list = []  # (N, v, seed index, episode) of recorded episodes, primary condition
-        self.meta: dict | None = None
         self.notes: list = []
         self._check_envs()
+        self.fit_grid = calibration.FitGrid(tuple(self.fit_ns), tuple(self.fit_vs), tuple(self.ns), tuple(self.vs),
+                                            self.max_steps, self.dt)
+        self.recording = recording.Recording(ev.record, self.ns, source.train_v_max, self.hide_step, self.dt)
 
     # --- envs
     def env_config(self, setting: str, n: int) -> dict:
@@ -113,18 +113,32 @@ class Evaluation:
     # --- calibration (isli.evaluate.calibration): fitted on their own episodes, cached per condition
     def likelihoods(self, kind: str, setting: str, action_repeat: int) -> list:
         """One fitted KDE likelihood (and temperature) per trained seed (1 for a scripted prober)."""
-        return calibration.likelihoods(self, kind, setting, action_repeat)
+        est = self.ev.estimator
+        key = (kind, setting, calibration.fit_action_repeat(est, action_repeat))
+        if key not in self._liks:
+            num_seeds = len(self.source.seeds) if KINDS[kind].seeded else 1
+            self._liks[key], notes = calibration.fit_likelihoods(
+                self.rollouts, est, self.fit_grid, kind, setting, action_repeat, num_seeds=num_seeds,
+                seed_label=lambda s: self.seed_label(kind, s), save_dir=self.record.path, log=self.log)
+            self.notes += notes
+        return self._liks[key]
 
     def motion_classifier(self, setting: str, action_repeat: int):
         """The logistic regression of the motion-classifier baseline, trained on calibration episodes."""
-        return calibration.motion_classifier(self, setting, action_repeat)
+        key = (setting, action_repeat)
+        if key not in self._mcs:
+            self._mcs[key], notes = calibration.fit_motion_classifier(
+                self.rollouts, self.ev.estimator, self.ev.baselines, self.fit_grid, setting, action_repeat,
+                log=self.log)
+            self.notes += notes
+        return self._mcs[key]
 
     def _motion(self, ro):
-        return calibration.motion_features_of(self, ro)
+        return calibration.motion_features_of(ro, stride=self.ev.baselines.motion_stride, dt=self.dt)
 
     @staticmethod
     def _ids(split, n, ro):
-        return [(split, n, round(float(v), 6), int(e)) for v in ro.v_max for e in ro.episode]
+        return calibration.episode_ids(split, n, ro)
 
     # --- scoring
     def _condition(self, name, setting, ar, n) -> dict:
@@ -161,11 +175,23 @@ class Evaluation:
                                         self.ev.estimator.threshold)]
 
     def _record(self, condition: dict, ro, post, vis):
-        recording.keep_posteriors(self, condition, ro, post, vis)
+        self.recording.keep_posteriors(condition, ro, post, vis, seed=self.seed_label(condition["prober"], 0))
+
+    def replay(self, name: str, setting: str, n: int, v: float, episode: int, action_repeat: int):
+        """(isli.evaluate.rollout.trajectory_of's dict, env params) of one test episode, played again with its key."""
+        from isli.evaluate.rollout import trajectory_of
+
+        policy, envp, key = self.policy(rollout_prober(name), setting, n, action_repeat)
+        hiding = self.hide_step >= 0
+        traj = trajectory_of(policy, self.source.params if policy.seeded else None, envp, v, episode, key,
+                             action_repeat=action_repeat, hide_step=self.hide_step if hiding else -1,
+                             hide_followers=self.ev.disconnect.num_hidden if hiding else 0, batch_size=self.batch)
+        return traj, envp
 
     def write_trajectory(self) -> None:
         """trajectory.npz and meta.json of the first recorded episode (replayed: same key, same episode)."""
-        recording.write_trajectory(self)
+        self.recording.write_trajectory(self.replay, self.record.path, self.ev.name,
+                                        seed_label=lambda name: self.seed_label(name, 0))
 
     # --- the whole run
     def conditions(self):
