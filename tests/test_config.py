@@ -103,6 +103,18 @@ def test_preset_cpu_is_default_and_arch_is_not():
     assert cfg.arch is None
 
 
+def test_preset_cpu_n6_composes_set_a_from_its_one_overlay():
+    """The former N = 6 default trains in set A, whose values live in conf/env/isli_set_a.yaml alone; a command that
+    names an env gets that env's contact model."""
+    from isli.evaluate.schema import env_overlay
+
+    n6 = compose_train(["+arch=tgr", "preset=cpu_n6"])
+    assert env_overlay("isli_set_a") == {"r_p": 0.3, "push_cap": None}
+    assert (n6.env.r_p, n6.env.push_cap, n6.env.num_agents) == (0.3, None, 6)
+    named = compose_train(["+arch=tgr", "preset=cpu_n6", "env=isli"])
+    assert (named.env.r_p, named.env.push_cap, named.env.num_agents) == (0.15, 0.5, 6)
+
+
 def test_wrong_type_fails_at_composition():
     with pytest.raises(ConfigCompositionException) as err:
         compose_train(["+arch=tgr", "ppo.clip_eps=abc"])

@@ -5,9 +5,9 @@
 # (about 1-2k steps/s), while at N=6 with 20 s episodes its return rose from about -98 to -72..-83 in
 # 500k steps (reward-term trend: smoother actions, closer to the leader). preset=paper restores N=15.
 preset_name: cpu_n6
+defaults:
+  - override /env: isli_set_a   # set A (the paper's push), as in the results it made
 env:
-  r_p: 0.3             # set A (the paper's push), as in the results it made
-  push_cap: null
   num_agents: 6         # chosen for the CPU: the smallest swarm of the paper's generalization range
   max_steps: 400        # chosen for the CPU: 20 s episodes, so that a few minutes hold hundreds of episodes
 ppo:

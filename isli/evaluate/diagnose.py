@@ -19,9 +19,10 @@ import pandas as pd
 
 from isli import env as isli_env
 from isli.evaluate.identifiability import Probe, identifiability_row
+from isli.evaluate.schema import env_overlay
 from isli.runs.cli import OneLineParser
 
-SETTINGS = {"C": {}, "A": {"r_p": 0.3, "push_cap": None}}
+SETTINGS = {"C": {}, "A": env_overlay("isli_set_a")}
 """Contact models: set C (the default env) and set A (docs/design.md, the paper's unbounded push)."""
 
 # (N, v_max, prober_v_max): the paper's training point and its N = 6 and N = 19 tests, then v = 0.5
