@@ -86,6 +86,11 @@ def legend_below(legend_ax, ax, columns: int = 1) -> None:
                      borderaxespad=0.0)
 
 
+def legend_width(labels, at_least: float) -> float:
+    """Inches a figure needs for a one-column legend of `labels` at 7 pt (about 0.055 in a character), or at_least."""
+    return max(at_least, 0.055 * max((len(str(label)) for label in labels), default=0) + 1.0)
+
+
 def legend_height(entries: int, columns: int = 1) -> float:
     """Inches a figure grows by for the legend row of axes_above_legend."""
     return LEGEND_ROW_IN * (-(-entries // columns) + 1)

@@ -7,8 +7,8 @@ from pathlib import Path
 import pandas as pd
 import seaborn as sns
 
-from isli.report.plots.common import (Written, axes_above_legend, legend_below, legend_height, new_figure, palette,
-                                      save_figure, style)
+from isli.report.plots.common import (Written, axes_above_legend, legend_below, legend_height, legend_width, new_figure,
+                                      palette, save_figure, style)
 from isli.report.frames import markdown_table
 from isli.report.recipes import ARCH_LABELS
 
@@ -25,7 +25,8 @@ def fig_return_curves(bands: pd.DataFrame, out_dir: Path | str, *, footer: str |
     seeds = {r: int(bands.loc[bands["recipe"] == r, "seeds"].iloc[0]) for r in recipes}
     archs = sorted({ARCH_LABELS.get(a, a) for a in bands["arch"]})
     with style():
-        fig = new_figure(8.0, 4.0 + legend_height(len(recipes)), footer)
+        fig = new_figure(legend_width([f"{r} (n={seeds[r]})" for r in recipes], 8.0), 4.0 + legend_height(len(recipes)),
+                         footer)
         (ax,), legend_ax = axes_above_legend(fig, 4.0, len(recipes))
         for recipe in recipes:
             d = bands[bands["recipe"] == recipe]
@@ -87,7 +88,7 @@ def fig_targeting_curves(curves: pd.DataFrame, out_dir: Path | str, *, chance: f
     """
     labels = list(dict.fromkeys(curves["label"]))
     with style():
-        fig = new_figure(8.4, 3.6 + legend_height(len(labels) + 1), footer)
+        fig = new_figure(legend_width(labels, 8.4), 3.6 + legend_height(len(labels) + 1), footer)
         axes, legend_ax = axes_above_legend(fig, 3.6, len(labels) + 1, panels=2)
         colors = palette(len(labels))
         for color, label in zip(colors, labels):
