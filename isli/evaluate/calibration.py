@@ -72,7 +72,8 @@ def fit_likelihoods(rollouts: Rollouts, est, grid: FitGrid, kind: str, setting: 
 
     fit_ar = fit_action_repeat(est, action_repeat)
     if KINDS[kind].ghost:  # no interaction by construction: the KDE has nothing to fit
-        return [(_flat_likelihood(est, grid.max_steps), 1.0, "flat: the passive prober never interacts")] * num_seeds, []
+        flat = (_flat_likelihood(est, grid.max_steps), 1.0, "flat: the passive prober never interacts")
+        return [flat] * num_seeds, []
     t0 = time.perf_counter()
     per_seed = [([], [], []) for _ in range(num_seeds)]
     for n in grid.fit_ns:

@@ -25,9 +25,9 @@ def return_bands(metrics: pd.DataFrame, source: str, window: int = 20, n_boot: i
     `window` updates, with a 95% bootstrap band where there are several seeds.
 
     metrics: one row per (run, seed, update) with arch, seed, update, env_steps, episode_return, and optionally
-    run_id and recipe (isli.report.recipes; without it each encoder is one recipe, named as the paper does). Curves are aligned on `update`;
-    env_steps is the mean at that update. Returns {"bands": recipe, arch, update, env_steps, mean, lo, hi, seeds;
-    "source": source; "window": window}.
+    run_id and recipe (isli.report.recipes; without it each encoder is one recipe, named as the paper does).
+    Curves are aligned on `update`; env_steps is the mean at that update. Returns {"bands": recipe, arch, update,
+    env_steps, mean, lo, hi, seeds; "source": source; "window": window}.
     """
     run = metrics["run_id"].astype(str) if "run_id" in metrics else ""
     df = metrics.dropna(subset=["episode_return"]).assign(unit=run + "/" + metrics["seed"].astype(str))

@@ -90,7 +90,7 @@ def latest_eval_run(index: pd.DataFrame, experiment: str, *files: str) -> pd.Ser
     """The latest completed eval run of `experiment` whose folder holds all of `files`."""
     runs = _select(index, job_type="eval", status="completed", experiment=experiment)
     if runs.empty:
-        raise MissingInputs(f"no completed eval run of experiment {experiment} — run {best_eval_command(index, experiment)}")
+        raise MissingInputs(f"no completed eval run of {experiment} — run {best_eval_command(index, experiment)}")
     runs = _ordered(runs)
     for _, row in runs.iloc[::-1].iterrows():
         if not _has(row, *files):
@@ -150,7 +150,7 @@ def load_return_curves(index: pd.DataFrame) -> Loaded:
         raise MissingInputs(f"no metrics.parquet in the train runs ({source}) — run `{SWEEP_COMMANDS['arch_comparison']}`")
     recipes = label_runs_by_recipe(runs)
     metrics = pd.concat([_read_parquet(r, "metrics.parquet", run_id=r["run_id"], arch=r["arch"],
-                                       recipe=recipes[str(r["run_id"])]) for _, r in runs.iterrows()], ignore_index=True)
+                                       recipe=recipes[r["run_id"]]) for _, r in runs.iterrows()], ignore_index=True)
     if metrics["episode_return"].isna().all():
         raise MissingInputs(f"the train runs ({source}) logged no episode_return yet — run `{SWEEP_COMMANDS['arch_comparison']}`")
     return {"metrics": metrics, "source": source}, runs

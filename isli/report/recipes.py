@@ -11,9 +11,9 @@ from __future__ import annotations
 from pathlib import Path
 
 import pandas as pd
-import yaml
 
 from isli.config import to_container, typed
+from isli.runs.record import RunRecord
 
 NOT_RECIPE = ("seed", "num_seeds", "sweep_name", "preset_name", "output_root", "resume", "progress", "wait",
               "logger", "notes", "train")
@@ -25,7 +25,6 @@ INERT_WITHOUT = {"ppo.imitation_teacher": "ppo.imitation_coef"}
 LABEL_ORDER = ("arch.name", "env.leader_rule", "env.goal_tol", "ppo.imitation_teacher", "ppo.imitation_coef",
                "ppo.leader_coef", "ppo.reward_scale", "env.v_max", "env.num_agents")
 """The settings preferred in a label, first to last, among those that tell recipes apart (the rest by name)."""
-
 
 SHORT_NAMES = {"ppo.imitation_teacher": "teacher", "ppo.total_timesteps": "env steps"}
 """Names a label uses for settings whose own name is long (others: the last part of the key)."""
@@ -111,16 +110,16 @@ def recipe_label(recipe: dict, keys: list[str]) -> str:
 
 def read_config(run_path) -> dict:
     """A run record's config.yaml as a dict ({} where it has none)."""
-    path = Path(str(run_path)) / "config.yaml"
-    return (yaml.safe_load(path.read_text()) or {}) if path.exists() else {}
+    record = RunRecord(Path(str(run_path)))
+    return (record.read_config() or {}) if record.config_path.exists() else {}
 
 
 def label_runs_by_recipe(runs: pd.DataFrame) -> dict[str, str]:
     """{run_id: its recipe's label}: runs of one recipe share a label, and no two recipes do.
 
     runs: index rows with run_id, path and arch. Each label names the settings that tell the recipes present apart
-    (distinguishing_keys), so a figure of the encoder sweep reads 'GAT+DS' and so on, and a figure of every run names what
-    each recipe changed.
+    (distinguishing_keys), so a figure of the encoder sweep reads 'GAT+DS' and so on, and a figure of every run
+    names what each recipe changed.
     """
     recipes = {}
     for _, r in runs.iterrows():

@@ -40,7 +40,7 @@ def enable_compilation_cache() -> Path | None:
     return path
 
 
-_counts = {REQUESTS: 0, HITS: 0, "compile_s": 0.0, **{event: 0.0 for event in COMPILE_EVENTS}}
+_counts = {REQUESTS: 0, HITS: 0, **{event: 0.0 for event in COMPILE_EVENTS}}
 _listening = False
 
 
@@ -61,11 +61,10 @@ def _count_cache_use(stats_file: Path) -> None:
     def on_duration(event: str, duration: float, **_) -> None:
         if event in COMPILE_EVENTS:
             _counts[event] += duration
-            _counts["compile_s"] += duration if event in SUMMED_EVENTS else 0.0
 
     def write() -> None:
         line = {"pid": os.getpid(), "requests": _counts[REQUESTS], "hits": _counts[HITS],
-                "compile_s": round(_counts["compile_s"], 3), "test": os.environ.get(TEST_ENV),
+                "compile_s": round(compile_seconds(), 3), "test": os.environ.get(TEST_ENV),
                 **{_short(event): round(_counts[event], 3) for event in COMPILE_EVENTS}}
         with open(stats_file, "a") as out:
             out.write(json.dumps(line) + "\n")
@@ -81,7 +80,7 @@ def _short(event: str) -> str:
 
 def compile_seconds() -> float:
     """Seconds this process has spent tracing, lowering, compiling or loading compiled programs so far."""
-    return _counts["compile_s"]
+    return sum(_counts[event] for event in SUMMED_EVENTS)
 
 
 class CacheUse(NamedTuple):
@@ -102,7 +101,7 @@ def cache_use(stats_file: Path) -> CacheUse:
     for line in lines:
         if line.get("test"):
             by_test[line["test"]] = by_test.get(line["test"], 0.0) + line.get("compile_s", 0.0)
-    lines.append({"requests": _counts[REQUESTS], "hits": _counts[HITS], "compile_s": _counts["compile_s"],
+    lines.append({"requests": _counts[REQUESTS], "hits": _counts[HITS], "compile_s": compile_seconds(),
                   **{_short(event): _counts[event] for event in COMPILE_EVENTS}})
     stages = {_short(e): sum(x.get(_short(e), 0.0) for x in lines) for e in COMPILE_EVENTS}
     return CacheUse(len(lines), sum(x["requests"] for x in lines), sum(x["hits"] for x in lines),

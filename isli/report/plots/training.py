@@ -5,7 +5,6 @@ import textwrap
 from pathlib import Path
 
 import pandas as pd
-import seaborn as sns
 
 from isli.report.plots.common import (Written, axes_above_legend, legend_below, legend_height, legend_width, new_figure,
                                       palette, save_figure, style)
@@ -81,8 +80,8 @@ def _grid_markdown(table: pd.DataFrame, footer: str | None) -> str:
 
 def fig_targeting_curves(curves: pd.DataFrame, out_dir: Path | str, *, chance: float, window: int,
                          footer: str | None = None, dpi: int = 150) -> Written:
-    """Does the prober learn to target the leader? Per recipe, its seeds pooled: the leader's share of its interactions and the
-    estimator-free accuracy (the most-touched agent is the leader) beside chance 1/N.
+    """Does the prober learn to target the leader? Per recipe, its seeds pooled: the leader's share of its
+    interactions and the estimator-free accuracy (the most-touched agent is the leader) beside chance 1/N.
 
     curves: isli.report.figure_tables.targeting_curves (label, env_steps, leader_share, argmax_correct).
     """
