@@ -72,6 +72,9 @@ class CurriculumConfig:
     w_ld: Optional[float] = None  # 1/m, start value of the LD penalty weight (null: no aid)
     prober_dist_min: Optional[float] = None  # m, start value of the prober's nearest spawn distance (null: no aid)
     prober_dist_max: Optional[float] = None  # m, start value of the prober's farthest spawn distance (null: no aid)
+    # start value of env.boid_arrive_share, the chance that an episode's leader is a boid_arrive leader (null: no aid;
+    # env.leader_rule paper only): the paper's leader leads from the front, and a prober rarely touches anyone
+    boid_arrive_share: Optional[float] = None
 
 
 @dataclass

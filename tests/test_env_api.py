@@ -210,13 +210,29 @@ def test_make_params_accepts_dataclass_dict_and_dictconfig():
      ("max_steps", 0), ("term_dist", 0.0), ("alpha", 0.5), ("obs_noise_std", -1.0), ("sensing_radius", 0.0),
      ("leader_rule", "tyrant"), ("hide_agents", "3,99"), ("hide_agents", "a,b"), ("hide_step", -2),
      ("goal_dist_max", 1.0), ("num_agents", 2.5), ("w_L", -1.0), ("K_p", float("nan")),
-     ("prober_bearing_spread", -0.1), ("prober_bearing_spread", 4.0)],
+     ("prober_bearing_spread", -0.1), ("prober_bearing_spread", 4.0), ("boid_arrive_share", 1.5),
+     ("boid_arrive_share", -0.1)],
 )
 def test_bad_config_values_raise_a_clear_error(field, value):
     with pytest.raises(ValueError) as err:
         make_params({field: value})
     msg = str(err.value)
     assert field in msg and ("must" in msg)
+
+
+def test_boid_arrive_leaders_mix_only_into_the_papers_law():
+    with pytest.raises(ValueError, match="boid_arrive_share = 0.5 is invalid: must be 0 with leader_rule=boid"):
+        make_params({"boid_arrive_share": 0.5, "leader_rule": "boid"})
+
+
+def test_an_episodes_leader_law_is_drawn_at_reset_on_its_own_stream():
+    keys = jax.random.split(jax.random.PRNGKey(0), 4000)
+    states = {}
+    for share in (0.0, 0.3, 1.0):
+        states[share] = jax.vmap(reset, in_axes=(0, None))(keys, make_params({"boid_arrive_share": share}))[1]
+    assert not states[0.0].boid_leader.any() and states[1.0].boid_leader.all()
+    assert float(states[0.3].boid_leader.mean()) == pytest.approx(0.3, abs=0.03)  # 4000 draws: 3.5 sigma is 0.025
+    np.testing.assert_array_equal(states[0.3].p, states[0.0].p)  # the spawn is that of an env without the aid
 
 
 def test_unknown_config_key_is_named():
@@ -231,7 +247,7 @@ def test_config_defaults_match_params_defaults_and_yaml_files():
     differ = {name: (value, getattr(p, name)) for name, value in cfg.items() if hasattr(p, name)
               and getattr(p, name) != value}
     assert differ == {"r_p": (0.15, 0.3), "push_cap": (0.5, float("inf")), "sensing_radius": (None, float("inf"))}
-    assert set(cfg) == {f.name for f in dataclasses.fields(EnvParams)} - {"hide_mask"} | {"hide_agents"}
+    assert set(cfg) == {f.name for f in dataclasses.fields(EnvParams)} - {"hide_mask", "leader_mixture"} | {"hide_agents"}
     a = OmegaConf.to_container(OmegaConf.load("conf/env/isli.yaml"))
     assert a == {"defaults": ["/schema_env@_here_", "_self_"]}  # a default lives once, in the schema: isli.yaml restates none
     a = cfg

@@ -197,6 +197,42 @@ def test_boid_arrive_leader_cruises_at_its_commands_speed():
     assert moved["boid_arrive"] == pytest.approx((0.01, 0.0), abs=1e-7)  # 0.1 s at |v_L| = 0.1 m/s
 
 
+def test_a_mixed_episode_moves_its_leader_by_one_law_and_every_follower_alike():
+    # the boid_arrive_share aid: the setting of test_boid_arrive_leader_cruises_at_its_commands_speed, where the paper's
+    # law moves the leader at clip(K_p e + K_La (p_bar - p_L), v_max) = clip((0.1, 0), 0.3) = 0.1 m/s along +x and the
+    # boid_arrive leader cruises at |v_L| = 0.1 m/s along its heading +x: both 0.01 m in 0.1 s; facing -y instead, the
+    # boid_arrive leader moves 0.01 m along -y (its heading is turned only by the goal torque, within the step),
+    # while the paper's leader still moves along +x and faces it
+    mixed = make_params({"num_agents": 3, "boid_arrive_share": 0.5})
+    assert mixed.leader_mixture and not make_params({"num_agents": 3}).leader_mixture
+    x, y = jnp.array([0.0, 0.0, 0.0]), jnp.array([0.0, 5.0, -5.0])
+    il = jnp.array([True, False, False])
+    goal, far_prober = jnp.array([0.2, 0.0]), jnp.array([50.0, 50.0])
+    facing_down = jnp.array([-np.pi / 2, 0.0, 0.0])
+    moved = {}
+    for boid in (False, True):
+        x1, y1, th1, _, _ = D.swarm_substep(x, y, facing_down, far_prober, jnp.zeros(2), jnp.zeros(2), goal, il, mixed,
+                                            0.1, jnp.asarray(boid))
+        moved[boid] = (float(x1[0]), float(y1[0]), float(th1[0]))
+        np.testing.assert_allclose(np.asarray(x1[1:]), 0.1 * 0.3, rtol=1e-5)  # followers cruise at v_max either way
+    assert moved[False] == pytest.approx((0.01, 0.0, 0.0), abs=1e-7)
+    assert moved[True][:2] == pytest.approx((0.0, -0.01), abs=1e-7) and moved[True][2] != pytest.approx(0.0)
+
+
+def test_a_mixed_episode_is_the_pure_law_it_draws():
+    # on a random state, bit for bit: a paper episode of the mixture is the paper rule, a boid one the boid_arrive rule
+    rng = np.random.default_rng(0)
+    x, y, th = (jnp.asarray(rng.normal(size=7)) for _ in range(3))
+    state = (x, y, th, jnp.array([0.4, 0.1]), jnp.array([0.5, -0.2]), jnp.array([0.1, 0.2]), jnp.array([6.0, 3.0]),
+             jnp.arange(7) == 2)
+    mixed = make_params({"num_agents": 7, "boid_arrive_share": 0.5})
+    for rule, boid in (("paper", False), ("boid_arrive", True)):
+        pure = D.swarm_substep(*state, make_params({"num_agents": 7, "leader_rule": rule}), 0.0125)
+        mix = D.swarm_substep(*state, mixed, 0.0125, jnp.asarray(boid))
+        for a, b in zip(pure, mix):
+            np.testing.assert_array_equal(np.asarray(a), np.asarray(b))
+
+
 # ------------------------------------------------------------------------------ interaction force
 def test_interaction_force_is_one_over_d_inside_r_p_and_zero_outside():
     p_p = jnp.array([1.0, 1.0])

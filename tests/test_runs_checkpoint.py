@@ -22,3 +22,16 @@ def test_a_saved_step_restores_and_its_commit_markers_name_it_from_the_run_folde
     assert texts == ["Checkpoint commit was successful to checkpoints/5",
                      "Checkpoint commit was successful to checkpoints/5/default"]
     assert not any(str(tmp_path).encode() in p.read_bytes() for p in run.rglob("*") if p.is_file())
+
+
+def test_a_state_field_added_after_the_checkpoint_keeps_its_fresh_value(tmp_path):
+    # EnvState.boid_leader came after runs whose checkpoints resume: every saved leaf restores, the new one starts fresh
+    ckpt = Checkpoints(tmp_path / "checkpoints")
+    ckpt.save(3, {"env": {"p": jnp.full(3, 2.0), "k": jnp.int32(7)}, "opt": (jnp.ones(2), {"mu": jnp.arange(2.0)})})
+    like = {"env": {"p": jnp.zeros(3), "k": jnp.int32(0), "boid_leader": jnp.zeros(4, bool)},
+            "opt": (jnp.zeros(2), {"mu": jnp.zeros(2)})}
+    restored = ckpt.restore(like)
+    ckpt.close()
+    np.testing.assert_array_equal(restored["env"]["p"], [2.0, 2.0, 2.0])
+    assert int(restored["env"]["k"]) == 7 and restored["env"]["boid_leader"].tolist() == [False] * 4
+    np.testing.assert_array_equal(restored["opt"][1]["mu"], [0.0, 1.0])

@@ -321,3 +321,18 @@ def test_a_long_error_keeps_what_failed_and_why_in_its_one_line():
     assert line.endswith("No space left on device [os_error_code='28']")
     assert len(line) == len("ValueError: ") + ONE_LINE_LIMIT
     assert one_line(ValueError("short")) == "ValueError: short"
+
+
+def test_a_key_added_at_its_neutral_value_keeps_the_earlier_runs_ids():
+    # the runs recorded before env/curriculum.boid_arrive_share existed resume under the same id; the aid itself is a
+    # new recipe
+    from isli.runs.record import NEUTRAL_ADDITIONS, config_hash
+
+    before = {"arch": {"name": "tgr"}, "env": {"v_max": 0.3}, "curriculum": {"r_p": 0.3}, "seed": 0}
+    after = {**before, "env": {"v_max": 0.3, "boid_arrive_share": 0.0},
+             "curriculum": {"r_p": 0.3, "boid_arrive_share": None}}
+    assert set(NEUTRAL_ADDITIONS) == {("env", "boid_arrive_share"), ("curriculum", "boid_arrive_share")}
+    assert config_hash(after) == config_hash(before)
+    aided = {**after, "curriculum": {"r_p": 0.3, "boid_arrive_share": 1.0}}
+    assert config_hash(aided) != config_hash(before)
+    assert after["env"] == {"v_max": 0.3, "boid_arrive_share": 0.0}  # the container itself is left as it was

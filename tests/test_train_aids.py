@@ -25,12 +25,24 @@ def test_the_curriculum_fades_linearly_into_the_evaluated_env():
     assert validate_curriculum({"fade_fraction": 0.5, "r_p": None}) is None  # no aid at all
 
 
+def test_the_boid_arrive_share_fades_to_the_papers_law_in_a_mixed_program():
+    env = isli_env.make_params({"num_agents": 6})
+    cur = validate_curriculum({"fade_fraction": 0.5, "boid_arrive_share": 1.0})
+    for update, share in ((0, 1.0), (25, 0.5), (50, 0.0), (99, 0.0)):
+        p = curriculum_params(cur, env, jnp.int32(update), 100)
+        assert float(p.boid_arrive_share) == pytest.approx(share) and p.leader_mixture  # one program for all updates
+    assert not env.leader_mixture  # the evaluated env compiles the pure law
+
+
 @pytest.mark.parametrize("bad,match", [({"fade_fraction": 0.0, "r_p": 0.3}, "fade_fraction=0.0 must lie in"),
+                                       ({"boid_arrive_share": 2.0}, r"boid_arrive_share=2.0 must be a probability"),
                                        ({"r_p": -1.0}, r"curriculum.r_p=-1.0 must be > 0"),
                                        ({"v_max": 0.5}, "not a curriculum field; allowed: r_p, w_ld")])
 def test_a_bad_curriculum_is_rejected_in_one_line(bad, match):
     with pytest.raises(ValueError, match=match):
         validate_curriculum(bad)
+    with pytest.raises(ValueError, match="boid_arrive_share=1.0 needs env.leader_rule=paper, not 'boid'"):
+        validate_curriculum({"boid_arrive_share": 1.0}, "boid")
 
 
 def test_the_default_preset_trains_at_the_papers_point_with_the_contact_curriculum():

@@ -93,6 +93,11 @@ def _check_ranges(v: dict) -> None:
     at_least("hide_step", -1)
     if v["leader_rule"] not in LEADER_RULES:
         _fail("leader_rule", v["leader_rule"], f"must be one of {LEADER_RULES}")
+    if not 0.0 <= v["boid_arrive_share"] <= 1.0:
+        _fail("boid_arrive_share", v["boid_arrive_share"], "must be a probability in [0, 1]")
+    if v["boid_arrive_share"] > 0 and v["leader_rule"] != "paper":
+        _fail("boid_arrive_share", v["boid_arrive_share"], f"must be 0 with leader_rule={v['leader_rule']} (it mixes "
+              "boid_arrive leaders into the paper's law)")
     if v["forces"] not in FORCE_PATH_NAMES:
         _fail("forces", v["forces"], f"must be one of {FORCE_PATH_NAMES}")
     # a swarm or prober that cannot move trains nothing; it once ran to "completed" with v_max = 0
@@ -174,4 +179,5 @@ def make_params(cfg: Any = None):
         **kwargs,
         **unbounded,
         hide_mask=jnp.asarray(_hide_mask(values["hide_agents"], values["num_agents"]), dtype=bool),
+        leader_mixture=values["boid_arrive_share"] > 0,
     )

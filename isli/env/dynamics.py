@@ -50,12 +50,14 @@ def leader_cruise_speed(v_leader, params: EnvParams):
     return jnp.minimum(safe_norm(v_leader), params.v_max)
 
 
-def integrate_error(integ, error, dt, params: EnvParams):
-    """int(e) += e dt; the boid rule adds anti-windup |K_i int(e)| <= v_max (the paper law has none)."""
+def integrate_error(integ, error, dt, params: EnvParams, boid_episode=False):
+    """int(e) += e dt; the boid rules (and a mixture's `boid_episode`) add anti-windup |K_i int(e)| <= v_max (the
+    paper law has none)."""
     integ = integ + error * dt
-    if params.leader_rule in BOID_RULES:
+    if params.leader_rule in BOID_RULES or params.leader_mixture:
         limit = safe_div(params.v_max, params.K_i)
-        integ = jnp.where(params.K_i > 0, clip_norm(integ, limit), integ)
+        capped = jnp.where(params.K_i > 0, clip_norm(integ, limit), integ)
+        integ = capped if params.leader_rule in BOID_RULES else jnp.where(boid_episode, capped, integ)
     return integ
 
 
@@ -65,14 +67,17 @@ def goal_steering(v_leader, params: EnvParams):
 
 
 # --------------------------------------------------------------------------- integration
-def swarm_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params: EnvParams, dt):
+def swarm_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params: EnvParams, dt, boid_episode=False):
     """paper eq. flock_dynamics: one explicit-Euler substep of the flock dynamics for the swarm and the prober.
 
     dp_i/dt = -dE/dp_i + v_max n_i + f_pi ; dtheta_i/dt = -dE/dtheta_i (the `boid_arrive` leader cruises at
     `leader_cruise_speed` instead of v_max; the `paper` leader moves by its law plus f_pi and faces its velocity);
     dp_p/dt = v_p - sum_i f_pi (both capped by `contact.push_forces`). x, y, theta: (N,); p_p, integ, v_prober (world frame), goal: (2,).
+    boid_episode: () bool, with `params.leader_mixture` this episode's leader is a `boid_arrive` one (`mixed_substep`).
     Returns (x, y, theta, p_p, integ).
     """
+    if params.leader_mixture:
+        return mixed_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params, dt, boid_episode)
     p_leader = leader_position(x, y, is_leader)
     p_bar = followers_mean(x, y, is_leader)
     error = goal - p_leader
@@ -107,23 +112,53 @@ def swarm_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params: En
     )
 
 
+def mixed_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params: EnvParams, dt, boid_episode):
+    """`swarm_substep` under the training aid `boid_arrive_share` (the `paper` rule): the leader moves by the paper's
+    law, or in a `boid_episode` as a `boid_arrive` leader; every follower moves alike under both. A paper episode
+    selects the paper law's values, never a blend: the goal energy turns only its leader, whose heading its law sets."""
+    p_leader = leader_position(x, y, is_leader)
+    p_bar = followers_mean(x, y, is_leader)
+    error = goal - p_leader
+    fx, fy, recoil = push_forces(x, y, p_p, params)
+    v_paper = leader_velocity_paper(error, integ, p_bar, p_leader, params)
+    v_boid = leader_velocity_boid(error, integ, p_bar, p_leader, params)
+    u_goal, goal_scale = goal_steering(v_boid, params)
+    goal_scale = jnp.where(boid_episode, goal_scale, 0.0)
+    cruise = jnp.where(is_leader & boid_episode, leader_cruise_speed(v_boid, params), params.v_max)
+    gx, gy, gtheta = FORCE_PATHS[params.forces](x, y, theta, is_leader, u_goal, goal_scale, params)
+    paper_leader = is_leader & ~boid_episode
+    vx = jnp.where(paper_leader, v_paper[0] + fx, -gx + cruise * jnp.cos(theta) + fx)
+    vy = jnp.where(paper_leader, v_paper[1] + fy, -gy + cruise * jnp.sin(theta) + fy)
+    moving = safe_norm(v_paper) > 0
+    theta = jnp.where(paper_leader & moving, jnp.arctan2(v_paper[1], v_paper[0]), theta)
+    theta_dot = jnp.where(paper_leader, 0.0, -gtheta)
+    return (
+        x + dt * vx,
+        y + dt * vy,
+        theta + dt * theta_dot,
+        p_p + dt * (v_prober - recoil),
+        integrate_error(integ, error, dt, params, boid_episode),
+    )
+
+
 def prober_heading(theta_p, displacement):
     """theta_p = atan2(dy_p, dx_p) of the prober's motion over the step; kept when it did not move."""
     moved = safe_norm(displacement) > 1e-6
     return jnp.where(moved, jnp.arctan2(displacement[1], displacement[0]), theta_p)
 
 
-def integrate_policy_step(p, theta, p_p, theta_p, integ, v_local, goal, is_leader, params: EnvParams):
+def integrate_policy_step(p, theta, p_p, theta_p, integ, v_local, goal, is_leader, params: EnvParams,
+                          boid_episode=False):
     """Advance one policy step dt by num_substeps Euler substeps (zero-order hold on the action).
 
     p: (N, 2); v_local: (2,) commanded prober velocity in its frame, rotated by the heading at
-    the step's start. Returns (p, theta, p_p, theta_p, integ).
+    the step's start; boid_episode: () bool (`swarm_substep`). Returns (p, theta, p_p, theta_p, integ).
     """
     v_world = rotate(v_local, theta_p)
     h = params.dt / params.num_substeps
 
     def body(carry, _):
-        return swarm_substep(*carry, v_world, goal, is_leader, params, h), None
+        return swarm_substep(*carry, v_world, goal, is_leader, params, h, boid_episode), None
 
     carry = (p[:, 0], p[:, 1], theta, p_p, integ)
     (x, y, theta_new, p_p_new, integ_new), _ = jax.lax.scan(body, carry, None, length=params.num_substeps)

@@ -87,7 +87,7 @@ def total_energy(x, y, theta, is_leader, u_goal, goal_scale, params: EnvParams):
     inv = safe_div(1.0, safe_hypot(tx, ty))
     e_coh_i = cohere_agent_energy((tx * c + ty * s) * inv, params)
     e_coh = jnp.sum(jnp.where(is_leader, 0.0, e_coh_i))  # the leader has no cohesion term
-    if params.leader_rule in BOID_RULES:
+    if params.leader_rule in BOID_RULES or params.leader_mixture:  # zero for a paper-law leader (goal_scale 0)
         u_dot_n = jnp.where(is_leader, u_goal[0] * c + u_goal[1] * s, 1.0)
         e_goal = jnp.sum(goal_heading_energy(u_dot_n, goal_scale, params))
     else:  # paper law: the leader's velocity is the control law; no energy steers it
@@ -134,7 +134,7 @@ def energy_gradients_by_hand(x, y, theta, is_leader, u_goal, goal_scale, params:
     tx, ty = cohesion_displacement(x, y, dx, dy, dist, is_leader, params)
     inv = safe_div(1.0, safe_hypot(tx, ty))
     gtheta = gtheta + jnp.where(is_leader, 0.0, heading_torque(tx * inv, ty * inv, c, s, params.w_coh))
-    if params.leader_rule in BOID_RULES:
+    if params.leader_rule in BOID_RULES or params.leader_mixture:  # zero for a paper-law leader (goal_scale 0)
         goal = heading_torque(u_goal[0], u_goal[1], c, s, goal_scale * params.w_goal)
         gtheta = gtheta + jnp.where(is_leader, goal, 0.0)
     return gx, gy, gtheta

@@ -84,6 +84,8 @@ def _reset_state(key, params: EnvParams) -> EnvState:
         k=jnp.zeros((), jnp.int32),
         ep_return=jnp.zeros((), jnp.float32),
         ep_length=jnp.zeros((), jnp.int32),
+        # its own stream (fold_in), so the spawn draws above are those of an env without the aid
+        boid_leader=jax.random.uniform(jax.random.fold_in(key, 1)) < params.boid_arrive_share,
     )
     return state
 
@@ -106,7 +108,8 @@ def _step_state(key, state: EnvState, action, params: EnvParams):
     is_leader = jnp.arange(n) == state.leader
     v_cmd = action_to_velocity(action, params.prober_v_max)
     p, theta, p_p, theta_p, integ = dynamics.integrate_policy_step(
-        state.p, state.theta, state.p_p, state.theta_p, state.integ, v_cmd, state.goal, is_leader, params
+        state.p, state.theta, state.p_p, state.theta_p, state.integ, v_cmd, state.goal, is_leader, params,
+        state.boid_leader,
     )
     q = state.q + count_interactions(p[:, 0], p[:, 1], p_p, params.r_p)  # once per policy step, at its end
     k = state.k + 1
@@ -139,6 +142,7 @@ def _step_state(key, state: EnvState, action, params: EnvParams):
         k=k,
         ep_return=ep_return,
         ep_length=ep_length,
+        boid_leader=state.boid_leader,
     )
     info = {
         "terminated": terminated,

@@ -50,6 +50,9 @@ class EnvFields:
     K_i: float = 0.1  # 1/s^2
     K_La: float = 0.75  # 1/s, pull toward the followers' mean
     w_goal: float = 9.0  # weight of the boid leader's goal-steering heading energy
+    # a training aid beyond the paper (leader_rule "paper" only): the chance that an episode's leader is a
+    # `boid_arrive` leader instead, drawn at reset; 0, the paper's law in every episode, is every evaluated env's
+    boid_arrive_share: float = 0.0
 
     # --- prober, interaction, timing
     r_p: float = 0.3  # m, interaction / counting radius

@@ -19,9 +19,13 @@ class EnvParams(EnvFields):
     (r_p 0.15 m, push_cap 0.5).
 
     hide_mask: (N,) bool or None (None: nobody is ever hidden).
+    leader_mixture: static; the `paper` rule's episodes may have a `boid_arrive` leader (`boid_arrive_share` > 0, or
+    that training aid's curriculum). Off, the step compiles the pure law, whose values the mixture reproduces only
+    up to the last bits of a differently fused program.
     """
 
     hide_mask: Optional[jnp.ndarray] = None  # (N,) bool
+    leader_mixture: bool = struct.field(pytree_node=False, default=False)
 
 
 @struct.dataclass
@@ -34,7 +38,8 @@ class EnvState:
     p_obs: (N, 2) positions as the prober observes them now (noise included);
     p_obs_prev: (N, 2) the observed positions one step earlier (for the graph-level features);
     d_leader_prev: () prober-leader distance at the previous step; k: () int32 step index;
-    ep_return: () running return; ep_length: () int32 running length.
+    ep_return: () running return; ep_length: () int32 running length; boid_leader: () bool, this episode's leader is
+    a `boid_arrive` one (drawn at reset with chance `boid_arrive_share`, a training aid; False in every evaluated env).
     """
 
     p: jnp.ndarray
@@ -52,3 +57,4 @@ class EnvState:
     k: jnp.ndarray
     ep_return: jnp.ndarray
     ep_length: jnp.ndarray
+    boid_leader: jnp.ndarray

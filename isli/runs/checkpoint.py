@@ -6,6 +6,7 @@ from pathlib import Path
 from typing import Any
 
 import jax
+import numpy as np
 import orbax.checkpoint as ocp
 
 SAVE_WAIT_WARNING = "Waiting for previous save to complete"
@@ -50,12 +51,20 @@ class Checkpoints:
             marker.write_text(f"Checkpoint commit was successful to {marker.parent.relative_to(run)}")
 
     def restore(self, like: Any, step: int | None = None) -> Any:
-        """Restore into the structure, shapes and dtypes of `like` (a live pytree)."""
+        """Restore into the structure, shapes and dtypes of `like` (a live pytree). A leaf of `like` that the
+        checkpoint lacks (a state field added after it was written) keeps `like`'s value: its fresh start."""
         step = self.latest_step() if step is None else step
         if step is None:
             raise FileNotFoundError(f"no checkpoint under {self.directory}")
         abstract = jax.tree_util.tree_map(ocp.utils.to_shape_dtype_struct, like)
-        return self._manager.restore(step, args=ocp.args.StandardRestore(abstract))
+        try:
+            return self._manager.restore(step, args=ocp.args.StandardRestore(abstract))
+        except ValueError as error:
+            if "MISSING" not in str(error):
+                raise
+        saved = dict(_leaves_by_path(self.restore_raw(step)))
+        leaves = [np.asarray(saved.get(path, leaf), dtype=np.asarray(leaf).dtype) for path, leaf in _leaves_by_path(like)]
+        return jax.tree_util.tree_unflatten(jax.tree_util.tree_structure(like), leaves)
 
     def restore_raw(self, step: int | None = None) -> Any:
         """Restore without a target: the saved tree as nested dicts of arrays (a NamedTuple's fields by name)."""
@@ -66,6 +75,18 @@ class Checkpoints:
 
     def close(self) -> None:
         self._manager.close()
+
+
+def _leaves_by_path(tree) -> list:
+    """[(path, leaf)] with each path a tuple of field names, keys and indices as strings (a NamedTuple, a dataclass
+    and the nested dicts of a raw restore name the same leaf alike)."""
+    def name(key):
+        for attr in ("name", "key", "idx"):
+            if hasattr(key, attr):
+                return str(getattr(key, attr))
+        return str(key)
+
+    return [(tuple(name(k) for k in path), leaf) for path, leaf in jax.tree_util.tree_flatten_with_path(tree)[0]]
 
 
 def restore_params(directory: str | Path, step: int | None = None) -> Any:

@@ -41,9 +41,18 @@ class CorruptRecord(ValueError):
 STALE_AFTER_S = 900.0  # a run held on another host whose heartbeat is older than this reads `interrupted`
 
 
+# keys added after runs were recorded, at the value that reproduces what those runs computed: left out of the
+# identity at that value, so the earlier runs keep their ids and resume (the boid_arrive_share aid, 2026-12-18)
+NEUTRAL_ADDITIONS = {("env", "boid_arrive_share"): 0.0, ("curriculum", "boid_arrive_share"): None}
+
+
 def config_hash(container: dict) -> str:
     """A stable hash of the config keys that determine the result."""
     identity = {k: v for k, v in container.items() if k not in NON_IDENTITY_KEYS}
+    for (section, key), neutral in NEUTRAL_ADDITIONS.items():
+        part = identity.get(section)
+        if isinstance(part, dict) and key in part and part[key] == neutral:
+            identity[section] = {k: v for k, v in part.items() if k != key}
     text = json.dumps(identity, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()
 

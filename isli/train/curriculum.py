@@ -5,12 +5,13 @@ hard to explore, so contact is made easier early and the evaluated contact model
 from __future__ import annotations
 
 
-CURRICULUM_FIELDS = ("r_p", "w_ld", "prober_dist_min", "prober_dist_max")
+CURRICULUM_FIELDS = ("r_p", "w_ld", "prober_dist_min", "prober_dist_max", "boid_arrive_share")
 """Env fields a curriculum may start elsewhere; each fades linearly into the evaluated env's value."""
 
 
-def validate_curriculum(curriculum):
-    """A frozen (fade_fraction, ((field, start), ...)) or None; one clear error for a bad value."""
+def validate_curriculum(curriculum, leader_rule="paper"):
+    """A frozen (fade_fraction, ((field, start), ...)) or None; one clear error for a bad value. `leader_rule`, the
+    env's, allows a boid_arrive_share aid only under the paper's law (it mixes boid_arrive leaders into it)."""
     if curriculum is None:
         return None
     items = dict(curriculum)
@@ -25,8 +26,18 @@ def validate_curriculum(curriculum):
             continue
         if not float(start) > 0.0:
             raise ValueError(f"curriculum.{name}={start!r} must be > 0 (or null for no aid)")
+        if name == "boid_arrive_share" and float(start) > 1.0:
+            raise ValueError(f"curriculum.boid_arrive_share={start!r} must be a probability in (0, 1] (or null for no aid)")
+        if name == "boid_arrive_share" and leader_rule != "paper":
+            raise ValueError(f"curriculum.boid_arrive_share={start!r} needs env.leader_rule=paper, not {leader_rule!r} "
+                             "(or null for no aid)")
         starts.append((name, float(start)))
     return (fade, tuple(starts)) if starts else None
+
+
+def aided_fields(curriculum) -> tuple:
+    """The env fields a validated curriculum starts elsewhere (none for None)."""
+    return () if curriculum is None else tuple(name for name, _ in curriculum[1])
 
 
 def curriculum_params(curriculum, env_params, update, num_updates):
@@ -42,4 +53,6 @@ def curriculum_params(curriculum, env_params, update, num_updates):
     fade, starts = curriculum
     progress = jnp.clip(update / jnp.maximum(fade * num_updates, 1.0), 0.0, 1.0)
     changes = {name: start + (getattr(env_params, name) - start) * progress for name, start in starts}
+    if "boid_arrive_share" in changes:
+        changes["leader_mixture"] = True  # static: the step compiles the mixture for the whole fade and after it
     return env_params.replace(**changes)

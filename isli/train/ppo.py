@@ -16,7 +16,7 @@ import optax
 from flax.training.train_state import TrainState
 
 from isli import env as isli_env
-from isli.train.curriculum import curriculum_params
+from isli.train.curriculum import aided_fields, curriculum_params
 from isli.env.types import Graph
 from isli.train.privileged import leader_loss, leader_offset, teacher_action
 from isli.train.setup import (EPISODE_METRICS, LOSS_METRICS, STEP_METRICS, RunnerState, Setup, Transition, make_setup,
@@ -199,6 +199,8 @@ def update_step(setup: Setup, runner: RunnerState, _):
     runner = runner._replace(train_state=state[0], key=key, update=runner.update + 1)
     metrics = update_metrics(traj, stats)
     metrics["curriculum_r_p"], metrics["curriculum_w_ld"] = env_params.r_p, env_params.w_ld
+    if "boid_arrive_share" in aided_fields(setup.curriculum):  # logged only where it is an aid: the pins keep their keys
+        metrics["curriculum_boid_arrive_share"] = env_params.boid_arrive_share
     return runner, metrics
 
 

@@ -90,7 +90,7 @@ def make_setup(cfg) -> Setup:
     net = make_actor_critic(cfg.arch, cfg.model)
     check_leader_head(ppo, net)
     curriculum = cfg.get("curriculum") if hasattr(cfg, "get") else getattr(cfg, "curriculum", None)
-    curriculum = validate_curriculum(curriculum)
+    curriculum = validate_curriculum(curriculum, str(cfg.env.leader_rule))
     return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates,
                  curriculum=curriculum)
 
