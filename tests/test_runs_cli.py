@@ -42,7 +42,8 @@ def test_help_describes_the_program(tmp_path, module, needles):
     ("isli.evaluate", ["+experiment=no_such_experiment", "run=x"], ExitCode.USAGE),
     ("isli.evaluate", ["run=no_such_run"], ExitCode.USAGE),
     ("isli.runs", ["--status", "bogus"], ExitCode.USAGE),
-    ("isli.train.job", [], ExitCode.USAGE),
+    ("isli.train", ["--job"], ExitCode.USAGE),  # a fresh-process job needs its config file
+    ("isli.evaluate", ["--job", "no_such_job.yaml"], ExitCode.USAGE),
     ("isli.train", ["+arch=ds", *SMOKE, "output_root=a_file/runs"], ExitCode.USAGE),
     ("isli.evaluate", ["run=x", "output_root=a_file/runs"], ExitCode.USAGE),
     ("isli.train", ["+arch=ds", *SMOKE, "env.num_agents=abc"], ExitCode.USAGE),  # Hydra's type error, in one line

@@ -167,10 +167,14 @@ def record_path_for(cfg) -> Path:
     return Path(cfg.output_root) / EVALS_DIR / f"{ev['name']}-{eval_identity(run_id, ev)}"
 
 
-def run_job_file(path: str, overrides: str = "") -> int:
+def run_job_file(path: str | None, overrides: str = "") -> int:
     """`python -m isli.evaluate --job CONFIG.yaml`: one multirun job in a fresh process."""
     from omegaconf import OmegaConf
 
+    from isli.runs.launch import missing_job_file
+
+    if missing_job_file("isli.evaluate", path):
+        return int(ExitCode.USAGE)
     from isli.evaluate.schema import EvaluateConfig
 
     register_eval_configs()
@@ -184,7 +188,7 @@ def _run_in_fresh_process(cfg, overrides: str) -> None:
     from isli.runs.launch import point_to_run, run_in_fresh_process
 
     job_dir = point_to_run(record_path_for(cfg), overrides)
-    run_in_fresh_process(to_container(cfg), ["isli.evaluate", "--job"], overrides, job_dir / "eval_config.yaml", "eval")
+    run_in_fresh_process(to_container(cfg), "isli.evaluate", overrides, job_dir / "eval_config.yaml", "eval")
 
 
 def _hydra_main():
@@ -223,6 +227,9 @@ def entry() -> None:
     import logging
 
     logging.getLogger("absl").setLevel(logging.WARNING)
-    if len(sys.argv) >= 3 and sys.argv[1] == "--job":
-        leave(run_job_file(sys.argv[2], " ".join(sys.argv[3:])))
+    from isli.runs.launch import job_arguments
+
+    job = job_arguments(sys.argv)
+    if job is not None:
+        leave(run_job_file(*job))
     exit_with(hydra_exit(_hydra_main()))

@@ -58,15 +58,37 @@ def point_to_run(run_dir: Path, overrides: str) -> Path:
     return job_dir
 
 
-def run_in_fresh_process(container: dict, module_args: list[str], overrides: str, config_path: Path,
-                         tag: str) -> int:
-    """Write the composed config to `config_path` and run `python -m <module_args> <config_path> <overrides>`.
+JOB_FLAG = "--job"  # `python -m isli.train --job CONFIG.yaml [OVERRIDES]`, and the same for isli.evaluate
+
+
+def job_arguments(argv: list[str]) -> tuple[str | None, str] | None:
+    """(config path or None when it is missing, overrides text) when `argv` (sys.argv) asks for a fresh-process job,
+    else None."""
+    if len(argv) < 2 or argv[1] != JOB_FLAG:
+        return None
+    return (argv[2] if len(argv) > 2 else None), " ".join(argv[3:])
+
+
+def missing_job_file(module: str, path: str | None) -> bool:
+    """True, with one line on stderr, when a fresh-process job names no config file or one that does not exist."""
+    if path is None:
+        print(f"error: no job config given; usage: python -m {module} {JOB_FLAG} CONFIG.yaml [overrides text]",
+              file=sys.stderr)
+        return True
+    if not Path(path).is_file():
+        print(f"error: job config {path} does not exist (a file is needed after {JOB_FLAG})", file=sys.stderr)
+        return True
+    return False
+
+
+def run_in_fresh_process(container: dict, module: str, overrides: str, config_path: Path, tag: str) -> int:
+    """Write the composed config to `config_path` and run `python -m <module> --job <config_path> <overrides>`.
 
     A failed job is reported on stderr, not raised: the other jobs go on, and the sweep summary reports
     this one and sets the exit code. Returns the child's exit code.
     """
     config_path.write_text(OmegaConf.to_yaml(OmegaConf.create(container)))
-    cmd = [sys.executable, "-m", *module_args, str(config_path), overrides]
+    cmd = [sys.executable, "-m", module, JOB_FLAG, str(config_path), overrides]
     result = subprocess.run(cmd, env=job_environment(parallel_jobs()), cwd=os.getcwd())
     if result.returncode != 0:
         print(f"[{tag}] job failed (exit {result.returncode}) with overrides: {overrides}", file=sys.stderr)

@@ -1,7 +1,7 @@
 """The Hydra entry point: `python -m isli.train +arch=tgr [overrides]`, or `-m` for a sweep.
 
 A single run trains in this process. Each job of a multirun trains in a fresh Python process
-(`python -m isli.train.job`, through isli.runs.launch).
+(`python -m isli.train --job CONFIG.yaml`, through isli.runs.launch, as for isli.evaluate).
 """
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ from hydra.types import RunMode
 from omegaconf import DictConfig
 
 from isli.runs.cli import exit_with, hydra_exit, leave, mark_task_started, outcome
-from isli.runs.launch import point_to_run, run_in_fresh_process, task_overrides
+from isli.runs.launch import job_arguments, point_to_run, run_in_fresh_process, task_overrides
 from isli import CONF_DIR
 from isli.config import ARCH_CHOICES, register_configs, to_container, typed
 from isli.runs.record import run_id_for
@@ -53,7 +53,7 @@ def main(cfg: DictConfig) -> None:
     overrides = task_overrides()
     job_dir = point_to_run(run_dir_for(cfg), overrides)
     if HydraConfig.get().mode == RunMode.MULTIRUN:
-        run_in_fresh_process(to_container(cfg), ["isli.train.job"], overrides, job_dir / "job_config.yaml", "isli")
+        run_in_fresh_process(to_container(cfg), "isli.train", overrides, job_dir / "job_config.yaml", "isli")
         return
     from isli.train.job import run_training
 
@@ -63,5 +63,10 @@ def main(cfg: DictConfig) -> None:
 
 
 def entry() -> None:
-    """`python -m isli.train` (isli/train/__main__.py)."""
+    """`python -m isli.train` (isli/train/__main__.py); `--job FILE` is the fresh process of a sweep job."""
+    job = job_arguments(sys.argv)
+    if job is not None:
+        from isli.train.job import run_job_file
+
+        leave(run_job_file(*job))
     exit_with(hydra_exit(main))

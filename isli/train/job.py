@@ -1,6 +1,6 @@
 """One training job: find or create its run record, resume from its checkpoint, train in jitted
 chunks, and leave metrics, a summary and checkpoints behind. `isli.train.cli` calls `run_training`
-in-process for a single run, and `python -m isli.train.job CONFIG.yaml` in a fresh process for each
+in-process for a single run, and `run_job_file` (`python -m isli.train --job CONFIG.yaml`) in a fresh process for each
 job of a multirun (so no JAX state or memory carries from one job to the next).
 """
 from __future__ import annotations
@@ -8,7 +8,6 @@ from __future__ import annotations
 import logging
 import math
 import os
-import sys
 import time
 from pathlib import Path
 from typing import Any
@@ -18,7 +17,7 @@ import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
 from isli.config import to_container, typed
-from isli.runs.cli import leave, outcome
+from isli.runs.cli import outcome
 from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import Lifecycle, portable_path, run_lifecycle
 from isli.runs.progress import Progress
@@ -257,18 +256,11 @@ def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -
             wandb_run.finish(exit_code=exit_code)
 
 
-def main(argv: list[str]) -> int:
-    """`python -m isli.train.job CONFIG.yaml [OVERRIDES]`: one job in a fresh process."""
-    if not argv:
-        print("error: no job config given; usage: python -m isli.train.job CONFIG.yaml [overrides text]", file=sys.stderr)
-        return int(ExitCode.USAGE)
-    path = Path(argv[0])
-    if not path.exists():
-        print(f"error: job config {path} does not exist", file=sys.stderr)
+def run_job_file(path: str | None, overrides: str = "") -> int:
+    """`python -m isli.train --job CONFIG.yaml [OVERRIDES]`: one multirun job in a fresh process."""
+    from isli.runs.launch import missing_job_file
+
+    if missing_job_file("isli.train", path):
         return int(ExitCode.USAGE)
     container: Any = OmegaConf.to_container(OmegaConf.load(path))
-    return int(outcome(lambda: run_training(container, overrides=" ".join(argv[1:]), hydra_dir=str(path.parent))))
-
-
-if __name__ == "__main__":
-    leave(main(sys.argv[1:]))
+    return int(outcome(lambda: run_training(container, overrides=overrides, hydra_dir=str(Path(path).parent))))

@@ -1,5 +1,5 @@
 # Local parallel jobs on this machine: joblib starts the workers, and every job then trains in a
-# fresh Python process (isli.train.job), with its thread count capped at cores / n_jobs.
+# fresh Python process (`python -m isli.train --job`), with its thread count capped at cores / n_jobs.
 # usage: python -m isli.train -m hydra/launcher=parallel +sweep=arch_comparison
 defaults:
   - joblib
