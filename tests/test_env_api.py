@@ -243,10 +243,10 @@ def test_unknown_config_key_is_named():
 def test_config_defaults_match_params_defaults_and_yaml_files():
     cfg = dataclasses.asdict(EnvConfig())
     p = EnvParams()
-    # the schema is set C; EnvParams() is set A, the paper's push, and they differ only there
+    # the schema and EnvParams() are both set C; they differ only in how "unbounded" is written (null, inf)
     differ = {name: (value, getattr(p, name)) for name, value in cfg.items() if hasattr(p, name)
               and getattr(p, name) != value}
-    assert differ == {"r_p": (0.15, 0.3), "push_cap": (0.5, float("inf")), "sensing_radius": (None, float("inf"))}
+    assert differ == {"sensing_radius": (None, float("inf"))} and (p.r_p, p.push_cap) == (0.15, 0.5)
     assert set(cfg) == {f.name for f in dataclasses.fields(EnvParams)} - {"hide_mask", "leader_mixture"} | {"hide_agents"}
     a = OmegaConf.to_container(OmegaConf.load("conf/env/isli.yaml"))
     assert a == {"defaults": ["/schema_env@_here_", "_self_"]}  # a default lives once, in the schema: isli.yaml restates none

@@ -289,11 +289,12 @@ def test_euler_substeps_follow_the_dynamics():
     np.testing.assert_allclose(np.asarray(th1), np.asarray(th - h * gt), rtol=1e-6, atol=1e-7)
 
 
-def test_params_defaults_are_set_a_with_the_papers_leader_and_ending():
+def test_params_defaults_are_set_c_with_the_papers_leader_and_ending():
     p = EnvParams()
     assert (p.num_agents, p.num_substeps, p.leader_rule, p.goal_tol) == (15, 4, "paper", 0.0)
     assert (p.w_coh, p.w_al, p.w_sep, p.d_coh, p.d_al, p.d_sep, p.alpha, p.w_L) == (2.0, 2.3, 1.0, 2.2, 1.8, 0.5, 3.0, 12.0)
-    assert (p.K_p, p.K_i, p.K_La, p.w_goal, p.r_p, p.dt, p.max_steps) == (0.5, 0.1, 0.75, 9.0, 0.3, 0.05, 2000)
+    assert (p.K_p, p.K_i, p.K_La, p.w_goal, p.r_p, p.push_cap, p.dt, p.max_steps) == (0.5, 0.1, 0.75, 9.0, 0.15, 0.5,
+                                                                                         0.05, 2000)
     leaves = jax.tree_util.tree_leaves(make_params())
     assert all(not isinstance(v, str) for v in leaves)  # static fields are not traced leaves
 

@@ -14,12 +14,6 @@ from typing import Any, Optional
 from isli.env.fields import FORCE_PATH_NAMES, LEADER_RULES, EnvFields
 
 
-SET_C = {
-    "r_p": 0.15,  # m; set C: the oracle's leader share 0.89-0.97 against <= 0.46 at 0.3 (docs/design.md)
-    "push_cap": 0.5,  # x v_max; set C: a 0.3 m/s prober cannot shove at 1/d = 6.7 m/s; contact is sustained (docs/design.md)
-}
-"""Where the schema departs from EnvFields' defaults (set A, the paper's push): set C, the trained and evaluated
-env (docs/design.md "The contact model"). Every other default is EnvFields' own, stated there once."""
 _NULLABLE = {"sensing_radius": "to see every agent", "push_cap": "for the paper's unbounded push"}
 """Fields that are inf in EnvFields and null in the schema (OmegaConf has no inf literal worth typing)."""
 
@@ -27,7 +21,7 @@ _NULLABLE = {"sensing_radius": "to see every agent", "push_cap": "for the paper'
 def _schema_fields():
     """(name, type, field) of every EnvParams value as the schema holds it, then the hidden agents as text."""
     for f in dataclasses.fields(EnvFields):
-        default = SET_C.get(f.name, f.default)
+        default = f.default
         if f.name in _NULLABLE:
             yield f.name, Optional[float], dataclasses.field(default=None if math.isinf(default) else default)
         else:
@@ -38,7 +32,7 @@ def _schema_fields():
 EnvConfig = dataclasses.make_dataclass("EnvConfig", list(_schema_fields()))
 EnvConfig.__module__ = __name__
 EnvConfig.__doc__ = ("The Hydra schema of group `env` (conf/env/isli.yaml states nothing else): EnvParams' fields and "
-                     "defaults, with SET_C's two changes, inf as null, and hide_mask as the text hide_agents. "
+                     "defaults (set C), inf as null, and hide_mask as the text hide_agents. "
                      "Values and their reasons: isli/env/PARAMS.md.")
 
 

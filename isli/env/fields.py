@@ -20,7 +20,7 @@ def static(default):
 
 @dataclasses.dataclass(frozen=True)
 class EnvFields:
-    """The parameters of EnvParams but its hide mask. Defaults are set A (docs/design.md, the paper's push); SI units.
+    """The parameters of EnvParams but its hide mask. Defaults are set C, the default env (docs/design.md); SI units.
 
     Static fields (`static`) set shapes or code paths and recompile when changed; every other field is a traced
     leaf of EnvParams, so one compiled step serves a sweep over speeds, gains and weights.
@@ -55,8 +55,10 @@ class EnvFields:
     boid_arrive_share: float = 0.0
 
     # --- prober, interaction, timing
-    r_p: float = 0.3  # m, interaction / counting radius
-    push_cap: float = float("inf")  # largest push speed as a multiple of v_max (inf: the paper's 1/d push)
+    # set C, the trained and evaluated contact (docs/design.md "The contact model"); conf/env/isli_set_a.yaml is the
+    # paper's (r_p 0.3 m, push_cap null: the unbounded 1/d push)
+    r_p: float = 0.15  # m, interaction / counting radius; set C: the oracle's leader share 0.89-0.97 against <= 0.46 at 0.3
+    push_cap: float = 0.5  # x v_max, the largest push speed (inf: the paper's 1/d); set C: a 0.3 m/s prober cannot shove at 6.7 m/s
     dt: float = 0.05  # s, policy step (20 Hz)
     prober_v_max: float = 0.3  # m/s, largest action component
     max_steps: int = 2000  # K, truncation

@@ -15,8 +15,7 @@ from isli.env.fields import EnvFields
 @struct.dataclass
 class EnvParams(EnvFields):
     """Every parameter of the iSLI environment: the fields of EnvFields (isli/env/fields.py: values, units and
-    defaults, set A) and the hide mask. The Hydra schema `isli.env.config.EnvConfig` defaults to set C
-    (r_p 0.15 m, push_cap 0.5).
+    defaults, set C, as the Hydra schema `isli.env.config.EnvConfig` derived from them) and the hide mask.
 
     hide_mask: (N,) bool or None (None: nobody is ever hidden).
     leader_mixture: static; the `paper` rule's episodes may have a `boid_arrive` leader (`boid_arrive_share` > 0, or
