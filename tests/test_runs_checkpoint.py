@@ -35,3 +35,13 @@ def test_a_state_field_added_after_the_checkpoint_keeps_its_fresh_value(tmp_path
     np.testing.assert_array_equal(restored["env"]["p"], [2.0, 2.0, 2.0])
     assert int(restored["env"]["k"]) == 7 and restored["env"]["boid_leader"].tolist() == [False] * 4
     np.testing.assert_array_equal(restored["opt"][1]["mu"], [0.0, 1.0])
+
+
+def test_a_leaf_whose_shape_changed_is_named_not_restored(tmp_path):
+    import pytest
+
+    ckpt = Checkpoints(tmp_path / "checkpoints")
+    ckpt.save(1, {"env": {"p": jnp.zeros(3)}})
+    with pytest.raises(ValueError, match=r"env\.p has shape \(3,\), the run needs \(4,\)"):
+        ckpt.restore({"env": {"p": jnp.zeros(4), "boid_leader": jnp.zeros((), bool)}})
+    ckpt.close()

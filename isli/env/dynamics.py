@@ -67,21 +67,25 @@ def goal_steering(v_leader, params: EnvParams):
 
 
 # --------------------------------------------------------------------------- integration
+def leader_frame_and_push(x, y, p_p, goal, is_leader, params: EnvParams):
+    """What every leader rule's substep starts from: p_L (2,), p_bar_alpha (2,), e = p_G - p_L (2,) and the push
+    `contact.push_forces` (fx (N,), fy (N,), recoil (2,))."""
+    p_leader = leader_position(x, y, is_leader)
+    return p_leader, followers_mean(x, y, is_leader), goal - p_leader, push_forces(x, y, p_p, params)
+
+
 def swarm_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params: EnvParams, dt, boid_episode=False):
     """paper eq. flock_dynamics: one explicit-Euler substep of the flock dynamics for the swarm and the prober.
 
     dp_i/dt = -dE/dp_i + v_max n_i + f_pi ; dtheta_i/dt = -dE/dtheta_i (the `boid_arrive` leader cruises at
     `leader_cruise_speed` instead of v_max; the `paper` leader moves by its law plus f_pi and faces its velocity);
-    dp_p/dt = v_p - sum_i f_pi (both capped by `contact.push_forces`). x, y, theta: (N,); p_p, integ, v_prober (world frame), goal: (2,).
-    boid_episode: () bool, with `params.leader_mixture` this episode's leader is a `boid_arrive` one (`mixed_substep`).
-    Returns (x, y, theta, p_p, integ).
+    dp_p/dt = v_p - sum_i f_pi (both capped by `contact.push_forces`). x, y, theta: (N,); p_p, integ, v_prober (world
+    frame), goal: (2,). boid_episode: () bool, with `params.leader_mixture` this episode's leader is a `boid_arrive`
+    one (`mixed_substep`). Returns (x, y, theta, p_p, integ).
     """
     if params.leader_mixture:
         return mixed_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params, dt, boid_episode)
-    p_leader = leader_position(x, y, is_leader)
-    p_bar = followers_mean(x, y, is_leader)
-    error = goal - p_leader
-    fx, fy, recoil = push_forces(x, y, p_p, params)
+    p_leader, p_bar, error, (fx, fy, recoil) = leader_frame_and_push(x, y, p_p, goal, is_leader, params)
     if params.leader_rule in BOID_RULES:
         v_leader = leader_velocity_boid(error, integ, p_bar, p_leader, params)
         u_goal, goal_scale = goal_steering(v_leader, params)
@@ -116,10 +120,7 @@ def mixed_substep(x, y, theta, p_p, integ, v_prober, goal, is_leader, params: En
     """`swarm_substep` under the training aid `boid_arrive_share` (the `paper` rule): the leader moves by the paper's
     law, or in a `boid_episode` as a `boid_arrive` leader; every follower moves alike under both. A paper episode
     selects the paper law's values, never a blend: the goal energy turns only its leader, whose heading its law sets."""
-    p_leader = leader_position(x, y, is_leader)
-    p_bar = followers_mean(x, y, is_leader)
-    error = goal - p_leader
-    fx, fy, recoil = push_forces(x, y, p_p, params)
+    p_leader, p_bar, error, (fx, fy, recoil) = leader_frame_and_push(x, y, p_p, goal, is_leader, params)
     v_paper = leader_velocity_paper(error, integ, p_bar, p_leader, params)
     v_boid = leader_velocity_boid(error, integ, p_bar, p_leader, params)
     u_goal, goal_scale = goal_steering(v_boid, params)

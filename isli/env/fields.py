@@ -57,8 +57,9 @@ class EnvFields:
     # --- prober, interaction, timing
     # set C, the trained and evaluated contact (docs/design.md "The contact model"); conf/env/isli_set_a.yaml is the
     # paper's (r_p 0.3 m, push_cap null: the unbounded 1/d push)
-    r_p: float = 0.15  # m, interaction / counting radius; set C: the oracle's leader share 0.89-0.97 against <= 0.46 at 0.3
-    push_cap: float = 0.5  # x v_max, the largest push speed (inf: the paper's 1/d); set C: a 0.3 m/s prober cannot shove at 6.7 m/s
+    r_p: float = 0.15  # m, interaction / counting radius; set C: the oracle's leader share 0.89-0.97, <= 0.46 at 0.3
+    push_cap: float = 0.5  # x v_max, the largest push speed (inf: the paper's 1/d); set C: a 0.3 m/s prober cannot
+                           # shove another at 1/d = 6.7 m/s
     dt: float = 0.05  # s, policy step (20 Hz)
     prober_v_max: float = 0.3  # m/s, largest action component
     max_steps: int = 2000  # K, truncation

@@ -63,7 +63,13 @@ class Checkpoints:
             if "MISSING" not in str(error):
                 raise
         saved = dict(_leaves_by_path(self.restore_raw(step)))
-        leaves = [np.asarray(saved.get(path, leaf), dtype=np.asarray(leaf).dtype) for path, leaf in _leaves_by_path(like)]
+        leaves = []
+        for path, leaf in _leaves_by_path(like):
+            value = np.asarray(saved.get(path, leaf), dtype=np.asarray(leaf).dtype)
+            if value.shape != np.shape(leaf):
+                raise ValueError(f"checkpoint step {step} under {self.directory}: {'.'.join(path)} has shape "
+                                 f"{value.shape}, the run needs {np.shape(leaf)}")
+            leaves.append(value)
         return jax.tree_util.tree_unflatten(jax.tree_util.tree_structure(like), leaves)
 
     def restore_raw(self, step: int | None = None) -> Any:

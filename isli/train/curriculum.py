@@ -27,7 +27,8 @@ def validate_curriculum(curriculum, leader_rule="paper"):
         if not float(start) > 0.0:
             raise ValueError(f"curriculum.{name}={start!r} must be > 0 (or null for no aid)")
         if name == "boid_arrive_share" and float(start) > 1.0:
-            raise ValueError(f"curriculum.boid_arrive_share={start!r} must be a probability in (0, 1] (or null for no aid)")
+            raise ValueError(f"curriculum.boid_arrive_share={start!r} must be a probability in (0, 1] "
+                             "(or null for no aid)")
         if name == "boid_arrive_share" and leader_rule != "paper":
             raise ValueError(f"curriculum.boid_arrive_share={start!r} needs env.leader_rule=paper, not {leader_rule!r} "
                              "(or null for no aid)")

@@ -199,7 +199,7 @@ def update_step(setup: Setup, runner: RunnerState, _):
     runner = runner._replace(train_state=state[0], key=key, update=runner.update + 1)
     metrics = update_metrics(traj, stats)
     metrics["curriculum_r_p"], metrics["curriculum_w_ld"] = env_params.r_p, env_params.w_ld
-    if "boid_arrive_share" in aided_fields(setup.curriculum):  # logged only where it is an aid: the pins keep their keys
+    if "boid_arrive_share" in aided_fields(setup.curriculum):  # logged only where it is an aid: the pins keep keys
         metrics["curriculum_boid_arrive_share"] = env_params.boid_arrive_share
     return runner, metrics
 
