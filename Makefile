@@ -6,6 +6,8 @@ UV     := $(TOOLS)/bin/uv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 ARGS   ?=
+# pytest-xdist workers, one test file each at a time (--dist loadfile: a file's tests share its compiled programs)
+TEST_WORKERS ?= auto
 
 export JAX_PLATFORMS ?= cpu
 export WANDB_MODE ?= offline
@@ -32,10 +34,10 @@ $(STAMP): requirements.lock pyproject.toml $(UV)
 
 test: install  ## the layering contract (pyproject.toml [tool.importlinter]), then the whole test suite (what CI runs)
 	$(VENV)/bin/lint-imports
-	$(PY) -m pytest --durations=25 $(ARGS)
+	$(PY) -m pytest -n $(TEST_WORKERS) --dist loadfile --durations=25 $(ARGS)
 
 test-fast: install  ## the unit tier alone (pytest -m unit: no subprocess, no training past a smoke update), for the inner loop
-	$(PY) -m pytest -m unit --durations=10 $(ARGS)
+	$(PY) -m pytest -m unit -n $(TEST_WORKERS) --dist loadfile --durations=10 $(ARGS)
 
 train: install  ## train a TGR prober at the cpu preset (python -m isli.train +arch=tgr)
 	$(PY) -m isli.train +arch=tgr $(ARGS)

@@ -1,6 +1,7 @@
 """Shared fixtures: compose the real Hydra config (shrunk to the smoke preset) and run the CLI."""
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
@@ -16,8 +17,12 @@ from isli.evaluate.config import register_eval_configs
 ROOT = Path(__file__).resolve().parents[1]
 # one compilation cache for the whole session (and for every CLI child): identical programs compile once
 os.environ.setdefault("ISLI_JAX_CACHE", str(Path.home() / ".cache" / "isli" / "jax-tests"))
-# every process of the session appends its compile requests and cache hits here (the summary's hit rate)
-os.environ["ISLI_JAX_CACHE_STATS"] = os.path.join(tempfile.mkdtemp(prefix="isli-cache-stats-"), "use.jsonl")
+# every process of the session appends its compile requests and cache hits here (the summary's hit rate); the
+# pytest-xdist workers inherit the folder that the process which started them made
+WORKER = os.environ.get("PYTEST_XDIST_WORKER")
+if WORKER is None:
+    os.environ["ISLI_JAX_CACHE_STATS"] = os.path.join(tempfile.mkdtemp(prefix="isli-cache-stats-"), "use.jsonl")
+STATS = Path(os.environ["ISLI_JAX_CACHE_STATS"])
 CONF = ROOT / "conf"
 register_configs()
 register_eval_configs()
@@ -63,17 +68,36 @@ def pytest_runtest_protocol(item, nextitem):
     os.environ.pop(TEST_ENV, None)
 
 
+@pytest.hookimpl(tryfirst=True)
+def pytest_sessionfinish(session):
+    """A worker's test timings and cache use go to the stats folder before it reports its end (before xdist's own
+    hook), so the summary that the first process prints counts every worker."""
+    if WORKER is not None:
+        from isli.runs.jax_cache import write_cache_use
+
+        (STATS.parent / f"tests-{WORKER}.json").write_text(json.dumps(_COMPILE_BY_TEST))
+        write_cache_use()
+
+
+def _tests_timed() -> dict:
+    """{test id: (wall s, compile s in its worker)} over this process and every worker."""
+    timed = dict(_COMPILE_BY_TEST)
+    for part in sorted(STATS.parent.glob("tests-*.json")):
+        timed.update({test: tuple(row) for test, row in json.loads(part.read_text()).items()})
+    return timed
+
+
 def pytest_terminal_summary(terminalreporter):
     """The persistent compilation cache's hit rate over the session's processes (isli.runs.jax_cache), the seconds
     spent compiling, and the tests that compile longest."""
     from isli.runs.jax_cache import cache_use
 
-    use = cache_use(Path(os.environ["ISLI_JAX_CACHE_STATS"]))
+    use = cache_use(STATS)
     rate = f"{use.hits / use.requests:.0%}" if use.requests else "-"
     terminalreporter.write_line(f"JAX compilation cache ({os.environ['ISLI_JAX_CACHE']}): {use.hits} of {use.requests} "
                                 f"compile requests answered from disk ({rate}) over {use.processes} processes")
     rows = [(test, wall, compiled + use.compile_s_by_test.get(test, 0.0))
-            for test, (wall, compiled) in _COMPILE_BY_TEST.items()]
+            for test, (wall, compiled) in _tests_timed().items()]
     wall_total = sum(wall for _, wall, _ in rows)
     stages = ", ".join(f"{name.removesuffix('_duration').removesuffix('_sec')} {s:.0f} s"
                        for name, s in use.compile_s_by_stage.items())

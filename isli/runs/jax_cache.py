@@ -62,16 +62,26 @@ def _count_cache_use(stats_file: Path) -> None:
         if event in COMPILE_EVENTS:
             _counts[event] += duration
 
-    def write() -> None:
-        line = {"pid": os.getpid(), "requests": _counts[REQUESTS], "hits": _counts[HITS],
-                "compile_s": round(compile_seconds(), 3), "test": os.environ.get(TEST_ENV),
-                **{_short(event): round(_counts[event], 3) for event in COMPILE_EVENTS}}
-        with open(stats_file, "a") as out:
-            out.write(json.dumps(line) + "\n")
-
     monitoring.register_event_listener(on_event)
     monitoring.register_event_duration_secs_listener(on_duration)
-    atexit.register(write)
+    _stats_file[:] = [stats_file]
+    atexit.register(write_cache_use)
+
+
+_stats_file: list = []  # the file this process appends its line to, once
+
+
+def write_cache_use() -> None:
+    """Append this process's line to its stats file now, once (at exit otherwise): a test worker writes it before
+    it reports its end, so the suite's summary, printed by another process, finds it."""
+    if not _stats_file:
+        return
+    stats_file = _stats_file.pop()
+    line = {"pid": os.getpid(), "requests": _counts[REQUESTS], "hits": _counts[HITS],
+            "compile_s": round(compile_seconds(), 3), "test": os.environ.get(TEST_ENV),
+            **{_short(event): round(_counts[event], 3) for event in COMPILE_EVENTS}}
+    with open(stats_file, "a") as out:
+        out.write(json.dumps(line) + "\n")
 
 
 def _short(event: str) -> str:
