@@ -6,7 +6,9 @@ UV     := $(TOOLS)/bin/uv
 PY     := $(VENV)/bin/python
 STAMP  := $(VENV)/.installed
 ARGS   ?=
-# pytest-xdist workers, one test file each at a time (--dist loadfile: a file's tests share its compiled programs)
+# pytest-xdist workers, one test file each at a time (--dist loadfile: a file's tests share its compiled programs).
+# On the 2-core Intel Xeon host two workers took the clean-clone suite from 41 min 7 s (f354de7, one process) to
+# 35 min 52 s (19342ca): compiling, most of the suite, already keeps 1.3 cores busy in one process.
 TEST_WORKERS ?= auto
 
 export JAX_PLATFORMS ?= cpu

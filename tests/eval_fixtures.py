@@ -46,10 +46,7 @@ def make_checkpoint_run(output_root: Path, overrides=(), final_return: float = -
     # only the network parameters matter to an evaluation, the rest is zeros of the right shapes.
     like = jax.eval_shape(jax.vmap(functools.partial(init_runner, setup)), keys)
     runners = jax.tree_util.tree_map(lambda s: jnp.zeros(s.shape, s.dtype), like)
-    batch = runners.reset.shape[1]
-    obs = jax.tree_util.tree_map(lambda x: x[0][None], runners.obs)  # (1, B, ...) zeros
-    carry = setup.net.initialize_carry(batch)
-    params = jax.jit(jax.vmap(lambda k: setup.net.init(k, carry, obs, jnp.ones((1, batch), bool))))(keys)
+    params = initial_params(setup.net, keys, jax.tree_util.tree_map(lambda x: x[0], runners.obs))
     runners = runners._replace(train_state=runners.train_state.replace(params=params))
     ckpt = Checkpoints(record.checkpoint_dir)
     ckpt.save(1, runners)
@@ -59,6 +56,18 @@ def make_checkpoint_run(output_root: Path, overrides=(), final_return: float = -
                           num_seeds=cfg.num_seeds, created=time.time(), machine=machine_description(),
                           final_return=final_return, env_steps=0, error=None, sweep=None)
     return record.path
+
+
+def initial_params(net, keys, obs):
+    """The network's initial parameters, one set per key (a leading seed axis), for a batch of observations
+    `obs` (B, ...): what a training starts from, without compiling the training."""
+    import jax
+    import jax.numpy as jnp
+
+    batch = jax.tree_util.tree_leaves(obs)[0].shape[0]
+    sequence = jax.tree_util.tree_map(lambda x: x[None], obs)  # (1, B, ...)
+    carry = net.initialize_carry(batch)
+    return jax.jit(jax.vmap(lambda k: net.init(k, carry, sequence, jnp.ones((1, batch), bool))))(keys)
 
 
 EPISODE_STEPS = 32  # the fixture run's env.max_steps: every test episode is this long

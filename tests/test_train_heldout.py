@@ -9,13 +9,13 @@ import jax.numpy as jnp
 import numpy as np
 
 from conftest import compose_train
+from eval_fixtures import initial_params
 from isli import env as isli_env
 from isli.probers.registry import make_policy
 from isli.runs.record import RunRecord
 from isli.train.heldout import HELDOUT_KEY, make_heldout, probe_due
 from isli.train.job import run_training
-from isli.train.ppo import make_train
-from isli.train.setup import seed_keys
+from isli.train.setup import make_setup, seed_keys
 
 
 def test_a_probe_is_due_when_a_chunk_crosses_a_multiple_or_training_ends():
@@ -50,13 +50,15 @@ def _by_hand(setup, params, keys, env_params):
 def test_the_probe_scores_what_a_step_by_step_rollout_scores(tmp_path):
     cfg = compose_train(["+arch=ds", "preset=smoke", "logger=none", f"output_root={tmp_path}", "env.max_steps=32",
                          "env.r_p=0.6", "env.prober_dist_min=0.3", "env.prober_dist_max=0.5"])  # contact happens
-    setup, init, chunk = make_train(cfg)
-    runners, _ = chunk(init(seed_keys(0, 2)), 2)
-    scores = jax.device_get(make_heldout(setup, 0, 4, 0.3, 6)(runners.train_state.params))
+    setup = make_setup(cfg)
     keys = jax.random.split(jax.random.fold_in(jax.random.PRNGKey(0), HELDOUT_KEY), 6)
     env_params = setup.env_params.replace(num_agents=4, v_max=0.3, hide_mask=None)
+    # two seeds' initial networks: the claim holds for any parameters, so none are trained
+    obs, _ = jax.vmap(isli_env.reset, in_axes=(0, None))(keys, env_params)
+    seeds_params = initial_params(setup.net, seed_keys(0, 2), obs)
+    scores = jax.device_get(make_heldout(setup, 0, 4, 0.3, 6)(seeds_params))
     for s in range(2):
-        params = jax.tree_util.tree_map(lambda x: x[s], runners.train_state.params)
+        params = jax.tree_util.tree_map(lambda x: x[s], seeds_params)
         hit, share = _by_hand(setup, params, keys, env_params)
         # float32 sums of tie shares (1/3 of a hit) against numpy's float64 mean: equal to the last bit or two
         np.testing.assert_allclose(scores["heldout_argmax_q"][s], hit, rtol=1e-6)
