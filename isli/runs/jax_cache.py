@@ -49,7 +49,7 @@ def _count_cache_use(stats_file: Path) -> None:
     compiling (JAX's monitoring events), and append them to `stats_file` at exit. Registered once per process."""
     from jax import monitoring
 
-    global _listening
+    global _listening, _stats_file
     if _listening:
         return
     _listening = True
@@ -64,19 +64,20 @@ def _count_cache_use(stats_file: Path) -> None:
 
     monitoring.register_event_listener(on_event)
     monitoring.register_event_duration_secs_listener(on_duration)
-    _stats_file[:] = [stats_file]
+    _stats_file = stats_file
     atexit.register(write_cache_use)
 
 
-_stats_file: list = []  # the file this process appends its line to, once
+_stats_file: Path | None = None  # the file this process appends its line to, until it has
 
 
 def write_cache_use() -> None:
     """Append this process's line to its stats file now, once (at exit otherwise): a test worker writes it before
     it reports its end, so the suite's summary, printed by another process, finds it."""
-    if not _stats_file:
+    global _stats_file
+    if _stats_file is None:
         return
-    stats_file = _stats_file.pop()
+    stats_file, _stats_file = _stats_file, None
     line = {"pid": os.getpid(), "requests": _counts[REQUESTS], "hits": _counts[HITS],
             "compile_s": round(compile_seconds(), 3), "test": os.environ.get(TEST_ENV),
             **{_short(event): round(_counts[event], 3) for event in COMPILE_EVENTS}}
