@@ -61,7 +61,7 @@ def time_rollout(preset, seeds, n, steps, batch, calls):
     import jax
     import jax.numpy as jnp
 
-    from isli.evaluate.program import compiled_rollout
+    from isli.probers.program import compiled_rollout
     from isli.evaluate.rollout import episode_keys
 
     policy, params, envp, _ = build(preset, seeds, n, steps)

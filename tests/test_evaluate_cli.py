@@ -20,7 +20,7 @@ from conftest import ROOT, compose_eval, run_cli
 from eval_fixtures import EPISODE_STEPS
 from isli import env as isli_env
 from isli.evaluate.config import register_eval_configs
-from isli.evaluate.program import episode_streams
+from isli.probers.program import episode_streams
 from isli.evaluate.rollout import episode_keys, evaluate_policy
 from isli.probers.policy import scripted_policy
 from isli.runs.record import RunRecord, run_index

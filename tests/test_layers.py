@@ -97,3 +97,24 @@ def test_no_module_below_the_evaluation_loop_calls_back_into_it():
               "    ro, *_ = evaluation.rollouts(kind, 'isli', 8)\n")
     assert sorted(calls_into_the_loop(former, members)) == ["1: a parameter named evaluation", "2: reads ._liks",
                                                             "3: reads ._liks", "4: calls evaluation.rollouts()"]
+
+
+def env_steps_in(source: str) -> list[str]:
+    """The lines of `source` that name the env's step functions (a call, or a function handed to vmap or scan)."""
+    import ast
+
+    return [f"{node.lineno}: {node.attr}" for node in ast.walk(ast.parse(source))
+            if isinstance(node, ast.Attribute) and node.attr in ("step", "step_env")
+            and isinstance(node.value, ast.Name) and node.value.id in ("isli_env", "env")]
+
+
+def test_the_env_is_stepped_by_one_rollout_and_the_training_update_only():
+    """Every rollout of a prober (evaluation, held-out probe, checkpoint selection) is isli/probers/program.py's
+    and training's is the PPO update's: no third loop over env steps. The check finds the former held-out scan."""
+    stepping = {str(path.relative_to(ROOT)): hits for path in sorted((ROOT / "isli").glob("**/*.py"))
+                if "isli/env/" not in path.as_posix() and (hits := env_steps_in(path.read_text()))}
+    assert sorted(stepping) == ["isli/probers/program.py", "isli/train/ppo.py"]
+    former = ("def body(c, k):\n    carry, action = policy.act(params, carry, obs, first, step_keys)\n"
+              "    obs, state, _, done, info = jax.vmap(isli_env.step_env, in_axes=(0, 0, 0, None))(\n"
+              "        step_keys, state, action, env_params)\n")
+    assert env_steps_in(former) == ["3: step_env"]

@@ -13,7 +13,7 @@ from eval_fixtures import initial_params
 from isli import env as isli_env
 from isli.probers.registry import make_policy
 from isli.runs.record import RunRecord
-from isli.train.heldout import HELDOUT_KEY, make_heldout, probe_due
+from isli.train.heldout import HELDOUT_KEY, make_heldout, probe_due, scores_at_end
 from isli.train.job import run_training
 from isli.train.setup import make_setup, seed_keys
 
@@ -22,6 +22,18 @@ def test_a_probe_is_due_when_a_chunk_crosses_a_multiple_or_training_ends():
     assert [probe_due(done, 2, 4, 10) for done in (2, 4, 6, 8, 10)] == [False, True, False, True, True]
     assert probe_due(5, 3, 4, 10) and not probe_due(7, 2, 4, 10)  # chunk 2..5 holds update 4; 5..7 holds none
     assert not any(probe_due(done, 2, 0, 10) for done in (2, 4, 10))  # 0: off
+
+
+def test_each_episode_is_scored_on_its_final_counts():
+    """Hand-worked: (S=1, B=3, K=2, N=3) counts, frozen after each episode's end; the leaders 0, 1 and 2."""
+    from types import SimpleNamespace
+
+    counts = jnp.array([[[[1, 0, 0], [3, 1, 0]], [[2, 1, 0], [2, 2, 0]], [[0, 0, 0], [0, 0, 0]]]], jnp.int32)
+    batch = SimpleNamespace(counts=counts, leader=jnp.array([[0, 1, 2]], jnp.int32))
+    scores = jax.device_get(scores_at_end(batch))
+    # argmax q: 1 (leader alone at the max), 1/2 (tied with one other), 0 (no interaction); shares 3/4, 1/2, 0
+    np.testing.assert_allclose(scores["heldout_argmax_q"], [(1 + 0.5 + 0) / 3], rtol=1e-6)
+    np.testing.assert_allclose(scores["heldout_leader_share"], [(0.75 + 0.5 + 0) / 3], rtol=1e-6)
 
 
 def _by_hand(setup, params, keys, env_params):

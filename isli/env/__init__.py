@@ -12,7 +12,7 @@ import importlib
 
 _HOMES = {
     "EnvConfig": "config", "make_params": "config",
-    "action_to_velocity": "env", "reset": "env", "step": "env", "step_env": "env",
+    "action_to_velocity": "env", "identification": "env", "reset": "env", "step": "env", "step_env": "env",
     "observe": "observation",
     "EnvParams": "params", "EnvState": "params",
     "NUM_ACTIONS": "types", "NUM_GLOBALS": "types", "Graph": "types",

@@ -156,7 +156,7 @@ def _step_state(key, state: EnvState, action, params: EnvParams):
         "r_as": r_as,
         "episode_return": ep_return,
         "episode_length": ep_length,
-        **_identification(q, state.leader),
+        **identification(q, state.leader),
     }
     return None, new_state, r, done, info
 
@@ -175,7 +175,7 @@ def _episode_end(p, p_p, goal, k, params: EnvParams):
     return terminated, truncated, reached_goal, prober_lost
 
 
-def _identification(q, leader) -> dict:
+def identification(q, leader) -> dict:
     """The leader's share of the interactions q (N,) (0 before any), and the estimator-free identification:
     the most-touched agent is the leader (ties split evenly; 0 before any interaction)."""
     q_total = jnp.sum(q)
@@ -214,4 +214,4 @@ def step(key, state: EnvState, action, params: EnvParams):
     return obs, state, r, done, {**info, "final_obs": final_obs}
 
 
-__all__ = ["action_to_velocity", "reset", "step", "step_env"]
+__all__ = ["action_to_velocity", "identification", "reset", "step", "step_env"]

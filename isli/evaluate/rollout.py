@@ -33,7 +33,7 @@ import numpy as np
 
 from isli.env.params import EnvParams
 from isli.estimator.features import visible_shares
-from isli.evaluate.program import Batch, compiled_rollout
+from isli.probers.program import Batch, compiled_rollout
 from isli.probers.policy import Policy
 
 

@@ -1,5 +1,8 @@
 """The compiled rollout program: B episodes of one prober at one static N in one jitted call, frozen once done.
-The host side (chunking, seeds, numpy) is isli.evaluate.rollout; its docstring defines the axes and the rules.
+
+The one rollout of the project: the evaluation drives it from the host (chunking, seeds, numpy:
+isli.evaluate.rollout, whose docstring defines the axes and the rules), and the training's held-out probe and
+checkpoint selection score its final counts (isli.train.heldout).
 """
 from __future__ import annotations
 
@@ -48,6 +51,16 @@ def episode_streams(key):
     """
     k = jax.random.split(key, 4)
     return k[0], k[1], k[2], k[3]
+
+
+def one_stream(key):
+    """The episode key itself for all four streams: reset(key), step t's env and policy keys fold_in(key, t).
+    The held-out probe's episodes since it was added, kept so that a resumed run's probe curve goes on
+    scoring the same episodes (a learned prober draws nothing from its key when greedy)."""
+    return key, key, key, key
+
+
+KEY_STREAMS = {"independent": episode_streams, "one": one_stream}
 
 
 def _tree_where(cond, a, b):
@@ -120,10 +133,10 @@ def _policy_step(policy: Policy, policy_params, k_pol, action_repeat: int, sim_s
 
 
 def _rollout_one(policy: Policy, num_steps: int, action_repeat: int, hide_followers: int, record_traj: bool,
-                 record_observed: bool, policy_params, env_params: EnvParams, v_max, keys, hide_step):
+                 record_observed: bool, streams: str, policy_params, env_params: EnvParams, v_max, keys, hide_step):
     """One seed's rollout of B episodes; see `Batch` (without the leading S axis)."""
     b = v_max.shape[0]
-    k_reset, k_hide, k_env, k_pol = jax.vmap(episode_streams)(keys)
+    k_reset, k_hide, k_env, k_pol = jax.vmap(KEY_STREAMS[streams])(keys)
     params_b, obs, state, hidden = _episode_envs(policy, env_params, v_max, k_reset, k_hide, hide_followers, hide_step)
     sim_step = functools.partial(_sim_step, params_b, k_env, record_traj, record_observed)
     init = (state, obs, jnp.zeros((b,), bool), jnp.zeros((b,), jnp.float32), jnp.zeros((b,), jnp.int32),
@@ -146,18 +159,21 @@ def _rollout_one(policy: Policy, num_steps: int, action_repeat: int, hide_follow
 
 @functools.lru_cache(maxsize=64)
 def compiled_rollout(policy: Policy, num_steps: int, action_repeat: int = 1, hide_followers: int = 0,
-                     record_traj: bool = False, record_observed: bool = False):
+                     record_traj: bool = False, record_observed: bool = False, streams: str = "independent"):
     """The jitted rollout `f(policy_params, env_params, v_max (B,), keys (B,), hide_step) -> Batch`.
 
     Vmapped over the leading seed axis of policy_params when the policy is learned (a scripted
-    prober gets a dummy axis of 1). Cached: the same arguments reuse the compiled program.
+    prober gets a dummy axis of 1). `streams` names how an episode's key splits (KEY_STREAMS). Cached: the
+    same arguments reuse the compiled program.
     """
+    if streams not in KEY_STREAMS:
+        raise ValueError(f"unknown key streams {streams!r}; allowed: {', '.join(KEY_STREAMS)}")
     if num_steps < 1:
         raise ValueError(f"num_steps must be >= 1, got {num_steps}")
     if action_repeat < 1:
         raise ValueError(f"action_repeat must be >= 1, got {action_repeat}")
     one = functools.partial(_rollout_one, policy, num_steps, action_repeat, hide_followers, record_traj,
-                            record_observed)
+                            record_observed, streams)
     if policy.seeded:
         f = jax.vmap(one, in_axes=(0, None, None, None, None))
     else:
@@ -165,6 +181,3 @@ def compiled_rollout(policy: Policy, num_steps: int, action_repeat: int = 1, hid
             out = one(policy_params, env_params, v_max, keys, hide_step)
             return jax.tree_util.tree_map(lambda x: x[None], out)
     return jax.jit(f)
-
-
-# ------------------------------------------------------------------------------------------- host driver
