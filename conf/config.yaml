@@ -7,7 +7,8 @@ defaults:
   - ppo: default      # the paper's PPO
   - logger: wandb     # wandb offline under the run folder; logger=none for local files only
   - curriculum: none  # training aids that fade into the trained env (conf/curriculum/); none = no aid
-  - preset: cpu       # sizes: cpu (default, minutes on 2 cores), smoke (< 1 min), paper (GPU scale)
+  - recipe: paper     # the training aids: paper (none) or identify (make train's; the cpu preset picks it)
+  - preset: cpu       # sizes: cpu (default, about an hour on 2 cores), cpu_n6, smoke (< 1 min), paper (GPU scale)
 # +experiment=NAME composes experiments/NAME.yaml and +sweep=NAME composes sweeps/NAME.yaml:
 # conf/experiment and conf/sweep are links to those top-level folders.
 
@@ -41,9 +42,11 @@ hydra:
 
       Main overrides
         +arch=tgr|gat_ds_rn|gat_ds|ds   the encoder (required)
-        preset=cpu|cpu_n6|smoke|paper   sizes: cpu (default, the shipped prober's config: N = 15, set C, curriculum,
-                                        about an hour on 2 cores), cpu_n6 (N = 6, set A, minutes), smoke (< 1 min),
-                                        paper (the paper's widths and 100M steps: a GPU)
+        preset=cpu|cpu_n6|smoke|paper   sizes: cpu (default: N = 15, 6M steps, about an hour on 2 cores, with
+                                        recipe=identify), cpu_n6 (N = 6, set A, minutes), smoke (< 1 min), paper
+                                        (the paper's widths and 100M steps: a GPU)
+        recipe=identify|paper           the training aids: identify (make train's: curriculum, leader head,
+                                        imitation of an oracle, checkpoint selection) or paper (none)
         env=isli|isli_set_a|isli_strong_leader   contact model: set C (default), set A (the paper's push), set B
         curriculum=contact|none         training aids that fade into the trained env
         num_seeds=K                     K probers trained side by side in one program (vmap over seeds)

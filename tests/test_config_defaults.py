@@ -18,6 +18,7 @@ from isli.evaluate.schema import EvaluateConfig, env_overlay
 RESTATED_ON_PURPOSE = {
     # every preset names itself, the default one too: the run record and the figures read the name
     ("preset/cpu.yaml", "preset_name"),
+    ("recipe/paper.yaml", "recipe_name"),  # and every recipe, the paper's too
     # the paper's training point whatever preset it is composed with (preset=cpu_n6 trains at N = 6)
     ("experiment/paper_train.yaml", "env.num_agents"),
     ("experiment/paper_train.yaml", "env.v_max"),

@@ -25,7 +25,7 @@ import yaml
 from isli.runs.lock import is_held
 
 # keys that change how a run is watched, not what it computes: left out of the run's identity
-NON_IDENTITY_KEYS = ("logger", "progress", "resume", "output_root", "train", "wait")
+NON_IDENTITY_KEYS = ("logger", "progress", "resume", "output_root", "train", "wait", "recipe_name")
 # hyper-parameters copied from the config into index columns (the grid-search table reads these)
 INDEX_HPARAMS = ("ppo.clip_eps", "ppo.ent_coef", "model.d_model", "model.n_layers", "env.num_agents", "env.v_max")
 INDEX_COLUMNS = (

@@ -18,7 +18,7 @@ Criteria (CRITERIA), each a function (setup, cfg, record, steps, episodes) -> {"
   Measured on the 15 kept checkpoints x 2 seeds of tgr-86ebb30574 and of tgr-2be9820757 (bench/selection_criteria.py):
   rank correlation with the N = 19 probe 0.93 and 0.79 over the second half's checkpoints (`validation`: 0.15 and
   0.06), and the N = 19 probe's choice for three seeds of four (`validation` took, for the seed that collapsed, a
-  checkpoint whose probe reads 49.5%). The cpu preset runs it once training completes (train.select_after).
+  checkpoint whose probe reads 49.5%). `recipe=identify` runs it once training completes (train.select_after).
 - `heldout`: the held-out probe logged while training (train.heldout_*, N = 19 by default): free, and it sees
   the zero-shot skill, but it chooses on the test's swarm size (other episodes than the evaluation's); a report
   must say so.
