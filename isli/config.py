@@ -55,7 +55,7 @@ class PPOConfig:
     imitation_teacher: str = "oracle_station"
     # beyond the paper: PPO learns from the env's reward times this (the value in those units; logged returns stay the
     # env's). The value clip (clip_eps, in value units) and the gradient clip assume O(1) values; at N = 15 the
-    # paper's reward gives value losses of 300-1200 (run tgr-ee8a717546)
+    # paper's reward gives value losses of 300-1200 (docs/configs.md, ppo.reward_scale)
     reward_scale: float = 1.0
     # beyond the paper: each env's first episode ends at a random step, so that the envs run out of phase; without it
     # every env resets at the same update and each batch holds one phase of the episode

@@ -1,30 +1,26 @@
 """Checkpoint selection: for each trained seed, the kept checkpoint whose prober finds the leader most often.
 
-Why: the default recipe's held-out accuracy swings by 30-50 points between probes 100 updates apart, and one
-seed of five lost its skill in the last fifth of training (trained/seeds/runs/tgr-86ebb30574: 0.89 at update
-899, 0.33-0.54 from 1199 on), so the last checkpoint is a lottery ticket. Training keeps every
+Why: one recipe's held-out accuracy swings between probes and a seed can lose its skill late, so the last
+checkpoint is a draw (the measurements: docs/configs.md, "Checkpoint selection"). Training keeps every
 `train.keep_every_updates`-th checkpoint (isli.runs.checkpoint); this picks one per seed and stitches them into
 `<run>/selected/<criterion>/` beside `<run>/selected/<criterion>.json`, which lists every candidate's score.
 `python -m isli.evaluate run=<run> eval.checkpoint=<criterion>` evaluates it.
 
 Criteria (CRITERIA), each a function (setup, cfg, record, steps, episodes) -> {"argmax_q": (steps, seeds), ...}:
-- `validation`: greedy episodes at the run's own training point (its N, v_max and env: set C by default), on a key
-  stream of their own. Nothing of the test size N = 19 is seen, so the test stays zero-shot. Measured: it is
-  saturated late in training (96-98.5% at N = 15 for every checkpoint from update 600 of tgr-2be9820757, and 96.8%
-  for the last checkpoint of the seed that scores 54% at N = 19), so it cannot see a zero-shot collapse.
+- `validation`: greedy episodes at the run's own training point (its N, v_max and env), on a key stream of their
+  own. Nothing of the test size is seen, so the test stays zero-shot; it saturates late in training, so it cannot
+  see a zero-shot collapse.
 - `midway`: the same greedy episodes at the swarm size halfway between the training N and the held-out probe's
   (the test's) N, rounded down: 17 for the default run (trained at 15, tested at 19). It sees neither size, so the
   test stays zero-shot, but it asks the question the test asks, whether the skill carries to a larger swarm.
-  Measured on the 15 kept checkpoints x 2 seeds of tgr-86ebb30574 and of tgr-2be9820757 (bench/selection_criteria.py):
-  rank correlation with the N = 19 probe 0.93 and 0.79 over the second half's checkpoints (`validation`: 0.15 and
-  0.06), and the N = 19 probe's choice for three seeds of four (`validation` took, for the seed that collapsed, a
-  checkpoint whose probe reads 49.5%). `recipe=identify` runs it once training completes (train.select_after).
+  `recipe=identify` runs it once training completes (train.select_after).
 - `heldout`: the held-out probe logged while training (train.heldout_*, N = 19 by default): free, and it sees
   the zero-shot skill, but it chooses on the test's swarm size (other episodes than the evaluation's); a report
   must say so.
 
-The score is argmax q (the estimator-free identification); ties go to the later checkpoint. The selection
-reads the run and writes only under selected/: the run's checkpoints and metrics are never touched.
+The score is argmax q (the estimator-free identification) over the episodes of isli.train.heldout; ties go to the
+later checkpoint. The selection reads the run and writes only under selected/: the run's checkpoints and metrics
+are never touched.
 """
 from __future__ import annotations
 
