@@ -20,7 +20,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import jax  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 
-from isli.config import register_configs  # noqa: E402
+from isli.config import register_configs, to_container, typed  # noqa: E402
 from isli.train.ppo import make_train  # noqa: E402
 from isli.train.setup import seed_keys  # noqa: E402
 
@@ -35,7 +35,8 @@ def main() -> int:
     args = ap.parse_args()
     register_configs()
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("config", overrides=["+arch=tgr", "preset=paper", "logger=none", *args.override])
+        cfg = typed(to_container(compose("config", overrides=["+arch=tgr", "preset=paper", "logger=none",
+                                                                *args.override])))
     device = jax.devices()[0]
     print(f"device: {device.device_kind} ({device.platform}), jax {jax.__version__}")
     setup, init, chunk = make_train(cfg)

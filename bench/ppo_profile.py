@@ -26,7 +26,7 @@ from hydra import compose, initialize_config_dir  # noqa: E402
 
 from isli import env as isli_env  # noqa: E402
 from machine import machine  # noqa: E402
-from isli.config import register_configs  # noqa: E402
+from isli.config import register_configs, to_container, typed  # noqa: E402
 from isli.train.ppo import compute_gae, env_step, init_runner, make_setup, update_epoch, value_of  # noqa: E402
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
@@ -52,7 +52,7 @@ def main() -> int:
         cfg = compose("config", overrides=["logger=none", f"+arch={args.arch}"])
         no_boot = compose("config", overrides=["logger=none", f"+arch={args.arch}", "ppo.bootstrap_truncation=false",
                                                "ppo.bootstrap_lost=false"])
-    setup, setup_nb = make_setup(cfg), make_setup(no_boot)
+    setup, setup_nb = make_setup(typed(to_container(cfg))), make_setup(typed(to_container(no_boot)))
     runner = jax.jit(partial(init_runner, setup))(jax.random.PRNGKey(0))
     T, B = setup.ppo.num_steps, setup.ppo.num_envs
 

@@ -22,7 +22,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 import jax  # noqa: E402
 from hydra import compose, initialize_config_dir  # noqa: E402
 
-from isli.config import register_configs  # noqa: E402
+from isli.config import register_configs, to_container, typed  # noqa: E402
 from isli.train.ppo import make_train  # noqa: E402
 from isli.train.setup import seed_keys  # noqa: E402
 from machine import machine  # noqa: E402
@@ -36,7 +36,7 @@ PAPER_NET = ["model.d_model=256", "model.n_layers=4", "model.ssm_size=256", "mod
 def measure(overrides: list[str], updates: int, repeats: int) -> dict:
     """Compile, then time `repeats` chunks of `updates` PPO updates; best chunk wins."""
     with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-        cfg = compose("config", overrides=["logger=none", *overrides])
+        cfg = typed(to_container(compose("config", overrides=["logger=none", *overrides])))
     _, init, chunk = make_train(cfg)
     compile_s, best = time_chunks(init, chunk, seed_keys(0, cfg.num_seeds), updates, repeats)
     steps = cfg.num_seeds * cfg.ppo.num_envs * cfg.ppo.num_steps * updates
@@ -51,7 +51,7 @@ def seed_scaling(base: list[str], counts: list[int], updates: int, rounds: int) 
     programs = {}
     for n in counts:
         with initialize_config_dir(config_dir=str(CONF), version_base="1.3"):
-            cfg = compose("config", overrides=["logger=none", *base, f"num_seeds={n}"])
+            cfg = typed(to_container(compose("config", overrides=["logger=none", *base, f"num_seeds={n}"])))
         _, init, chunk = make_train(cfg)
         start = time.perf_counter()
         runners, _ = chunk(init(seed_keys(0, n)), updates)

@@ -50,6 +50,12 @@ def child(tree: str, updates: int, repeats: int, overrides: list[str]) -> None:
         cfg = compose("config", overrides=["logger=none", *overrides])
     from ppo_timing import time_chunks  # bench/, this script's folder
 
+    try:  # the typed config that make_setup takes; a tree that predates it takes the composed DictConfig
+        from isli.config import to_container, typed
+
+        cfg = typed(to_container(cfg))
+    except ImportError:
+        pass
     _, init, chunk = make_train(cfg)
     compile_s, best = time_chunks(init, chunk, seed_keys(0, cfg.num_seeds), updates, repeats)
     steps = cfg.num_seeds * cfg.ppo.num_envs * cfg.ppo.num_steps * updates

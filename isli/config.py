@@ -3,6 +3,7 @@ fails at composition, before any JAX work. Each default and its reason lives her
 under conf/ state only what they change."""
 from __future__ import annotations
 
+import dataclasses
 import math
 import uuid
 from dataclasses import dataclass, field
@@ -207,12 +208,17 @@ def register_configs() -> None:
 
 
 def to_container(cfg: Any) -> dict:
-    """A resolved plain-dict copy of a config (the `hydra` node dropped)."""
+    """A resolved plain-dict copy of a config: Hydra's DictConfig (the `hydra` node dropped), an IsliConfig or a
+    dict. What a run's record stores and its id hashes."""
+    if isinstance(cfg, IsliConfig):
+        return dataclasses.asdict(cfg)
     container = OmegaConf.to_container(cfg, resolve=True) if OmegaConf.is_config(cfg) else dict(cfg)
     container.pop("hydra", None)
     return container
 
 
-def typed(container: dict):
-    """Re-apply the schema to a plain config dict (a run's config.yaml; the fresh-process path skips Hydra)."""
-    return OmegaConf.merge(OmegaConf.structured(IsliConfig), container)
+def typed(container: dict) -> IsliConfig:
+    """The one form of a config through a run: the schema's IsliConfig (nested dataclasses, PPOConfig, EnvConfig,
+    ...) of a plain config dict (a composed command or a run's config.yaml, where a key it lacks takes the schema's
+    default). A wrong key or type fails here, as at composition."""
+    return OmegaConf.to_object(OmegaConf.merge(OmegaConf.structured(IsliConfig), container))

@@ -139,10 +139,17 @@ def run_cli(module: str, *args: str, cwd: Path, timeout: float = 600, env_extra:
 SMOKE = ("preset=smoke", "logger=none", "progress=false")
 
 
+def compose_typed(overrides=()):
+    """The typed config (isli.config.typed: an IsliConfig) of these overrides, the form make_setup takes."""
+    from isli.config import to_container, typed
+
+    return typed(to_container(compose_train(overrides)))
+
+
 @pytest.fixture
 def smoke_cfg(tmp_path):
-    """A shrunk, real config for TGR writing into tmp_path."""
-    return compose_train(["+arch=tgr", *SMOKE, f"output_root={tmp_path}"])
+    """A shrunk, real typed config for TGR writing into tmp_path."""
+    return compose_typed(["+arch=tgr", *SMOKE, f"output_root={tmp_path}"])
 
 
 @pytest.fixture(scope="session")

@@ -165,3 +165,23 @@ def test_sweep_over_missing_key_is_refused(tmp_path):
     result = run_cli("isli.train", "-m", "+arch=tgr", "ppo.no_such_key=1,2", "logger=none", cwd=tmp_path, timeout=120)
     assert result.returncode == 2
     assert "no_such_key" in result.stderr
+
+
+def test_a_run_carries_one_typed_config_whose_dict_is_the_composed_one():
+    """From the command line to the compiled programs a run's config is the schema's IsliConfig (isli.config.typed);
+    its plain dict, which the record stores and the run id hashes, is the composed one, so either form names the
+    same run. make_setup takes that form only."""
+    from isli.config import CurriculumConfig, IsliConfig, PPOConfig, to_container, typed
+    from isli.env.config import EnvConfig
+    from isli.models.config import ArchConfig, ModelConfig
+    from isli.train.setup import make_setup
+
+    composed = compose_train(["+arch=tgr"])
+    config = typed(to_container(composed))
+    assert isinstance(config, IsliConfig)
+    assert [type(part) for part in (config.ppo, config.env, config.model, config.arch, config.curriculum)] == [
+        PPOConfig, EnvConfig, ModelConfig, ArchConfig, CurriculumConfig]
+    assert to_container(config) == to_container(composed)
+    with pytest.raises(TypeError, match=r"make_setup takes the typed config \(isli.config.typed\(container\)\), "
+                                        r"not DictConfig"):
+        make_setup(composed)

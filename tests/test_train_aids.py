@@ -6,7 +6,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from conftest import compose_train
+from conftest import compose_train, compose_typed
 from isli import env as isli_env
 from isli.train.curriculum import curriculum_params, validate_curriculum
 from isli.train.privileged import leader_loss, leader_offset
@@ -65,13 +65,13 @@ def test_leader_offset_and_loss_by_hand():
 
 def test_the_leader_loss_needs_its_head_and_trains_it():
     with pytest.raises(ValueError, match="ppo.leader_coef=1.0 needs model.leader_head=true"):
-        make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.leader_coef=1.0"]))
+        make_setup(compose_typed(["+arch=ds", "preset=smoke", "ppo.leader_coef=1.0"]))
     with pytest.raises(ValueError, match="ppo.leader_coef=-1.0 must be >= 0"):
-        make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.leader_coef=-1.0"]))
+        make_setup(compose_typed(["+arch=ds", "preset=smoke", "ppo.leader_coef=-1.0"]))
     from isli.train.ppo import make_train
     from isli.train.setup import seed_keys
 
-    cfg = compose_train(["+arch=ds", "preset=smoke", "model.leader_head=true", "ppo.leader_coef=1.0"])
+    cfg = compose_typed(["+arch=ds", "preset=smoke", "model.leader_head=true", "ppo.leader_coef=1.0"])
     setup, init, chunk = make_train(cfg)
     runners = init(seed_keys(0, 1))
     _, metrics = chunk(runners, 4)
@@ -97,7 +97,7 @@ def test_the_teachers_are_named_once():
 
     assert TEACHER_NAMES == tuple(TEACHERS)
     with pytest.raises(ValueError, match="ppo.imitation_teacher='oracle_psychic' is unknown; allowed: oracle_station"):
-        make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.imitation_teacher=oracle_psychic"]))
+        make_setup(compose_typed(["+arch=ds", "preset=smoke", "ppo.imitation_teacher=oracle_psychic"]))
 
 
 def _graph_moving(n, direction, speed):
@@ -121,7 +121,7 @@ def test_the_intercepting_teacher_leads_a_far_leader_and_keeps_station_near_it()
 
 def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
     with pytest.raises(ValueError, match="ppo.imitation_coef=-1.0 must be >= 0"):
-        make_setup(compose_train(["+arch=ds", "preset=smoke", "ppo.imitation_coef=-1.0"]))
+        make_setup(compose_typed(["+arch=ds", "preset=smoke", "ppo.imitation_coef=-1.0"]))
     from isli.train.ppo import make_train
     from isli.train.setup import seed_keys
 
@@ -130,7 +130,7 @@ def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
     # move from update to update as much as the policy does (5.115, 5.075, 5.091, 5.087 nats)
     losses = {}
     for coef in (0.0, 1.0):
-        cfg = compose_train(["+arch=ds", "preset=smoke", f"ppo.imitation_coef={coef}", "ppo.lr=3e-3",
+        cfg = compose_typed(["+arch=ds", "preset=smoke", f"ppo.imitation_coef={coef}", "ppo.lr=3e-3",
                              "env.leader_rule=boid"])
         _, init, chunk = make_train(cfg)
         _, metrics = chunk(init(seed_keys(0, 1)), 4)
@@ -147,9 +147,9 @@ def test_staggered_starts_put_the_envs_out_of_phase():
     k = np.asarray(staggered_steps(jax.random.PRNGKey(0), 256, 40))
     assert k.dtype == np.int32 and k.min() >= 0 and k.max() < 40 and len(np.unique(k)) > 30
     base = ["+arch=ds", "preset=smoke", "env.max_steps=40"]
-    setup = make_setup(compose_train(base))
+    setup = make_setup(compose_typed(base))
     assert np.all(np.asarray(init_runner(setup, jax.random.PRNGKey(1)).env_state.k) == 0)  # the paper: all at 0
-    cfg = compose_train([*base, "ppo.stagger_starts=true"])
+    cfg = compose_typed([*base, "ppo.stagger_starts=true"])
     setup, init, chunk = make_train(cfg)
     runner = init(seed_keys(0, 1))
     k0 = np.asarray(runner.env_state.k[0])
@@ -166,7 +166,7 @@ def test_the_reward_scale_multiplies_what_ppo_learns_from_and_nothing_else():
     base = ["+arch=ds", "preset=smoke", "ppo.bootstrap_truncation=false", "ppo.bootstrap_lost=false"]
     outs = []
     for scale in (1.0, 0.25):
-        setup, init, chunk = make_train(compose_train([*base, f"ppo.reward_scale={scale}"]))
+        setup, init, chunk = make_train(compose_typed([*base, f"ppo.reward_scale={scale}"]))
         runner = init(seed_keys(0, 1))
         from isli.train.ppo import env_step
         one = jax.jit(jax.vmap(lambda r: env_step(setup, setup.env_params, r, None)))

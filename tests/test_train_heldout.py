@@ -8,7 +8,7 @@ import jax
 import jax.numpy as jnp
 import numpy as np
 
-from conftest import compose_train
+from conftest import compose_train, compose_typed
 from eval_fixtures import initial_params
 from isli import env as isli_env
 from isli.probers.registry import make_policy
@@ -60,7 +60,7 @@ def _by_hand(setup, params, keys, env_params):
 
 
 def test_the_probe_scores_what_a_step_by_step_rollout_scores(tmp_path):
-    cfg = compose_train(["+arch=ds", "preset=smoke", "logger=none", f"output_root={tmp_path}", "env.max_steps=32",
+    cfg = compose_typed(["+arch=ds", "preset=smoke", "logger=none", f"output_root={tmp_path}", "env.max_steps=32",
                          "env.r_p=0.6", "env.prober_dist_min=0.3", "env.prober_dist_max=0.5"])  # contact happens
     setup = make_setup(cfg)
     keys = jax.random.split(jax.random.fold_in(jax.random.PRNGKey(0), HELDOUT_KEY), 6)

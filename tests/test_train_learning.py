@@ -16,7 +16,7 @@ import jax
 import jax.numpy as jnp
 import pytest
 
-from conftest import compose_train
+from conftest import compose_typed
 from isli import env as isli_env
 from isli.probers.policy import learned_policy
 from isli.train.ppo import make_train
@@ -59,7 +59,7 @@ def rollout(setup, params, key, random_actions: bool):
 
 @pytest.mark.slow
 def test_a_short_training_beats_a_random_prober():
-    cfg = compose_train(OVERRIDES)
+    cfg = compose_typed(OVERRIDES)
     setup, init, chunk = make_train(cfg)
     runners, _ = chunk(init(seed_keys(0, 2)), setup.num_updates)
     key = jax.random.PRNGKey(1234)  # the same evaluation episodes for both probers

@@ -47,6 +47,5 @@ def validate_run_config(cfg) -> None:
     validate_ppo(cfg.ppo)
     _, model = validate_model(cfg.arch, cfg.model)
     check_leader_head(cfg.ppo, model)
-    validate_curriculum(cfg.get("curriculum") if hasattr(cfg, "get") else getattr(cfg, "curriculum", None),
-                        str(cfg.env.leader_rule))
+    validate_curriculum(cfg.curriculum, str(cfg.env.leader_rule))
     env_values(cfg.env)

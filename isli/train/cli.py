@@ -16,7 +16,7 @@ from omegaconf import DictConfig
 from isli.runs.cli import exit_with, hydra_exit, leave, mark_task_started, outcome
 from isli.runs.launch import job_arguments, point_to_run, run_in_fresh_process, task_overrides
 from isli import CONF_DIR
-from isli.config import ARCH_CHOICES, register_configs, to_container, typed
+from isli.config import ARCH_CHOICES, IsliConfig, register_configs, to_container, typed
 from isli.runs.record import run_id_for
 from isli.train.checks import validate_run_config
 
@@ -37,6 +37,16 @@ def require_arch(cfg: DictConfig) -> None:
         raise ConfigError(f"arch.name={cfg.arch.name!r} is unknown; allowed: {', '.join(ARCH_CHOICES)}")
 
 
+def checked_config(cfg: DictConfig, validate: bool) -> IsliConfig:
+    """The composed command as the typed IsliConfig, its arch required and, when `validate`, every bound checked
+    (isli.train.checks); ValueError names the bad value and what is allowed."""
+    require_arch(cfg)
+    config = typed(to_container(cfg))
+    if validate:
+        validate_run_config(config)
+    return config
+
+
 def run_dir_for(cfg: DictConfig) -> Path:
     """The run record folder this config trains into."""
     return Path(cfg.output_root) / "runs" / run_id_for(to_container(cfg))
@@ -45,9 +55,9 @@ def run_dir_for(cfg: DictConfig) -> Path:
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")
 def main(cfg: DictConfig) -> None:
     mark_task_started()
-    code = outcome(lambda: require_arch(cfg))
-    if not code and HydraConfig.get().mode != RunMode.MULTIRUN:  # a sweep's job checks itself in its own process,
-        code = outcome(lambda: validate_run_config(typed(to_container(cfg))))  # so one bad job stops no other
+    checked: list[IsliConfig] = []  # the one form of the config from here on
+    # a sweep's job checks itself in its own process, so one bad job stops no other
+    code = outcome(lambda: checked.append(checked_config(cfg, HydraConfig.get().mode != RunMode.MULTIRUN)))
     if code:  # before the training libraries load: a rejected config costs what composing it did
         sys.exit(code)
     overrides = task_overrides()
@@ -57,7 +67,7 @@ def main(cfg: DictConfig) -> None:
         return
     from isli.train.job import run_training
 
-    code = outcome(lambda: run_training(cfg, overrides=overrides, hydra_dir=str(job_dir)))
+    code = outcome(lambda: run_training(checked[0], overrides=overrides, hydra_dir=str(job_dir)))
     if code:
         leave(code)
 

@@ -4,6 +4,7 @@ hard to explore, so contact is made easier early and the evaluated contact model
 """
 from __future__ import annotations
 
+import dataclasses
 
 CURRICULUM_FIELDS = ("r_p", "w_ld", "prober_dist_min", "prober_dist_max", "boid_arrive_share")
 """Env fields a curriculum may start elsewhere; each fades linearly into the evaluated env's value."""
@@ -14,7 +15,7 @@ def validate_curriculum(curriculum, leader_rule="paper"):
     env's, allows a boid_arrive_share aid only under the paper's law (it mixes boid_arrive leaders into it)."""
     if curriculum is None:
         return None
-    items = dict(curriculum)
+    items = dataclasses.asdict(curriculum) if dataclasses.is_dataclass(curriculum) else dict(curriculum)
     fade = float(items.pop("fade_fraction", 0.5))
     if not 0.0 < fade <= 1.0:
         raise ValueError(f"curriculum.fade_fraction={fade!r} must lie in (0, 1]")

@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 from omegaconf import DictConfig, OmegaConf
 
-from isli.config import to_container, typed
+from isli.config import IsliConfig, to_container, typed
 from isli.runs.cli import outcome
 from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import Lifecycle, portable_path, run_lifecycle
@@ -90,14 +90,16 @@ def final_metrics(metrics: pd.DataFrame) -> dict:
     return out
 
 
-def run_training(cfg: DictConfig | dict, overrides: str = "", hydra_dir: str | None = None) -> dict:
-    """Train (or resume, or skip) the run this config identifies; return its summary.
+def run_training(cfg: IsliConfig | DictConfig | dict, overrides: str = "", hydra_dir: str | None = None) -> dict:
+    """Train (or resume, or skip) the run this config identifies; return its summary. From here on the config
+    is the typed IsliConfig (isli.config.typed) down to the compiled programs; its plain dict is what the record
+    stores and the run id hashes.
 
     ValueError (a config that cannot train: no record is written), RunBusy (another process holds the run),
     RunFailed (the run started and failed: its record says so), or KeyboardInterrupt.
     """
     container = to_container(cfg)
-    cfg = typed(container)
+    cfg = cfg if isinstance(cfg, IsliConfig) else typed(container)
     validate_run_config(cfg)  # before any record exists: a rejected config leaves nothing behind
     run_id = run_id_for(container)
     record = RunRecord(Path(cfg.output_root) / "runs" / run_id)

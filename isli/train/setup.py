@@ -22,7 +22,7 @@ import optax
 from flax.training.train_state import TrainState
 
 from isli import env as isli_env
-from isli.config import PPOConfig, check_leader_head, validate_ppo
+from isli.config import IsliConfig, PPOConfig, check_leader_head, validate_ppo
 from isli.env.types import Graph
 from isli.models import make_actor_critic
 from isli.train.curriculum import validate_curriculum
@@ -80,17 +80,18 @@ class Setup:
         return self.ppo.num_envs // self.ppo.num_minibatches
 
 
-def make_setup(cfg) -> Setup:
-    """Build the frozen setup from a composed config, validating the PPO sizes."""
-    ppo = cfg.ppo if isinstance(cfg.ppo, PPOConfig) else PPOConfig(**dict(cfg.ppo))
+def make_setup(cfg: IsliConfig) -> Setup:
+    """Build the frozen setup from the typed config (isli.config.typed), validating the PPO sizes."""
+    if not isinstance(cfg, IsliConfig):
+        raise TypeError(f"make_setup takes the typed config (isli.config.typed(container)), not {type(cfg).__name__}")
+    ppo = cfg.ppo
     validate_ppo(ppo)
     steps_per_update = ppo.num_envs * ppo.num_steps
     num_updates = max(1, ppo.total_timesteps // steps_per_update)
     tx = optimiser(ppo, num_updates)
     net = make_actor_critic(cfg.arch, cfg.model)
     check_leader_head(ppo, net)
-    curriculum = cfg.get("curriculum") if hasattr(cfg, "get") else getattr(cfg, "curriculum", None)
-    curriculum = validate_curriculum(curriculum, str(cfg.env.leader_rule))
+    curriculum = validate_curriculum(cfg.curriculum, str(cfg.env.leader_rule))
     return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates,
                  curriculum=curriculum)
 
