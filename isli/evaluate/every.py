@@ -10,8 +10,9 @@ the repository (--shipped-root). Each experiment runs in its own process,
 `python -m isli.evaluate +experiment=NAME run=RUN output_root=ROOT`, one after the other, and the
 line it ends with says where its record landed. An experiment that is already completed is
 skipped by isli.evaluate.cli itself. --quick shrinks every experiment (few episodes, a coarse grid,
-short fits) to check the whole chain: on the 2-core Intel Xeon at load 3-4 its first experiment took 5 min
-and the pace line then estimated 54 min for the other five; its records are separate (another config hash).
+short fits) to check the whole chain: on the 2-core Intel Xeon host, beside a niced training (load 3.5-5), the
+six took 49.6 min on the shipped prober (223, 747, 480, 524, 470 and 529 s in the order of EXPERIMENTS); its records
+are separate (another config hash).
 """
 from __future__ import annotations
 
