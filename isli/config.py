@@ -121,7 +121,7 @@ class IsliConfig:
     num_seeds: int = 1  # independent probers trained side by side in ONE compiled program (vmap over seeds)
     sweep_name: Optional[str] = None  # set by sweeps/*.yaml; groups runs in the index and in wandb
     preset_name: str = "cpu"  # set by the preset file; recorded in every run record and figure
-    recipe_name: str = "paper"  # set by the recipe file (conf/recipe/); its values are in the config, so not in the run id
+    recipe_name: str = "paper"  # set by conf/recipe/; not in the run id, since its values are in the config
     output_root: str = "outputs"  # where run records land (relative to the directory you launch from)
     resume: bool = True  # rerunning the same config resumes its run (identified by the config hash)
     progress: bool = True  # a live bar on a terminal; elsewhere a line every train.progress_every_s; false: silent

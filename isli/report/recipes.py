@@ -15,8 +15,8 @@ import pandas as pd
 from isli.config import to_container, typed
 from isli.runs.record import RunRecord
 
-NOT_RECIPE = ("seed", "num_seeds", "sweep_name", "preset_name", "recipe_name", "output_root", "resume", "progress", "wait",
-              "logger", "notes", "train")
+NOT_RECIPE = ("seed", "num_seeds", "sweep_name", "preset_name", "recipe_name", "output_root", "resume", "progress",
+              "wait", "logger", "notes", "train")
 """Root keys of a run's config that do not change what it learns."""
 
 INERT_WITHOUT = {"ppo.imitation_teacher": "ppo.imitation_coef"}
