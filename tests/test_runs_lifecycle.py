@@ -237,6 +237,37 @@ def test_a_disk_that_stays_full_ends_in_one_line_a_failed_record_and_no_unfinish
         assert not list(disk.rglob("*.orbax-checkpoint-tmp*"))  # the save that never committed is gone
 
 
+def _fill(path: Path) -> None:
+    """Write zeros to `path` until the disk refuses another byte."""
+    with open(path, "wb", buffering=0) as filler:
+        for size in (65536, 4096, 512, 1):
+            with contextlib.suppress(OSError):
+                while True:
+                    filler.write(bytes(size))
+
+
+def test_a_disk_filled_to_the_last_byte_mid_run_still_gets_the_end_status(tmp_path):
+    """The failed status lands in summary.json though nothing else fits: the run's reserve gives the room back
+    (without it the record stayed `running` and the line ended "the record could not be updated")."""
+    from isli.runs.lifecycle import RESERVE_NAME, run_lifecycle
+
+    with small_disk(tmp_path / "disk", "128k") as disk:
+        record = RunRecord(disk / "run")
+        with pytest.raises(RunFailed, match="No space left on device") as failed:
+            with run_lifecycle(record) as life:
+                life.start(num_updates=3)
+                assert (record.path / RESERVE_NAME).stat().st_size > 0
+                _fill(disk / "filler")
+                with pytest.raises(OSError):  # the disk is full to the last byte
+                    (disk / "one more").write_bytes(b"x")
+                life.beat(updates_done=1)  # what the next heartbeat meets
+        assert "could not be updated" not in str(failed.value), failed.value
+        summary = record.read_summary()
+        assert summary["status"] == "failed" and "No space left on device" in summary["error"]
+        assert (record.path / summary["traceback_log"]).exists() or Path(summary["traceback_log"]).exists()
+        assert not (record.path / RESERVE_NAME).exists() and not list(record.path.glob(".*.tmp"))
+
+
 def test_a_disk_full_before_launch_is_exit_1_in_one_line_and_leaves_nothing(tmp_path):
     with small_disk(tmp_path / "disk", "64k") as disk:
         (disk / "filler").write_bytes(b"\0" * 60_000)

@@ -6,6 +6,10 @@ died, and yields a `Lifecycle`. `start(**fields)` writes `running` with the hold
 heartbeat; `beat()` refreshes the heartbeat. Any exception after `start` ends as status `failed` (or
 `interrupted` for Ctrl-C) with the error in summary.json, the full traceback in `<run>/run.log`, and one
 `RunFailed` line for the terminal. This process's temporary files in the folder are removed on every exit.
+
+A started run keeps RESERVE_BYTES of the disk in its folder (`.end-status.reserve`) and frees them just before
+it writes its end status: a disk that filled up during the run still has room for the record to say how it
+ended. A run killed outright leaves the reserve, and the run that takes the folder over reuses it.
 """
 from __future__ import annotations
 
@@ -22,6 +26,10 @@ from isli.runs.lock import RunLock
 from isli.runs.record import RunRecord
 
 LOG_NAME = "run.log"
+RESERVE_NAME = ".end-status.reserve"
+RESERVE_BYTES = 32 * 1024
+"""Room for the end status: summary.json's atomic rewrite (the old file and the new one, a few kB each) and the
+traceback's lines in run.log, with pages to spare on a 4 kB-page disk."""
 
 
 class RunFailed(RuntimeError):
@@ -90,6 +98,7 @@ class Lifecycle:
         self.started = False
 
     def start(self, **fields) -> dict:
+        reserve_end_status(self.record)  # before `started`: a disk too full for it refuses the run, leaving nothing
         self.started = True
         return self.record.update_summary(status="running", error=None, **owner_fields(), **fields)
 
@@ -97,7 +106,28 @@ class Lifecycle:
         return self.record.update_summary(heartbeat=time.time(), **fields)
 
     def finish(self, **fields) -> dict:
+        free_end_status_reserve(self.record)
         return self.record.update_summary(status="completed", **fields)
+
+
+def reserve_end_status(record: RunRecord) -> None:
+    """Write the reserve with real bytes (a sparse file would hold no pages); OSError where the disk lacks them."""
+    record.path.mkdir(parents=True, exist_ok=True)
+    path = record.path / RESERVE_NAME
+    try:
+        with open(path, "wb") as reserve:
+            reserve.write(bytes(RESERVE_BYTES))
+            reserve.flush()
+            os.fsync(reserve.fileno())
+    except OSError:
+        with contextlib.suppress(OSError):
+            path.unlink(missing_ok=True)
+        raise
+
+
+def free_end_status_reserve(record: RunRecord) -> None:
+    with contextlib.suppress(OSError):
+        (record.path / RESERVE_NAME).unlink(missing_ok=True)
 
 
 def portable_path(path: str | Path | None, root: str | Path) -> str | None:
@@ -111,6 +141,7 @@ def portable_path(path: str | Path | None, root: str | Path) -> str | None:
 
 def _record_end(record: RunRecord, status: str, error: str, **fields) -> str:
     """Write the end status; where the record itself cannot be written, say so in the returned note."""
+    free_end_status_reserve(record)
     try:
         record.update_summary(status=status, error=error, **fields)
         return ""
@@ -140,12 +171,17 @@ def run_lifecycle(record: RunRecord, wait: bool = False, log: Callable[[str], No
             raise
         remove_own_temporaries(record.path)
         remove_unfinished_checkpoints(record)
-        log_path = write_traceback(record, traceback.format_exc())
+        log_path = record.path / LOG_NAME  # the status first: on a full disk the record matters more than the log
         note = _record_end(record, "failed", one_line(err), traceback_log=portable_path(log_path, record.path))
+        written = write_traceback(record, traceback.format_exc())
+        if written != log_path:
+            _record_end(record, "failed", one_line(err), traceback_log=portable_path(written, record.path))
+            log_path = written
         raise RunFailed(f"run {record.path.name} failed: {one_line(err)} (run folder {record.path}; "
                         f"traceback in {log_path}){note}") from err
     finally:
         remove_own_temporaries(record.path)
+        free_end_status_reserve(record)
         if not existed and not life.started:  # refused before it began: leave no folder behind
             with contextlib.suppress(OSError):
                 lock.path.unlink()
