@@ -54,13 +54,13 @@ def _record(root: Path, *overrides: str) -> RunRecord:
 
 
 def test_a_write_failure_mid_run_ends_in_one_line_a_failed_record_and_no_debris(tmp_path):
-    args = ["+arch=ds", *SMOKE, "train.updates_per_chunk=1", f"output_root={tmp_path}"]
+    args = ["+arch=ds", *SMOKE, f"output_root={tmp_path}"]
     result = subprocess.run([sys.executable, "-c", FAILING_RUN, *args], cwd=tmp_path, env=_env(),
                             capture_output=True, text=True, timeout=600)
     assert result.returncode == 1, result.stderr[-3000:]
     lines = [line for line in result.stderr.splitlines() if line.strip()]
     assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr[-3000:]
-    record = _record(tmp_path, "train.updates_per_chunk=1")
+    record = _record(tmp_path)
     assert lines[0].startswith(f"error: run {record.path.name} failed: OSError: [Errno 28] No space left on device")
     assert str(record.metrics_path) in lines[0] and str(record.path / LOG_NAME) in lines[0]
     summary = record.read_summary()
@@ -88,8 +88,8 @@ def test_an_exception_in_process_is_recorded_and_raised_as_one_line(tmp_path, mo
 
 
 def test_a_killed_run_reads_interrupted_and_the_next_launch_takes_it_over(tmp_path):
-    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1", f"output_root={tmp_path}"]
-    record = _record(tmp_path, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1")
+    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", f"output_root={tmp_path}"]
+    record = _record(tmp_path, "ppo.total_timesteps=1000000")
     child = subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
@@ -113,12 +113,12 @@ def test_a_killed_run_reads_interrupted_and_the_next_launch_takes_it_over(tmp_pa
 
 
 def test_two_launches_of_one_config_at_once_one_trains_and_the_other_refuses(tmp_path):
-    args = ["+arch=ds", *SMOKE, "train.updates_per_chunk=1", f"output_root={tmp_path}"]
+    args = ["+arch=ds", *SMOKE, f"output_root={tmp_path}"]
     launches = [subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
     outcomes = sorted((p.wait(timeout=600), p.stderr.read()) for p in launches)
     (ok, _), (busy, refusal) = outcomes
-    record = _record(tmp_path, "train.updates_per_chunk=1")
+    record = _record(tmp_path)
     if busy == 0:  # the second started after the first had finished: it found the run completed
         assert ok == 0 and record.read_summary()["status"] == "completed"
     else:
@@ -185,8 +185,8 @@ _WITH_SIGINT = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.
 @pytest.mark.parametrize("stop,code,line", [(signal.SIGINT, 130, "error: interrupted"),
                                             (signal.SIGTERM, 143, "error: terminated (SIGTERM)")])
 def test_ctrl_c_or_sigterm_ends_in_one_line_and_an_interrupted_record_that_resumes(tmp_path, stop, code, line):
-    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1", f"output_root={tmp_path}"]
-    record = _record(tmp_path, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1")
+    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", f"output_root={tmp_path}"]
+    record = _record(tmp_path, "ppo.total_timesteps=1000000")
     child = subprocess.Popen([sys.executable, "-c", _WITH_SIGINT, *args], cwd=tmp_path, env=_env(),
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
@@ -226,7 +226,7 @@ def test_a_disk_that_stays_full_ends_in_one_line_a_failed_record_and_no_unfinish
 
     # 400 kB: room for the record and about one smoke checkpoint, never for the whole run
     with small_disk(tmp_path / "disk", "400k") as disk:
-        args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=2048", "train.updates_per_chunk=1", f"output_root={disk}"]
+        args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=2048", f"output_root={disk}"]
         result = subprocess.run([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
                                 capture_output=True, text=True, timeout=600)
         lines = [text for text in result.stderr.splitlines() if text.strip()]
@@ -287,8 +287,8 @@ def test_a_disk_full_before_launch_is_exit_1_in_one_line_and_leaves_nothing(tmp_
 def test_ctrl_c_while_jax_compiles_stops_the_run_at_the_next_chance(tmp_path):
     # an empty compilation cache: the first programs compile for tens of seconds, and the signal lands in that
     # time, where Python may run its handler inside a compiler callback that drops the exception
-    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1", f"output_root={tmp_path}"]
-    record = _record(tmp_path, "ppo.total_timesteps=1000000", "train.updates_per_chunk=1")
+    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", f"output_root={tmp_path}"]
+    record = _record(tmp_path, "ppo.total_timesteps=1000000")
     env = dict(_env(), ISLI_JAX_CACHE=str(tmp_path / "empty-cache"))
     child = subprocess.Popen([sys.executable, "-c", _WITH_SIGINT, *args], cwd=tmp_path, env=env,
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)

@@ -20,7 +20,7 @@ def test_chunks_that_compiled_are_left_out_of_the_rate():
     assert rate.per_second is None and rate.eta_s(5000) is None
     rate.add(1000, 1.0, compiled=False)
     rate.add(1000, 1.0, compiled=False)
-    rate.add(500, 20.0, compiled=True)  # a short last chunk compiles again: it must not read as 25 steps/s
+    rate.add(500, 20.0, compiled=True)  # a chunk that compiled again: it must not read as 25 steps/s
     assert rate.per_second == 1000.0 and rate.eta_s(3000) == 3.0
 
 

@@ -66,7 +66,7 @@ def test_a_failing_job_does_not_stop_the_others(tmp_path):
 
 
 def test_rerunning_an_interrupted_sweep_resumes_it(tmp_path):
-    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=4096", "train.updates_per_chunk=4"]
+    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=4096"]
     env = dict(os.environ, JAX_PLATFORMS="cpu")
     proc = subprocess.Popen([sys.executable, "-m", "isli.train", *args, "seed=0"], cwd=tmp_path, env=env,
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)

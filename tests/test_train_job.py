@@ -131,7 +131,7 @@ def wait_for(predicate, timeout: float) -> bool:
 
 
 def test_resume_after_kill_has_no_gap_and_no_duplicates(tmp_path):
-    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=4096", "train.updates_per_chunk=4"]  # 32 updates, 8 chunks
+    args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=4096"]  # 32 updates, 16 chunks
     clean = run_cli("isli.train", *args, "output_root=clean", cwd=tmp_path, timeout=600)
     assert clean.returncode == 0, clean.stderr[-3000:]
     reference = only_run(tmp_path / "clean").read_metrics()
@@ -161,8 +161,8 @@ def test_resume_after_kill_has_no_gap_and_no_duplicates(tmp_path):
     metrics = record.read_metrics()
     assert record.read_summary()["status"] == "completed"
     assert sorted(metrics["update"]) == list(range(32))  # no gap, no duplicate
-    for column in ("loss_total", "episode_return", "reward"):  # resumed = uninterrupted, to float tolerance
-        np.testing.assert_allclose(metrics[column].to_numpy(), reference[column].to_numpy(), rtol=1e-5, equal_nan=True)
+    for column in ("loss_total", "episode_return", "reward"):  # resumed = uninterrupted, bit for bit: the same program
+        np.testing.assert_array_equal(metrics[column].to_numpy(), reference[column].to_numpy())
 
 
 def test_wandb_offline_leaves_a_syncable_run(tmp_path):

@@ -58,7 +58,7 @@ class Checkpoints:
             raise FileNotFoundError(f"no checkpoint under {self.directory}")
         abstract = jax.tree_util.tree_map(ocp.utils.to_shape_dtype_struct, like)
         try:
-            return self._manager.restore(step, args=ocp.args.StandardRestore(abstract))
+            return uncommitted(self._manager.restore(step, args=ocp.args.StandardRestore(abstract)))
         except ValueError as error:
             if "MISSING" not in str(error):
                 raise
@@ -81,6 +81,15 @@ class Checkpoints:
 
     def close(self) -> None:
         self._manager.close()
+
+
+def uncommitted(tree: Any) -> Any:
+    """The arrays as a jitted program returns them, placed on the default device but not committed to it. Orbax
+    commits what it restores, and XLA writes a committed argument's sharding into the program: a resumed run's
+    chunk was a new program (one more compile, a cache miss) where it is now the uninterrupted run's."""
+    import jax.numpy as jnp
+
+    return jax.tree_util.tree_map(lambda leaf: jnp.asarray(np.asarray(leaf)), tree)
 
 
 def _leaves_by_path(tree) -> list:

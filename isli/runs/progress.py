@@ -1,6 +1,6 @@
 """Training progress, for a terminal and for logs alike: steps done, the steady env steps/s and an ETA.
 
-Chunks that compiled (the first one of each chunk size: a short last chunk compiles again) are left out
+Chunks that compiled (a process's first: one program serves every chunk length) are left out
 of the rate, so neither the first rate nor the last one reports compile time as training speed. On a
 terminal a rich bar redraws in place; elsewhere (CI, multirun children, `> log`) one line is printed
 every `every_s` seconds and at the end, with the same fields.

@@ -219,7 +219,7 @@ def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -
         raise_if_stopped()  # a Ctrl-C during the init program's compilation
         progress = Progress(cfg.progress, setup.num_updates * steps_per_update, done * steps_per_update, run_id,
                             num_seeds=cfg.num_seeds, every_s=cfg.train.progress_every_s)
-        chunks_done, compiled_sizes = 0, set()
+        chunks_done = 0
         probed = _heldout_probe(cfg, setup)
         while done < setup.num_updates:
             n = min(cfg.train.updates_per_chunk, setup.num_updates - done)
@@ -241,9 +241,8 @@ def _train(cfg, container: dict, life: Lifecycle, run_id: str, overrides: str) -
             life.beat(updates_done=done)
             _log_to_wandb(wandb_run, rows)
             ended = rows["episode_return"].notna().any()
-            progress.update(done * steps_per_update, n * steps_per_update, elapsed, compiled=n not in compiled_sizes,
+            progress.update(done * steps_per_update, n * steps_per_update, elapsed, compiled=chunks_done == 1,
                             mean_return=float(np.nanmean(rows["episode_return"])) if ended else float("nan"))
-            compiled_sizes.add(n)  # each new chunk size compiles once (the persistent cache may make it quick)
         finals = final_metrics(metrics)
         summary = life.finish(wall_time_s=wall, **finals)
         wandb_run.summary(finals)

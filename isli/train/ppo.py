@@ -242,31 +242,59 @@ def init_runner(setup: Setup, key) -> RunnerState:
     seq = jax.tree_util.tree_map(lambda x: x[None], obs)
     starts = jnp.ones((1, setup.ppo.num_envs), dtype=bool)
     params = setup.net.init(k_net, carry, seq, starts)
-    train_state = TrainState.create(apply_fn=setup.net.apply, params=params, tx=setup.tx)
+    # a strong int32 step, as a restored checkpoint's is: with create's weak-typed 0 a resumed run was a new program
+    train_state = TrainState.create(apply_fn=setup.net.apply, params=params, tx=setup.tx).replace(
+        step=jnp.zeros((), jnp.int32))
     return RunnerState(train_state, env_state, obs, starts[0], carry, key, jnp.zeros((), jnp.int32))
 
 
-def train_chunk(setup: Setup, runner: RunnerState, num_updates: int):
-    """`num_updates` PPO updates as one scan; metrics have a leading (num_updates,) axis."""
-    return jax.lax.scan(partial(update_step, setup), runner, None, num_updates)
+def train_chunk(setup: Setup, runner: RunnerState, num_updates, capacity: int):
+    """`num_updates` PPO updates (traced, 1..capacity) as one loop. Metrics have a leading (capacity,) axis whose
+    first num_updates rows are this chunk's: the trip count is an argument, so one compiled program serves every
+    chunk length (a run's short last chunk, a resume), with the same numbers as a scan of that length."""
+    rows = jax.eval_shape(partial(update_step, setup), runner, None)[1]
+    buffers = jax.tree_util.tree_map(lambda row: jnp.zeros((capacity, *row.shape), row.dtype), rows)
+
+    def one_update(i, carry):
+        runner, buffers = carry
+        runner, metrics = update_step(setup, runner, None)
+        return runner, jax.tree_util.tree_map(lambda buffer, value: buffer.at[i].set(value), buffers, metrics)
+
+    return jax.lax.fori_loop(0, num_updates, one_update, (runner, buffers))
 
 
 def make_train(cfg) -> tuple[Setup, Callable, Callable]:
-    """Return (setup, init(keys), chunk(runners, n)): both jitted and vmapped over a leading seed axis.
+    """Return (setup, init(keys), chunk(runners, n)), vmapped over a leading seed axis; metrics (seeds, n, ...).
 
-    `train(key)` for a single seed is `train_chunk(setup, init_runner(setup, key), setup.num_updates)`,
-    a pure function: `jax.vmap` over keys gives independent seeds for free. The setup's traced numbers
-    (isli.train.setup.traced_values) are arguments of both programs, so they compile once per shape.
+    One seed's training is `num_updates` calls of `update_step` from `init_runner(setup, key)`, a pure function:
+    `jax.vmap` over keys gives independent seeds for free. The setup's traced numbers
+    (isli.train.setup.traced_values) are arguments of both programs, so they compile once per shape, and the
+    chunk's length is an argument too: `chunk` runs any n in pieces of at most train.updates_per_chunk through
+    one compiled program.
     """
     setup = make_setup(cfg)
     values = traced_values(setup)
+    capacity = int(cfg.train.updates_per_chunk)
 
     def init_one(values, key):
         return init_runner(with_traced(setup, values), key)
 
     def chunk_one(values, runner, num_updates):
-        return train_chunk(with_traced(setup, values), runner, num_updates)
+        return train_chunk(with_traced(setup, values), runner, num_updates, capacity)
 
     init = jax.jit(jax.vmap(init_one, in_axes=(None, 0)))
-    chunk = jax.jit(jax.vmap(chunk_one, in_axes=(None, 0, None)), static_argnums=2)
-    return setup, partial(init, values), partial(chunk, values)
+    compiled_chunk = jax.jit(jax.vmap(chunk_one, in_axes=(None, 0, None)))
+
+    def chunk(runners, num_updates: int):
+        if num_updates < 1:
+            raise ValueError(f"num_updates={num_updates!r} must be >= 1")
+        pieces = []
+        for start in range(0, num_updates, capacity):
+            n = min(capacity, num_updates - start)
+            runners, metrics = compiled_chunk(values, runners, jnp.int32(n))
+            pieces.append(jax.tree_util.tree_map(lambda rows: rows[:, :n], metrics))
+        if len(pieces) == 1:
+            return runners, pieces[0]
+        return runners, jax.tree_util.tree_map(lambda *rows: jnp.concatenate(rows, axis=1), *pieces)
+
+    return setup, partial(init, values), chunk
