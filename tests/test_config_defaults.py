@@ -84,8 +84,8 @@ def test_the_env_settings_of_the_evaluation_are_the_env_groups_overlays():
 
 
 RETRAINING = "paper_law/runs/tgr-3b1da70046"
-"""The 3-seed run of `make train`'s recipe on the paper's episode ending and leader law, committed mid-training: the
-same command with seed=0 num_seeds=3 output_root=trained/paper_law resumes it from its last checkpoint."""
+"""The 3-seed run of `make train`'s recipe on the paper's episode ending and leader law, trained to its end (1464
+updates) with `python -m isli.train +arch=tgr seed=0 num_seeds=3 output_root=trained/paper_law`."""
 
 
 def test_make_train_composes_the_recipe_of_the_shipped_run():
@@ -102,8 +102,10 @@ def test_make_train_composes_the_recipe_of_the_shipped_run():
 
 
 @pytest.mark.xfail(strict=True, reason=f"make train's recipe changed with the paper's episode ending and leader law; "
-                   f"its run trained/{RETRAINING} is still training, so a fresh clone evaluates the former recipe's "
-                   "tgr-a81e9c31f3 (strict: this fails once the retrained run completes, and the mark must go)")
+                   f"its run trained/{RETRAINING} completed without learning to identify (final leader share "
+                   "0.127, held-out argmax q 10.7-15.7%), so the one rule keeps the former recipe's tgr-a81e9c31f3 "
+                   "(share 0.284) and a fresh clone evaluates it (strict: this fails once a run of make train's "
+                   "recipe is the best TGR run, and the mark must go)")
 def test_a_fresh_clone_evaluates_the_run_make_train_trains():
     """With nothing under outputs/, `make evaluate` and `make figures` take the best TGR run of trained/ (the one
     rule, best_train_run); every other committed run (earlier aids, the v 0.5 option, more seeds of the same
