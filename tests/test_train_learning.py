@@ -5,17 +5,17 @@ compares their mean per-step reward, acting on their argmax action as the evalua
 (`eval.baselines.greedy`), with uniform random actions over the same 32 episodes. The argmax, because the
 sampled policy still carries 4-5 nats of entropy after 300k steps and how much of the skill it shows depends on
 the host's numerics. Whether a given seed has learned by 300k steps depends on them too, so the test asks it of
-the better seed. Measured on two hosts that name themselves "Intel(R) Xeon(R) Processor @ 2.00GHz":
-  - with AVX-512 (2026-12-17): random -0.111 per step, the two seeds on their argmax -0.023 and -0.033 (sampled:
-    -0.173 and -0.136), the untrained network on its argmax -0.165;
-  - with AVX2 only (2026-12-18, commit 378ceed): random -0.111, the two seeds -0.061 and -0.112 (the second no
+the better seed. Measured on two 2-core hosts:
+  - "Intel(R) Xeon(R) Processor @ 2.00GHz", AVX-512 (2026-12-17): random -0.111 per step, the two seeds on their
+    argmax -0.023 and -0.033 (sampled: -0.173 and -0.136), the untrained network on its argmax -0.165;
+  - "AMD EPYC", AVX2 (2026-12-18, commit 378ceed): random -0.111, the two seeds -0.061 and -0.112 (the second no
     better than random, though its own training reward rose from -0.102 to +0.055 over the run), and with four
     vmapped seeds -0.014, -0.107, -0.056 and -0.108. Every seed ended closer to the leader than random actions
     (2.15-2.89 m against 2.98 m).
 The test asks the better seed for a margin of 0.03 per step over random, and the seeds' mean for a smaller
 distance to the leader. With learning broken (ppo.lr=1e-9; ppo.lr=0 is refused) the network stays at its
 initialisation and both checks fail: the better seed -0.094 per step against random's -0.111, 3.07 m from the
-leader against 2.98 m (AVX2 host).
+leader against 2.98 m (AMD EPYC host).
 """
 from __future__ import annotations
 
