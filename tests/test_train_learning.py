@@ -8,7 +8,7 @@ the host's numerics. Whether a given seed has learned by 300k steps depends on t
 the better seed. Measured on two 2-core hosts:
   - "Intel(R) Xeon(R) Processor @ 2.00GHz", AVX-512 (2026-12-17): random -0.111 per step, the two seeds on their
     argmax -0.023 and -0.033 (sampled: -0.173 and -0.136), the untrained network on its argmax -0.165;
-  - "AMD EPYC", AVX2 (2026-12-18, commit 378ceed): random -0.111, the two seeds -0.061 and -0.112 (the second no
+  - "AMD EPYC", AVX2 (2026-12-18, commit 0ef5671): random -0.111, the two seeds -0.061 and -0.112 (the second no
     better than random, though its own training reward rose from -0.102 to +0.055 over the run), and with four
     vmapped seeds -0.014, -0.107, -0.056 and -0.108. Every seed ended closer to the leader than random actions
     (2.15-2.89 m against 2.98 m).
