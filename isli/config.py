@@ -177,6 +177,29 @@ def validate_ppo(ppo: PPOConfig) -> None:
         raise ValueError(f"ppo.reward_scale={ppo.reward_scale!r} must be a finite number > 0 (1: the env's reward)")
 
 
+def validate_train_loop(train: TrainLoopConfig) -> None:
+    """ValueError naming a chunking, checkpoint, progress or held-out probe setting (train.*) that cannot run; the
+    selection criteria are checked beside them (isli.train.select.validate_select_after), with the swarm size."""
+    for name in ("updates_per_chunk", "checkpoint_every_chunks", "keep_checkpoints"):
+        if getattr(train, name) < 1:
+            raise ValueError(f"train.{name}={getattr(train, name)!r} must be >= 1")
+    saved_every = train.updates_per_chunk * train.checkpoint_every_chunks
+    if train.keep_every_updates < 0 or train.keep_every_updates % saved_every:
+        raise ValueError(f"train.keep_every_updates={train.keep_every_updates!r} must be 0 or a multiple of "
+                         f"{saved_every} (train.updates_per_chunk x train.checkpoint_every_chunks: the updates "
+                         "at which checkpoints are saved)")
+    if not train.progress_every_s >= 0:
+        raise ValueError(f"train.progress_every_s={train.progress_every_s!r} must be >= 0 (seconds between lines)")
+    if train.heldout_every_updates < 0:
+        raise ValueError(f"train.heldout_every_updates={train.heldout_every_updates!r} must be >= 0 (0: no probe)")
+    if train.heldout_episodes < 1:
+        raise ValueError(f"train.heldout_episodes={train.heldout_episodes!r} must be >= 1")
+    if train.heldout_num_agents < 2:
+        raise ValueError(f"train.heldout_num_agents={train.heldout_num_agents!r} must be >= 2 (a leader and a follower)")
+    if not train.heldout_v_max > 0:
+        raise ValueError(f"train.heldout_v_max={train.heldout_v_max!r} must be > 0 m/s")
+
+
 def check_leader_head(ppo, model) -> None:
     """ppo.leader_coef > 0 trains the leader head, so the model must have one (model: ModelConfig or the network)."""
     if ppo.leader_coef > 0 and not model.leader_head:
