@@ -271,11 +271,7 @@ def test_a_disk_filled_to_the_last_byte_mid_run_still_gets_the_end_status(tmp_pa
 def test_a_disk_full_before_launch_is_exit_1_in_one_line_and_leaves_nothing(tmp_path):
     with small_disk(tmp_path / "disk", "64k") as disk:
         (disk / "filler").write_bytes(b"\0" * 60_000)
-        try:  # fill what is left
-            with open(disk / "rest", "wb") as rest:
-                rest.write(b"\0" * 64_000)
-        except OSError:
-            pass
+        _fill(disk / "rest")
         result = run_cli("isli.train", "+arch=ds", *SMOKE, f"output_root={disk}", cwd=tmp_path, timeout=300)
         lines = [text for text in result.stderr.splitlines() if text.strip()]
         assert result.returncode == 1, result.stderr[-3000:]

@@ -292,7 +292,7 @@ def make_train(cfg) -> tuple[Setup, Callable, Callable]:
         for start in range(0, num_updates, capacity):
             n = min(capacity, num_updates - start)
             runners, metrics = compiled_chunk(values, runners, jnp.int32(n))
-            pieces.append(jax.tree_util.tree_map(lambda rows: rows[:, :n], metrics))
+            pieces.append(metrics if n == capacity else jax.tree_util.tree_map(lambda rows: rows[:, :n], metrics))
         if len(pieces) == 1:
             return runners, pieces[0]
         return runners, jax.tree_util.tree_map(lambda *rows: jnp.concatenate(rows, axis=1), *pieces)
