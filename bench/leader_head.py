@@ -1,17 +1,19 @@
 """Does the trained prober's network know where the leader is? Its auxiliary leader head, measured.
 
 The shipped TGR prober was trained with a head that regresses the leader's offset (prober frame; a
-privileged label while training only). This rolls the learned policy out in the evaluation env (set C,
-100 s episodes, stochastic policy as in training) and compares the head's guess with a guess that knows
-nothing about the leader, the flock centroid:
+privileged label while training only). This rolls the network out in the run's env (100 s episodes), driven
+in each of the ways below, and compares the head's guess with a guess that knows nothing about the leader, the
+flock centroid:
   * mean squared error of the offset (m^2), head vs centroid;
   * "nearest agent to the guess is the leader" per step, head vs centroid, against chance 1/N.
-Printed per time window, so an identification that builds up over the episode shows. Then the same
-rollout closed-loop with the head driving: the station-keeping oracle's controller (isli.train.privileged.
-teacher_action) aimed at the head's guess instead of the true leader, and for comparison the actor as
-trained, sampled and argmax. Per episode: the leader share of interactions and the estimator-free argmax-q accuracy.
+Printed per time window and per driver, so an identification that builds up over the episode shows, and so does
+a guess that holds from afar but not in contact. The drivers: the actor as trained, sampled and argmax; the
+station-keeping and the intercepting oracle's controllers (isli.train.privileged.teacher_action) aimed at the
+head's guess; the intercepting controller aimed at the agent nearest the guess (the head as a classifier); and
+the same controller on the true leader (the oracle, for scale). Per episode: the leader share of interactions
+and the estimator-free argmax-q accuracy.
 
-    .venv/bin/python bench/leader_head.py [--run trained/runs/tgr-a81e9c31f3] [--envs 32] [--n 15 19]
+    .venv/bin/python bench/leader_head.py [--run trained/runs/tgr-a81e9c31f3] [--envs 32] [--n 15 19] [--drives ...]
 """
 from __future__ import annotations
 
@@ -30,11 +32,16 @@ from isli.train.privileged import teacher_action
 from isli.runs.record import RunRecord
 
 WINDOWS_S = ((0, 10), (10, 30), (30, 60), (60, 100))
+HEAD_TEACHERS = {"head": "oracle_station", "head_intercept": "oracle_intercept"}
+DRIVES = {"actor": "the trained actor, sampled", "greedy": "the trained actor, argmax action",
+          "head": "station-keeping on the head's guess", "head_intercept": "intercepting the head's guess",
+          "snap_intercept": "intercepting the agent nearest the head's guess",
+          "oracle_intercept": "intercepting the true leader (the oracle)"}
 
 
 def rollout(source, num_agents: int, envs: int, steps: int, seed: int, drive: str = "actor"):
-    """drive: "actor" (the trained policy's sampled action), "greedy" (its argmax action) or "head"
-    (station-keeping on the head's guess)."""
+    """drive: "actor" (the trained policy's sampled action), "greedy" (its argmax action), "head" (station-keeping
+    on the head's guess) or "head_intercept" (oracle_intercept's controller on the head's guess)."""
     cfg = dict(source.container["env"], num_agents=num_agents, max_steps=steps)
     params_env = isli_env.make_params(cfg)
     net = source.net
@@ -50,13 +57,19 @@ def rollout(source, num_agents: int, envs: int, steps: int, seed: int, drive: st
         (carry, (logits, _)), sown = net.apply(params, carry, seq, reset[None], mutable=["intermediates"])
         guess = sown["intermediates"]["leader_guess"][0][0]  # (B, 2) prober frame
         k_act, k_env = jax.random.split(key)
-        if drive == "head":
-            action = jax.vmap(teacher_action, in_axes=(None, None, 0, 0))(params_env, "oracle_station", guess, obs)
+        rel = jax.vmap(lambda s: rotate(s.p - s.p_p, -s.theta_p))(state)  # (B, N, 2) agents in the prober frame
+        if drive in HEAD_TEACHERS:
+            action = jax.vmap(teacher_action, in_axes=(None, None, 0, 0))(params_env, HEAD_TEACHERS[drive], guess, obs)
+        elif drive in ("snap_intercept", "oracle_intercept"):  # the agent nearest the head's guess, or the leader
+            # (true positions: set C observes them without noise)
+            nearest = jnp.argmin(jnp.sum((rel - guess[:, None]) ** 2, -1), -1)
+            target = nearest if drive == "snap_intercept" else state.leader
+            action = jax.vmap(teacher_action, in_axes=(None, None, 0, 0))(
+                params_env, "oracle_intercept", rel[jnp.arange(envs), target], obs)
         elif drive == "greedy":
             action = jnp.argmax(logits[0], axis=-1).astype(jnp.int32)
         else:
             action = jax.random.categorical(k_act, logits[0]).astype(jnp.int32)
-        rel = jax.vmap(lambda s: rotate(s.p - s.p_p, -s.theta_p))(state)  # (B, N, 2) agents in the prober frame
         leader = state.leader
         true = rel[jnp.arange(envs), leader]
         centroid = rel.mean(1)
@@ -85,32 +98,32 @@ def main() -> None:
     parser.add_argument("--envs", type=int, default=32)
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--n", type=int, nargs="+", default=[15, 19])
+    parser.add_argument("--drives", nargs="+", default=list(DRIVES), choices=list(DRIVES))
     args = parser.parse_args()
     source = load_source(RunRecord(args.run))
     print(f"# {platform.processor() or platform.machine()}, load {os.getloadavg()[0]:.2f}; run {source.run_id}; "
           f"{args.envs} episodes of {args.steps} steps per N; set C (the run's env)")
-    print("| N | window s | steps | head MSE m^2 | centroid MSE m^2 | head: nearest is leader | centroid: nearest is leader | chance |")
-    print("|---|---|---|---|---|---|---|---|")
+    print("| N | driven by | window s | steps | head MSE m^2 | centroid MSE m^2 | head: nearest is leader | "
+          "centroid: nearest is leader | chance |")
+    print("|---|---|---|---|---|---|---|---|---|")
     closed = {}
     for n in args.n:
-        (mse_h, mse_c, hit_h, hit_c), alive, dt, closed[n, "actor"] = rollout(source, n, args.envs, args.steps, seed=7)
-        for drive in ("greedy", "head"):
-            closed[n, drive] = rollout(source, n, args.envs, args.steps, seed=7, drive=drive)[3]
-        t = np.arange(args.steps)[:, None] * dt
-        for lo, hi in WINDOWS_S:
-            m = alive & (t >= lo) & (t < hi)
-            if m.sum() == 0:
-                continue
-            print(f"| {n} | {lo}-{hi} | {int(m.sum())} | {mse_h[m].mean():.3f} | {mse_c[m].mean():.3f} | "
-                  f"{hit_h[m].mean():.1%} | {hit_c[m].mean():.1%} | {1 / n:.1%} |")
+        for drive in args.drives:
+            label = DRIVES[drive]
+            (mse_h, mse_c, hit_h, hit_c), alive, dt, closed[n, drive] = rollout(source, n, args.envs, args.steps,
+                                                                                seed=7, drive=drive)
+            t = np.arange(args.steps)[:, None] * dt
+            for lo, hi in WINDOWS_S:
+                m = alive & (t >= lo) & (t < hi)
+                if m.sum() == 0:
+                    continue
+                print(f"| {n} | {label} | {lo}-{hi} | {int(m.sum())} | {mse_h[m].mean():.3f} | {mse_c[m].mean():.3f} | "
+                      f"{hit_h[m].mean():.1%} | {hit_c[m].mean():.1%} | {1 / n:.1%} |")
     print("\n| N | driven by | episodes | leader share | argmax-q accuracy | chance |")
     print("|---|---|---|---|---|---|")
     for (n, drive), o in closed.items():
-        label = {"actor": "the trained actor, sampled", "greedy": "the trained actor, argmax action",
-                 "head": "station-keeping on the head's guess"}[drive]
-        print(f"| {n} | {label} | {len(o['leader_share'])} | {o['leader_share'].mean():.3f} | "
+        print(f"| {n} | {DRIVES[drive]} | {len(o['leader_share'])} | {o['leader_share'].mean():.3f} | "
               f"{o['argmax_correct'].mean():.1%} | {1 / n:.1%} |")
-
 
 if __name__ == "__main__":
     main()

@@ -27,7 +27,9 @@ from hydra import compose, initialize_config_dir  # noqa: E402
 from isli import env as isli_env  # noqa: E402
 from machine import machine  # noqa: E402
 from isli.config import register_configs, to_container, typed  # noqa: E402
-from isli.train.ppo import compute_gae, env_step, init_runner, make_setup, update_epoch, value_of  # noqa: E402
+from isli.train.policy import value_of  # noqa: E402
+from isli.train.ppo import compute_gae, env_step, init_runner, update_epoch  # noqa: E402
+from isli.train.setup import make_setup  # noqa: E402
 
 CONF = Path(__file__).resolve().parents[1] / "conf"
 

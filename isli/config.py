@@ -54,6 +54,11 @@ class PPOConfig:
     # the oracle the imitation loss imitates (isli.train.privileged.TEACHERS): station keeping holds 0.6 r_p from the
     # leader; interception also leads it on the flock's course, which the paper's leader law needs (isli/env/PARAMS.md, leader_rule)
     imitation_teacher: str = "oracle_station"
+    # beyond the paper: the share of the envs (the first round(share x num_envs)) in which imitation_teacher acts
+    # instead of the policy, so that the leader head and the imitation loss see the contact states a learner rarely
+    # reaches (bench/leader_head.py: the head that finds the leader from afar loses it in contact); their steps are
+    # off-policy, so the PPO losses and the logged episode metrics read only the policy's own envs; 0 = none
+    teacher_drive: float = 0.0
     # beyond the paper: PPO learns from the env's reward times this (the value in those units; logged returns stay the
     # env's). The value clip (clip_eps, in value units) and the gradient clip assume O(1) values; at N = 15 the
     # paper's reward gives value losses of 300-1200 (docs/configs.md, ppo.reward_scale)
@@ -173,8 +178,29 @@ def validate_ppo(ppo: PPOConfig) -> None:
         raise ValueError(f"ppo.imitation_teacher={ppo.imitation_teacher!r} is unknown; allowed: {', '.join(TEACHER_NAMES)}")
     if ppo.leader_coef < 0.0:
         raise ValueError(f"ppo.leader_coef={ppo.leader_coef!r} must be >= 0 (0: no auxiliary leader loss)")
+    validate_teacher_drive(ppo)
     if not (math.isfinite(ppo.reward_scale) and ppo.reward_scale > 0.0):
         raise ValueError(f"ppo.reward_scale={ppo.reward_scale!r} must be a finite number > 0 (1: the env's reward)")
+
+
+def driven_envs(ppo: PPOConfig) -> int:
+    """How many envs the imitation teacher drives (ppo.teacher_drive): the first round(share x num_envs)."""
+    return int(round(ppo.teacher_drive * ppo.num_envs))
+
+
+def validate_teacher_drive(ppo: PPOConfig) -> None:
+    """ValueError for a ppo.teacher_drive that leaves no env to either side or trains nothing."""
+    share = ppo.teacher_drive
+    if not (math.isfinite(share) and 0.0 <= share < 1.0):
+        raise ValueError(f"ppo.teacher_drive={share!r} must lie in [0, 1) (the share of the envs the teacher drives)")
+    if share == 0.0:
+        return
+    if not 1 <= driven_envs(ppo) < ppo.num_envs:
+        raise ValueError(f"ppo.teacher_drive={share!r} drives {driven_envs(ppo)} of ppo.num_envs={ppo.num_envs} "
+                         "envs; allowed: a share that drives at least one env and leaves the policy at least one")
+    if ppo.imitation_coef == 0.0 and ppo.leader_coef == 0.0:
+        raise ValueError(f"ppo.teacher_drive={share!r} needs ppo.imitation_coef > 0 or ppo.leader_coef > 0: the "
+                         "driven envs train only those losses")
 
 
 def validate_train_loop(train: TrainLoopConfig) -> None:

@@ -42,8 +42,10 @@ STALE_AFTER_S = 900.0  # a run held on another host whose heartbeat is older tha
 
 
 # keys added after runs were recorded, at the value that reproduces what those runs computed: left out of the
-# identity at that value, so the earlier runs keep their ids and resume (the boid_arrive_share aid, 2026-12-18)
-NEUTRAL_ADDITIONS = {("env", "boid_arrive_share"): 0.0, ("curriculum", "boid_arrive_share"): None}
+# identity at that value, so the earlier runs keep their ids and resume (the boid_arrive_share aid, 2026-12-18;
+# ppo.teacher_drive, 2026-12-23)
+NEUTRAL_ADDITIONS = {("env", "boid_arrive_share"): 0.0, ("curriculum", "boid_arrive_share"): None,
+                     ("ppo", "teacher_drive"): 0.0}
 
 
 def config_hash(container: dict) -> str:

@@ -17,41 +17,10 @@ from flax.training.train_state import TrainState
 
 from isli import env as isli_env
 from isli.train.curriculum import aided_fields, curriculum_params
-from isli.env.types import Graph
+from isli.train.policy import entropy_of, log_prob_of, policy_step, value_of
 from isli.train.privileged import leader_loss, leader_offset, teacher_action
 from isli.train.setup import (EPISODE_METRICS, LOSS_METRICS, STEP_METRICS, RunnerState, Setup, Transition, make_setup,
                                optimiser, traced_values, with_traced)
-
-# ----------------------------------------------------------------------------- acting
-
-
-def policy_step(setup: Setup, params, carry, obs: Graph, reset, key):
-    """One acting step for B envs: returns (new carry, action (B,2), log_prob (B,), value (B,))."""
-    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
-    carry, (logits, value) = setup.net.apply(params, carry, seq, reset[None])
-    logits, value = logits[0], value[0]
-    action = jax.random.categorical(key, logits)  # (B, 2): one categorical per velocity axis
-    return carry, action.astype(jnp.int32), log_prob_of(logits, action), value
-
-
-def log_prob_of(logits, action):
-    """Log-probability of the factorized action: the sum over the two axes. logits (..., 2, 13)."""
-    logp = jax.nn.log_softmax(logits)
-    return jnp.take_along_axis(logp, action[..., None], axis=-1)[..., 0].sum(-1)
-
-
-def entropy_of(logits):
-    """Entropy of the factorized action distribution, summed over the two axes."""
-    logp = jax.nn.log_softmax(logits)
-    return -(jnp.exp(logp) * logp).sum(-1).sum(-1)
-
-
-def value_of(setup: Setup, params, carry, obs: Graph, reset):
-    """Critic value (B,) of one observation per env, given the S5 state before it."""
-    seq = jax.tree_util.tree_map(lambda x: x[None], obs)
-    _, (_, value) = setup.net.apply(params, carry, seq, reset[None])
-    return value[0]
-
 
 # ----------------------------------------------------------------------------- rollout
 
@@ -79,6 +48,11 @@ def env_step(setup: Setup, env_params, runner: RunnerState, _):
     key, k_act, k_env = jax.random.split(runner.key, 3)
     params = runner.train_state.params
     carry, action, log_prob, value = policy_step(setup, params, runner.carry, runner.obs, runner.reset, k_act)
+    offset = jax.vmap(leader_offset)(runner.env_state)
+    teacher = jax.vmap(partial(teacher_action, env_params, setup.ppo.imitation_teacher))(offset, runner.obs)
+    driven = setup.driven_mask()
+    if setup.driven_envs:  # the teacher acts there (ppo.teacher_drive); the policy's log-prob is kept, unused
+        action = jnp.where(driven[:, None], teacher, action)
     env_keys = jax.random.split(k_env, setup.ppo.num_envs)
     step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
     obs, env_state, reward, done, info = step(env_keys, runner.env_state, action, env_params)
@@ -89,9 +63,8 @@ def env_step(setup: Setup, env_params, runner: RunnerState, _):
         v_final = value_of(setup, params, carry, info["final_obs"], jnp.zeros_like(done))
         reward = reward + setup.ppo.gamma * jnp.where(cut, v_final, 0.0)
     logged = {name: info[name] for name in EPISODE_METRICS + STEP_METRICS}
-    offset = jax.vmap(leader_offset)(runner.env_state)
-    teacher = jax.vmap(partial(teacher_action, env_params, setup.ppo.imitation_teacher))(offset, runner.obs)
-    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged, offset, teacher)
+    transition = Transition(runner.obs, runner.reset, action, log_prob, value, reward, done, logged, offset, teacher,
+                            driven)
     runner = runner._replace(env_state=env_state, obs=obs, reset=done, carry=carry, key=key)
     return runner, transition
 
@@ -116,6 +89,16 @@ def compute_gae(setup: Setup, traj: Transition, last_value):
 # ----------------------------------------------------------------------------- update
 
 
+def own_mean(setup: Setup, batch: Transition) -> Callable:
+    """The mean over the policy's own steps of a (T, B) batch: the envs the teacher drives (ppo.teacher_drive) are
+    off-policy, so the PPO losses leave them out. jnp.mean itself when no env is driven."""
+    if not setup.driven_envs:
+        return jnp.mean
+    own = (~batch.driven).astype(jnp.float32)
+    count = jnp.maximum(own.sum(), 1.0)  # a minibatch of driven envs alone gives no PPO loss
+    return lambda x: (x * own).sum() / count
+
+
 def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, targets):
     """Clipped surrogate + (clipped) value loss - entropy bonus (+ the auxiliary leader loss), re-running
     whole sequences."""
@@ -126,17 +109,22 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
     else:
         _, (logits, value) = setup.net.apply(params, init_carry, batch.obs, batch.reset)
         loss_leader = jnp.zeros(())
+    mean = own_mean(setup, batch)
     log_prob = log_prob_of(logits, batch.action)
     ratio = jnp.exp(log_prob - batch.log_prob)
-    adv = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
+    if setup.driven_envs:
+        centred = advantages - mean(advantages)
+        adv = centred / (jnp.sqrt(mean(jnp.square(centred))) + 1e-8)
+    else:
+        adv = (advantages - advantages.mean()) / (advantages.std() + 1e-8)
     eps = setup.ppo.clip_eps
-    loss_actor = -jnp.minimum(ratio * adv, jnp.clip(ratio, 1 - eps, 1 + eps) * adv).mean()
+    loss_actor = -mean(jnp.minimum(ratio * adv, jnp.clip(ratio, 1 - eps, 1 + eps) * adv))
     value_err = jnp.square(value - targets)
     if setup.ppo.clip_value:
         clipped = batch.value + jnp.clip(value - batch.value, -eps, eps)
         value_err = jnp.maximum(value_err, jnp.square(clipped - targets))
-    loss_value = 0.5 * value_err.mean()
-    entropy = entropy_of(logits).mean()
+    loss_value = 0.5 * mean(value_err)
+    entropy = mean(entropy_of(logits))
     total = loss_actor + setup.ppo.vf_coef * loss_value - setup.ppo.ent_coef * entropy
     total = total + setup.ppo.leader_coef * loss_leader
     loss_imitation = jnp.zeros(())
@@ -148,8 +136,8 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
         "loss_actor": loss_actor,
         "loss_value": loss_value,
         "entropy": entropy,
-        "approx_kl": ((ratio - 1) - jnp.log(ratio)).mean(),
-        "clip_frac": (jnp.abs(ratio - 1) > eps).mean(),
+        "approx_kl": mean((ratio - 1) - jnp.log(ratio)),
+        "clip_frac": mean(jnp.abs(ratio - 1) > eps),
         "loss_leader": loss_leader,
         "loss_imitation": loss_imitation,
     }
@@ -197,24 +185,28 @@ def update_step(setup: Setup, runner: RunnerState, _):
     state = (runner.train_state, init_carry, traj, advantages, targets, k_epochs)
     state, stats = jax.lax.scan(partial(update_epoch, setup), state, None, setup.ppo.update_epochs)
     runner = runner._replace(train_state=state[0], key=key, update=runner.update + 1)
-    metrics = update_metrics(traj, stats)
+    metrics = update_metrics(setup, traj, stats)
     metrics["curriculum_r_p"], metrics["curriculum_w_ld"] = env_params.r_p, env_params.w_ld
     if "boid_arrive_share" in aided_fields(setup.curriculum):  # logged only where it is an aid: the pins keep keys
         metrics["curriculum_boid_arrive_share"] = env_params.boid_arrive_share
     return runner, metrics
 
 
-def update_metrics(traj: Transition, stats) -> dict:
-    """Per-update scalars: episode metrics over the episodes that ended, step means, loss means."""
+def update_metrics(setup: Setup, traj: Transition, stats) -> dict:
+    """Per-update scalars of the policy's own envs (not the teacher's, ppo.teacher_drive): episode metrics over the
+    episodes that ended, step means, loss means."""
     done = traj.done.astype(jnp.float32)
+    if setup.driven_envs:
+        done = done * ~traj.driven
     ended = done.sum()
     out = {"episodes_done": ended}
     for name in EPISODE_METRICS:
         # NaN marks "no episode ended in this update"; the figures drop such rows, training never reads them
         out[name] = jnp.where(ended > 0, (traj.info[name] * done).sum() / jnp.maximum(ended, 1.0), jnp.nan)
+    mean = own_mean(setup, traj)
     for name in STEP_METRICS:
-        out[name] = traj.info[name].mean()
-    out["reward"] = traj.reward.mean()
+        out[name] = mean(traj.info[name])
+    out["reward"] = mean(traj.reward)
     for name in LOSS_METRICS:
         out[name] = stats[name].mean()
     return out

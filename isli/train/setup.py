@@ -22,7 +22,7 @@ import optax
 from flax.training.train_state import TrainState
 
 from isli import env as isli_env
-from isli.config import IsliConfig, PPOConfig, check_leader_head, validate_ppo
+from isli.config import IsliConfig, PPOConfig, check_leader_head, driven_envs, validate_ppo
 from isli.env.types import Graph
 from isli.models import make_actor_critic
 from isli.train.curriculum import validate_curriculum
@@ -50,6 +50,7 @@ class Transition(NamedTuple):
     info: dict  # (B,) episode and reward-term metrics
     leader_offset: jnp.ndarray  # (B, 2) m, the true leader relative to the prober in its frame at `obs` (aux label)
     teacher_action: jnp.ndarray  # (B, 2) int32, the action of ppo.imitation_teacher at `obs` (imitation label)
+    driven: jnp.ndarray  # (B,) bool, the teacher acted (ppo.teacher_drive): off-policy for the PPO losses
 
 
 class RunnerState(NamedTuple):
@@ -78,6 +79,15 @@ class Setup:
     @property
     def minibatch_envs(self) -> int:
         return self.ppo.num_envs // self.ppo.num_minibatches
+
+    @property
+    def driven_envs(self) -> int:
+        """Envs 0..driven_envs-1 are driven by the imitation teacher (ppo.teacher_drive); 0 for the paper's PPO."""
+        return driven_envs(self.ppo)
+
+    def driven_mask(self):
+        """(B,) bool: the envs the imitation teacher drives."""
+        return jnp.arange(self.ppo.num_envs) < self.driven_envs
 
 
 def make_setup(cfg: IsliConfig) -> Setup:
