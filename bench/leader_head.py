@@ -13,7 +13,8 @@ head's guess; the intercepting controller aimed at the agent nearest the guess (
 the same controller on the true leader (the oracle, for scale). Per episode: the leader share of interactions
 and the estimator-free argmax-q accuracy.
 
-    .venv/bin/python bench/leader_head.py [--run trained/runs/tgr-a81e9c31f3] [--envs 32] [--n 15 19] [--drives ...]
+    .venv/bin/python bench/leader_head.py [--run trained/runs/tgr-a81e9c31f3] [--envs 32] [--n 15 19]
+        [--checkpoint last] [--drives ...]
 """
 from __future__ import annotations
 
@@ -98,11 +99,12 @@ def main() -> None:
     parser.add_argument("--envs", type=int, default=32)
     parser.add_argument("--steps", type=int, default=2000)
     parser.add_argument("--n", type=int, nargs="+", default=[15, 19])
+    parser.add_argument("--checkpoint", default="last", help="eval.checkpoint's forms: last, an update, a criterion")
     parser.add_argument("--drives", nargs="+", default=list(DRIVES), choices=list(DRIVES))
     args = parser.parse_args()
-    source = load_source(RunRecord(args.run))
-    print(f"# {platform.processor() or platform.machine()}, load {os.getloadavg()[0]:.2f}; run {source.run_id}; "
-          f"{args.envs} episodes of {args.steps} steps per N; set C (the run's env)")
+    source = load_source(RunRecord(args.run), checkpoint=args.checkpoint)
+    print(f"# {platform.processor() or platform.machine()}, load {os.getloadavg()[0]:.2f}; run {source.run_id} "
+          f"(seed 0, checkpoint {args.checkpoint}); {args.envs} episodes of {args.steps} steps per N; the run's env")
     print("| N | driven by | window s | steps | head MSE m^2 | centroid MSE m^2 | head: nearest is leader | "
           "centroid: nearest is leader | chance |")
     print("|---|---|---|---|---|---|---|---|---|")

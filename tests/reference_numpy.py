@@ -177,7 +177,7 @@ def ref_observation(p, p_prev, p_p, theta_p, q, prm, dt):
     n = len(q)
     c, s = np.cos(-theta_p), np.sin(-theta_p)
     rel = p - p_p
-    local = np.stack([c * rel[:, 0] - s * rel[:, 1], s * rel[:, 0] + c * rel[:, 1]], -1) / _f(prm.term_dist)
+    local = np.stack([c * rel[:, 0] - s * rel[:, 1], s * rel[:, 0] + c * rel[:, 1]], -1) / _f(prm.nrp_scale)
     nodes = np.vstack([local, np.zeros((1, 2))])
     edges = np.zeros((n + 1, n + 1))
     edges[:n, :n] = 1.0

@@ -23,6 +23,13 @@ def test_nrp_is_the_offset_in_the_prober_frame_over_term_dist():
     np.testing.assert_allclose(np.asarray(g.nodes[2]), [0.0, 0.0])  # the prober's own row
 
 
+def test_nrp_at_a_one_metre_scale_is_the_offset_itself():
+    p = np.array([[3.0, 4.0], [0.1, 0.05]])
+    g = _graph(p, p, [0.0, 0.0], np.pi / 2, [0, 0], [True, True], params=make_params({"nrp_scale": 1.0}))
+    # as above, by hand: (4, -3) and (0.05, -0.1) m in the prober frame, divided by 1 m
+    np.testing.assert_allclose(np.asarray(g.nodes[:2]), [[4.0, -3.0], [0.05, -0.1]], atol=1e-6)
+
+
 def test_edge_features_are_exactly_one_plus_the_ratio():
     q = np.array([1, 2, 3, 0])
     g = _graph(np.zeros((4, 2)), np.zeros((4, 2)), [1.0, 1.0], 0.0, q, [True] * 4)

@@ -95,7 +95,8 @@ def _check_ranges(v: dict) -> None:
     if v["forces"] not in FORCE_PATH_NAMES:
         _fail("forces", v["forces"], f"must be one of {FORCE_PATH_NAMES}")
     # a swarm or prober that cannot move trains nothing; it once ran to "completed" with v_max = 0
-    for name in ("d_coh", "d_al", "d_sep", "r_p", "dt", "term_dist", "spawn_ref_agents", "v_max", "prober_v_max"):
+    for name in ("d_coh", "d_al", "d_sep", "r_p", "dt", "term_dist", "nrp_scale", "spawn_ref_agents", "v_max",
+                 "prober_v_max"):
         at_least(name, 0.0, strict=True)
     for name in ("w_coh", "w_al", "w_sep", "w_L", "w_F", "K_p", "K_i", "K_La",
                  "w_goal", "goal_tol", "spawn_radius", "goal_dist_min", "prober_dist_min", "mask_factor",

@@ -63,7 +63,10 @@ class EnvFields:
     dt: float = 0.05  # s, policy step (20 Hz)
     prober_v_max: float = 0.3  # m/s, largest action component
     max_steps: int = 2000  # K, truncation
-    term_dist: float = 10.0  # m, prober-centroid distance that ends the episode (also the NRP scale)
+    term_dist: float = 10.0  # m, prober-centroid distance that ends the episode
+    # m, the NRP divisor (the paper normalizes without naming a scale); chosen: term_dist's 10 m, so |NRP| <= about 1
+    # in a live episode. At 10 m the contact radius r_p is 0.015 (isli/env/PARAMS.md: what a 1 m scale measured)
+    nrp_scale: float = 10.0
     goal_tol: float = 0.0  # m, flock centre this close to the goal ends the episode (0: never, as in the paper)
 
     # --- spawn geometry

@@ -37,12 +37,12 @@ def observed_positions(key, p, params: EnvParams):
 
 # --------------------------------------------------------------------------- node and edge features
 def normalized_relative_positions(p_obs, p_p, theta_p, visible, params: EnvParams):
-    """NRP (N+1, 2): (p_i - p_p) in the prober frame divided by term_dist; hidden rows and row N are 0.
+    """NRP (N+1, 2): (p_i - p_p) in the prober frame divided by nrp_scale; hidden rows and row N are 0.
 
-    The scale is the termination distance, so every agent of a live episode near the
+    The default scale is the termination distance, so every agent of a live episode near the
     centroid has |NRP| of order 1 (the episode ends when the prober is term_dist from it).
     """
-    rel = rotate(p_obs - p_p[None, :], -theta_p) / params.term_dist
+    rel = rotate(p_obs - p_p[None, :], -theta_p) / params.nrp_scale
     rel = jnp.where(visible[:, None], rel, 0.0)
     return jnp.concatenate([rel, jnp.zeros((1, 2), rel.dtype)], axis=0)
 

@@ -17,7 +17,7 @@ class Graph:
     """The prober's snapshot o_k = G_hat[k] (paper, "Observation Graph Features").
 
     nodes:     (N+1, 2)   NRP of every swarm agent, in the prober's frame; row N is the prober (zeros).
-                          NRP = (p_i - p_p) rotated by -theta_p, divided by the env's term_dist.
+                          NRP = (p_i - p_p) rotated by -theta_p, divided by the env's nrp_scale.
     node_mask: (N+1,)     True where the prober sees the node; the prober's own row is always True.
     edges:     (N+1, N+1) edges[s, r] is the feature of the edge s -> r. Swarm-swarm: 1.
                           Swarm-to-prober (r = N): 1 + q_s / sum q (eq. (quantified_interactions)).
