@@ -240,7 +240,12 @@ def test_run_without_checkpoints_is_refused(bare_run, tmp_path):
 def test_every_eval_experiment_composes_with_its_name():
     from pathlib import Path
 
-    from isli.evaluate.config import validate_eval
+    import dataclasses
+
+    from omegaconf import OmegaConf
+
+    from isli.evaluate.config import typed_eval
+    from isli.evaluate.schema import EvalConfig
 
     names = ["generalization", "confidence_n19", "confidence_n19_fast", "disconnection", "control_rate_5hz",
              "baselines"]
@@ -250,7 +255,9 @@ def test_every_eval_experiment_composes_with_its_name():
         assert text.startswith("# @package _global_") and any(ln.startswith("eval:") for ln in text.splitlines())
         cfg = compose_eval([f"+experiment={name}", "run=some_run"])
         assert cfg.eval.name == name
-        validate_eval(cfg.eval)
+        ev = typed_eval(cfg.eval)
+        # the one form of the evaluation is the schema's object, and as plain data it is what the record ids hashed
+        assert isinstance(ev, EvalConfig) and dataclasses.asdict(ev) == OmegaConf.to_container(cfg.eval, resolve=True)
     cfg = compose_eval(["+experiment=generalization", "run=x"])
     assert len(cfg.eval.num_agents) == 14 and len(cfg.eval.v_max) == 12 and 0.3 in list(cfg.eval.v_max)
     assert compose_eval(["+experiment=confidence_n19", "run=x"]).eval.paper_accuracy == 0.758
@@ -274,10 +281,10 @@ def test_every_eval_experiment_composes_with_its_name():
     ("eval.paper_accuracy=5", "eval.paper_accuracy = 5.0 must be a fraction in [0, 1]"),
 ])
 def test_a_bad_eval_value_is_named_before_any_rollout(override, needle):
-    from isli.evaluate.config import EvalConfigError, validate_eval
+    from isli.evaluate.config import EvalConfigError, typed_eval
 
     with pytest.raises(EvalConfigError) as err:
-        validate_eval(compose_eval(["run=x", override]).eval)
+        typed_eval(compose_eval(["run=x", override]).eval)
     assert needle in str(err.value), str(err.value)
 
 

@@ -4,11 +4,11 @@ from __future__ import annotations
 import subprocess
 
 from conftest import compose_eval
-from isli.evaluate.config import planned_work
+from isli.evaluate.config import planned_work, typed_eval
 
 
 def test_the_planned_work_of_an_experiment_by_hand():
-    ev = compose_eval(["+experiment=confidence_n19", "run=x"]).eval
+    ev = typed_eval(compose_eval(["+experiment=confidence_n19", "run=x"]).eval)
     assert list(ev.probers) == ["learned", "oracle_station", "oracle_intercept", "motion_classifier"]
     assert list(ev.env_settings) == ["isli", "set_a"] and list(ev.num_agents) == [19] and list(ev.v_max) == [0.3]
     assert ev.episodes == 1000 and list(ev.estimator.fit_num_agents) == [6, 10, 15, 19] and ev.estimator.fit_episodes == 32
@@ -31,7 +31,8 @@ def test_make_evaluate_prints_its_plan_its_pace_and_the_total(monkeypatch, capsy
     assert every.main(["--run", "trained/runs/tgr-a81e9c31f3", "--root", str(tmp_path), "--only", *only]) == 0
     out = capsys.readouterr().out
     steps = {"confidence_n19": 2000, "disconnection": 3600}  # 100 s episodes; the disconnection test's 180 s
-    shares = {name: planned_work(compose_eval([f"+experiment={name}", "run=x"]).eval, steps[name]) for name in only}
+    shares = {name: planned_work(typed_eval(compose_eval([f"+experiment={name}", "run=x"]).eval), steps[name])
+              for name in only}
     total = sum(shares.values())
     assert (f"2 experiments, in this order (share of the simulated work): confidence_n19 "
             f"{shares['confidence_n19'] / total:.0%}, disconnection {shares['disconnection'] / total:.0%}") in out

@@ -13,7 +13,7 @@ from eval_fixtures import EPISODE_STEPS
 from isli import env as isli_env
 from isli.probers.motion import MotionClassifier, motion_features
 from isli.probers.registry import make_policy, rollout_prober
-from isli.evaluate.config import register_eval_configs
+from isli.evaluate.config import register_eval_configs, typed_eval
 from isli.env.types import Graph
 from isli.evaluate.rollout import evaluate_policy
 from isli.probers.policy import scripted_policy
@@ -70,7 +70,7 @@ def test_every_baseline_runs_through_the_same_estimator(trained):
 
     # the motion classifier was trained on calibration episodes, never on the test episodes
     source = load_source(resolve_run(run_path.name, root))
-    evaluation = Evaluation(source, cfg.eval, RunRecord(root / "scratch"), log=lambda *_: None)
+    evaluation = Evaluation(source, typed_eval(cfg.eval), RunRecord(root / "scratch"), log=lambda *_: None)
     mc = evaluation.motion_classifier("isli", 1)
     ro, *_ = evaluation.rollouts("passive", "isli", N, [0.3], 4, SPLIT_TEST, 1, observed=True)
     test_ids = evaluation._ids(SPLIT_TEST, N, ro)

@@ -176,16 +176,20 @@ def test_bad_selection_inputs_are_one_clear_line(tmp_path, capsys):
 
 
 def test_an_evaluation_of_the_last_checkpoint_keeps_its_id_and_a_selection_gets_its_own():
+    import dataclasses
+    import hashlib
+    import json
+
     from conftest import compose_eval
-    from omegaconf import OmegaConf
 
-    from isli.evaluate.config import eval_identity
+    from isli.evaluate.config import eval_identity, typed_eval
 
-    ev = OmegaConf.to_container(compose_eval(["run=x"]).eval, resolve=True)
-    assert ev["checkpoint"] == "last"
-    before = {k: v for k, v in ev.items() if k != "checkpoint"}  # a record made before the key existed
-    assert eval_identity("tgr-x", ev) == eval_identity("tgr-x", before)
-    assert eval_identity("tgr-x", {**ev, "checkpoint": "validation"}) != eval_identity("tgr-x", ev)
+    ev = typed_eval(compose_eval(["run=x"]).eval)
+    assert ev.checkpoint == "last"
+    before = {k: v for k, v in dataclasses.asdict(ev).items() if k != "checkpoint"}  # a record made before the key
+    text = json.dumps({"source_run": "tgr-x", "eval": before}, sort_keys=True, default=str)
+    assert eval_identity("tgr-x", ev) == hashlib.sha256(text.encode()).hexdigest()[:10]
+    assert eval_identity("tgr-x", dataclasses.replace(ev, checkpoint="validation")) != eval_identity("tgr-x", ev)
     assert compose_eval(["run=x", "eval.checkpoint=600"]).eval.checkpoint == "600"  # an update count, as text
 
 

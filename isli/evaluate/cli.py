@@ -32,13 +32,14 @@ Definitions (paper, policy.tex "Final leader identification task"; sim_results.t
 """
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import sys
 import time
 from pathlib import Path
 
-from isli.evaluate.config import EVALS_DIR, eval_identity, register_eval_configs, validate_eval
+from isli.evaluate.config import EVALS_DIR, eval_identity, register_eval_configs, typed_eval
 from isli.runs.cli import exit_with, hydra_exit, leave, mark_task_started, outcome
 from isli.evaluate.source import load_source, resolve_run
 from isli.runs.exit_codes import ExitCode
@@ -47,23 +48,19 @@ from isli.runs.record import RunRecord, machine_description
 
 def run_evaluation(cfg, overrides: str = "", log=print) -> dict:
     """Evaluate (or skip, if completed) the eval record this config identifies; return its summary."""
-    from omegaconf import OmegaConf
-
-    ev_node = cfg.eval
-    validate_eval(ev_node)
-    ev = OmegaConf.to_container(ev_node, resolve=True)
+    ev = typed_eval(cfg.eval)
     output_root = Path(cfg.output_root)
     source_record = resolve_run(cfg.run, output_root)
     source_summary = source_record.read_summary()
     source_run = source_summary.get("run_id", source_record.path.name)
-    eval_id = f"{ev['name']}-{eval_identity(source_run, ev)}"
+    eval_id = f"{ev.name}-{eval_identity(source_run, ev)}"
     record = RunRecord(output_root / EVALS_DIR / eval_id)
     with run_lifecycle(record, wait=bool(cfg.get("wait", False)), log=log) as life:
         previous = record.read_summary()
         if previous.get("status") == "completed":
             log(f"[eval] {eval_id} is already completed: nothing to do ({record.path})")
             return previous
-        summary = _evaluate(cfg, ev_node, ev, life, eval_id, source_record, source_summary, previous, overrides, log)
+        summary = _evaluate(cfg, ev, life, eval_id, source_record, source_summary, previous, overrides, log)
     if summary.get("merge_group") is not None:
         from isli.evaluate.merge import merge_parts
 
@@ -72,7 +69,7 @@ def run_evaluation(cfg, overrides: str = "", log=print) -> dict:
     return summary
 
 
-def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunRecord, source_summary: dict,
+def _evaluate(cfg, ev, life, eval_id: str, source_record: RunRecord, source_summary: dict,
               previous: dict, overrides: str, log) -> dict:
     """run_evaluation's body, while this process owns the eval record: restore, roll out, score, write."""
     record, output_root = life.record, Path(cfg.output_root)
@@ -82,7 +79,7 @@ def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunReco
 
         enable_compilation_cache()
     t0 = time.perf_counter()
-    source = load_source(source_record, ev["seeds"], ev["checkpoint"])
+    source = load_source(source_record, ev.seeds, ev.checkpoint)
     shown = log if cfg.progress else (lambda *_: None)  # progress=false: only the first and last lines
 
     def log_and_beat(line: str) -> None:  # the evaluation logs once per fit and per swarm size
@@ -92,18 +89,19 @@ def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunReco
 
     from isli.evaluate.loop import Evaluation  # lazy: JAX and the estimator load only once a run is resolved
 
-    evaluation = Evaluation(source, ev_node, record, log=log_and_beat)  # checks the envs before any rollout
-    record.write_config({"run": str(cfg.run), "source_run": source_run, "output_root": str(output_root), "eval": ev})
-    group = eval_identity(source_run, ev, drop=("num_agents",)) if ev["merge_parts"] else None
+    evaluation = Evaluation(source, ev, record, log=log_and_beat)  # checks the envs before any rollout
+    record.write_config({"run": str(cfg.run), "source_run": source_run, "output_root": str(output_root),
+                         "eval": dataclasses.asdict(ev)})
+    group = eval_identity(source_run, ev, drop=("num_agents",)) if ev.merge_parts else None
     life.start(
-        run_id=eval_id, job_type="eval", experiment=ev["name"], source_run=source_run,
+        run_id=eval_id, job_type="eval", experiment=ev.name, source_run=source_run,
         source_path=str(source_record.path), arch=source.arch, preset=source.preset,
         created=previous.get("created", time.time()), machine=machine_description(), overrides=overrides,
-        num_seeds=len(source.seeds), seeds=source.seeds, checkpoint=ev["checkpoint"], num_agents=evaluation.ns, v_max=evaluation.vs,
-        episodes_per_point=ev["episodes"], episode_steps=evaluation.max_steps, dt=evaluation.dt,
+        num_seeds=len(source.seeds), seeds=source.seeds, checkpoint=ev.checkpoint, num_agents=evaluation.ns, v_max=evaluation.vs,
+        episodes_per_point=ev.episodes, episode_steps=evaluation.max_steps, dt=evaluation.dt,
         train_num_agents=source.train_num_agents, train_v_max=source.train_v_max,
-        paper_accuracy=ev["paper_accuracy"], merge_group=group, source_status=source_summary.get("status"))
-    log(f"[eval] {eval_id}: {ev['name']} on {source_run} ({source.arch}, {len(source.seeds)} seeds) -> {record.path}")
+        paper_accuracy=ev.paper_accuracy, merge_group=group, source_status=source_summary.get("status"))
+    log(f"[eval] {eval_id}: {ev.name} on {source_run} ({source.arch}, {len(source.seeds)} seeds) -> {record.path}")
     episodes = evaluation.run()
     import pandas as pd
 
@@ -114,7 +112,7 @@ def _evaluate(cfg, ev_node, ev: dict, life, eval_id: str, source_record: RunReco
     write_outputs(record, ev, episodes, posterior, source.train_num_agents, source.train_v_max)
     if kept.meta is not None:
         (record.path / "meta.json").write_text(json.dumps(kept.meta, indent=2))
-    n_bins = ev["estimator"]["calibration_bins"]
+    n_bins = ev.estimator.calibration_bins
     return life.finish(wall_time_s=time.perf_counter() - t0, **headline(primary_episodes(episodes, ev), n_bins),
                        conditions=conditions_summary(episodes, n_bins), notes=evaluation.notes)
 
@@ -158,13 +156,10 @@ def print_headline(summary: dict, log=print) -> None:
 # ------------------------------------------------------------------------------------------- the CLI
 def record_path_for(cfg) -> Path:
     """The eval record folder a composed config will write (resolves the run; validates the grid)."""
-    from omegaconf import OmegaConf
-
-    validate_eval(cfg.eval)
-    ev = OmegaConf.to_container(cfg.eval, resolve=True)
+    ev = typed_eval(cfg.eval)
     source = resolve_run(cfg.run, cfg.output_root)
     run_id = source.read_summary().get("run_id", source.path.name)
-    return Path(cfg.output_root) / EVALS_DIR / f"{ev['name']}-{eval_identity(run_id, ev)}"
+    return Path(cfg.output_root) / EVALS_DIR / f"{ev.name}-{eval_identity(run_id, ev)}"
 
 
 def run_job_file(path: str | None, overrides: str = "") -> int:

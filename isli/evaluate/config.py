@@ -1,11 +1,13 @@
 """The checks and names of `python -m isli.evaluate`'s config (its schema: isli/evaluate/schema.py).
 
 `register_eval_configs()` puts the schema in Hydra's ConfigStore, so a misspelt key or a wrong type fails at
-composition. `validate_eval` checks what types cannot (ranges, names, an empty grid) and raises
-EvalConfigError naming the bad value and what is allowed.
+composition. `typed_eval` turns the composed node into the schema's EvalConfig, the one form the evaluation takes,
+and `validate_eval` checks what types cannot (ranges, names, an empty grid), raising EvalConfigError naming the
+bad value and what is allowed.
 """
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import json
 import math
@@ -148,7 +150,6 @@ def _check_estimator_fit(est) -> None:
 def unknown_keys(node, schema: type, prefix: str) -> list[str]:
     """The keys of `node` that the dataclass `schema` (and its nested dataclasses) does not declare, by full name.
     Hydra lets `+eval.KEY=...` append a key to a typed node; nothing would read it."""
-    import dataclasses
     import typing
 
     hints = typing.get_type_hints(schema)
@@ -161,15 +162,22 @@ def unknown_keys(node, schema: type, prefix: str) -> list[str]:
     return found
 
 
-def validate_eval(ev) -> None:
-    """The schema once more (an appended `+eval.KEY=...` passes Hydra's composition), then every check that types
-    cannot do; raises EvalConfigError."""
+def typed_eval(node) -> "EvalConfig":
+    """The composed `eval` node as the one form every evaluation function takes: the schema's EvalConfig, checked
+    once (an appended `+eval.KEY=...` passes Hydra's composition, so the keys first, then `validate_eval`)."""
     from isli.evaluate.schema import EvalConfig
 
-    unknown = unknown_keys(ev, EvalConfig, "eval")
+    unknown = unknown_keys(node, EvalConfig, "eval")
     if unknown:
         raise EvalConfigError(f"{', '.join(unknown)}: no such key of the evaluation config "
                               "(python -m isli.evaluate run=RUN --cfg job shows every key)")
+    ev = OmegaConf.to_object(node)
+    validate_eval(ev)
+    return ev
+
+
+def validate_eval(ev) -> None:
+    """Every check of an EvalConfig that types cannot do; raises EvalConfigError."""
     grid_num_agents(ev)
     grid_v_max(ev)
     action_repeats(ev)
@@ -231,9 +239,9 @@ IDENTITY_DEFAULTS = {"checkpoint": "last"}
 """Keys added after eval records existed: left out of the identity at these values, so older records keep their ids."""
 
 
-def eval_identity(source_run: str, ev: dict, drop=()) -> str:
-    """10 hex of sha256(source run id + the resolved eval config, less `drop` keys and IDENTITY_DEFAULTS)."""
-    body = {k: v for k, v in ev.items()
+def eval_identity(source_run: str, ev, drop=()) -> str:
+    """10 hex of sha256(source run id + the EvalConfig as plain data, less `drop` keys and IDENTITY_DEFAULTS)."""
+    body = {k: v for k, v in dataclasses.asdict(ev).items()
             if k not in drop and not (k in IDENTITY_DEFAULTS and v == IDENTITY_DEFAULTS[k])}
     text = json.dumps({"source_run": source_run, "eval": body}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:10]

@@ -88,14 +88,15 @@ def composed(overrides: list[str]) -> tuple[Path, int]:
     episode step, isli.evaluate.config.planned_work), composed here, not run."""
     from hydra import compose, initialize_config_dir
 
-    from isli.evaluate.config import planned_work, register_eval_configs
+    from isli.evaluate.config import planned_work, register_eval_configs, typed_eval
     from isli.evaluate.cli import record_path_for
 
     register_eval_configs()
     with initialize_config_dir(config_dir=CONF_DIR, version_base="1.3"):
         cfg = compose("evaluate", overrides=overrides)
-    steps = int(cfg.eval.env.get("max_steps", 1) or 1)  # relative weights: every experiment plays the same run
-    return record_path_for(cfg), planned_work(cfg.eval, steps)
+    ev = typed_eval(cfg.eval)
+    steps = int(ev.env.get("max_steps", 1) or 1)  # relative weights: every experiment plays the same run
+    return record_path_for(cfg), planned_work(ev, steps)
 
 
 def pace_line(done: list, plan: list, elapsed: float) -> str:

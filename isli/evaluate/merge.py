@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import json
 import os
 import time
@@ -23,7 +24,7 @@ def _lock(path: Path):
     return handle
 
 
-def merge_parts(output_root: Path, summary: dict, ev: dict, log=print) -> Path | None:
+def merge_parts(output_root: Path, summary: dict, ev, log=print) -> Path | None:
     """Refresh the merged record of every completed part sharing this part's merge group; None if alone."""
     group = summary["merge_group"]
     evals = Path(output_root) / EVALS_DIR
@@ -44,11 +45,11 @@ def merge_parts(output_root: Path, summary: dict, ev: dict, log=print) -> Path |
         posts = [p for p in posts if p is not None]
         posterior = pd.concat(posts, ignore_index=True).drop_duplicates(["episode", "step", "agent"], keep="last") \
             if posts else None
-        merged_ev = dict(ev, num_agents=sorted(int(n) for n in episodes["num_agents"].unique()))
+        merged_ev = dataclasses.replace(ev, num_agents=sorted(int(n) for n in episodes["num_agents"].unique()))
         write_outputs(merged, merged_ev, episodes, posterior, summary["train_num_agents"], summary["train_v_max"])
         metas = [(json.loads((r.path / "meta.json").read_text()), r) for _, r in parts
                  if (r.path / "meta.json").exists()]
-        prefer = ev["record"]["posterior_num_agents"]
+        prefer = ev.record.posterior_num_agents
         metas.sort(key=lambda m: (m[0]["num_agents"] not in prefer, m[0]["num_agents"]))
         if metas:
             meta, src = metas[0]
@@ -57,16 +58,16 @@ def merge_parts(output_root: Path, summary: dict, ev: dict, log=print) -> Path |
                 tmp = merged.path / ".trajectory.npz.tmp"
                 tmp.write_bytes((src.path / "trajectory.npz").read_bytes())
                 os.replace(tmp, merged.path / "trajectory.npz")
-        merged.write_config({"source_run": summary["source_run"], "eval": merged_ev})
+        merged.write_config({"source_run": summary["source_run"], "eval": dataclasses.asdict(merged_ev)})
         prim = primary_episodes(episodes, ev)
         keys = ("experiment", "source_run", "source_path", "arch", "preset", "train_num_agents", "train_v_max",
                 "paper_accuracy", "machine")
         fields = {k: summary[k] for k in keys if k in summary}
         merged.update_summary(run_id=merged.path.name, job_type="eval", status="completed", error=None,
                               created=time.time(), merged_from=[s["run_id"] for s, _ in parts],
-                              num_agents=merged_ev["num_agents"], merge_group=None, part_of=group,
+                              num_agents=merged_ev.num_agents, merge_group=None, part_of=group,
                               wall_time_s=float(sum(s.get("wall_time_s") or 0 for s, _ in parts)),
-                              **fields, **headline(prim, ev["estimator"]["calibration_bins"]),
-                              conditions=conditions_summary(episodes, ev["estimator"]["calibration_bins"]))
+                              **fields, **headline(prim, ev.estimator.calibration_bins),
+                              conditions=conditions_summary(episodes, ev.estimator.calibration_bins))
         log(f"[eval] merged {len(parts)} parts ({', '.join(s['run_id'] for s, _ in parts)}) into {merged.path}")
         return merged.path

@@ -97,7 +97,7 @@ def write_outputs(record: RunRecord, ev, episodes: pd.DataFrame, posterior: pd.D
     record.write_table("episodes.parquet", episodes)
     record.write_table("surface.parquet", surface_table(episodes, train_n, train_v))
     record.write_table("accuracy.parquet", accuracy_table(episodes))
-    record.write_table("reliability.parquet", reliability(episodes, ev["estimator"]["calibration_bins"]))
+    record.write_table("reliability.parquet", reliability(episodes, ev.estimator.calibration_bins))
     if posterior is not None and len(posterior):
         record.write_table("posterior.parquet", posterior)
 
@@ -128,7 +128,8 @@ def conditions_summary(episodes: pd.DataFrame, n_bins: int) -> list:
     return out
 
 
-def primary_episodes(episodes: pd.DataFrame, ev: dict) -> pd.DataFrame:
-    reps = ev["action_repeat"] if isinstance(ev["action_repeat"], list) else [ev["action_repeat"]]
-    return episodes[(episodes["prober"] == ev["probers"][0]) & (episodes["env_setting"] == ev["env_settings"][0])
+def primary_episodes(episodes: pd.DataFrame, ev) -> pd.DataFrame:
+    """The headline condition's rows: the EvalConfig's first prober, env setting and action repeat."""
+    reps = ev.action_repeat if isinstance(ev.action_repeat, list) else [ev.action_repeat]
+    return episodes[(episodes["prober"] == ev.probers[0]) & (episodes["env_setting"] == ev.env_settings[0])
                     & (episodes["action_repeat"] == int(reps[0]))]
