@@ -29,7 +29,7 @@ from isli.runs.record import RunRecord
 from isli.train.policy import log_prob_of
 from isli.train.privileged import leader_offset, teacher_action
 
-BANDS_M = ((0.0, 0.3), (0.3, 1.0), (1.0, 3.0), (3.0, float("inf")))
+BANDS_M = ((0.0, 0.15), (0.15, 0.3), (0.3, 1.0), (1.0, 3.0), (3.0, float("inf")))  # 0.15 m: set C's r_p
 
 
 def rollout(source, num_agents: int, envs: int, steps: int, seed: int):

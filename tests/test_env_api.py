@@ -207,7 +207,7 @@ def test_make_params_accepts_dataclass_dict_and_dictconfig():
     "field,value",
     [("num_agents", 1), ("num_agents", 0), ("d_coh", -1.0), ("d_al", 0.0), ("d_sep", -0.5), ("r_p", 0.0),
      ("r_p", -0.3), ("v_max", -0.1), ("prober_v_max", -0.3), ("dt", 0.0), ("dt", -0.05), ("num_substeps", 0),
-     ("max_steps", 0), ("term_dist", 0.0), ("nrp_scale", 0.0), ("nrp_scale", -1.0), ("alpha", 0.5), ("obs_noise_std", -1.0), ("sensing_radius", 0.0),
+     ("max_steps", 0), ("term_dist", 0.0), ("nrp_scale", 0.0), ("nrp_scale", -1.0), ("mli_mask", "always"), ("alpha", 0.5), ("obs_noise_std", -1.0), ("sensing_radius", 0.0),
      ("leader_rule", "tyrant"), ("hide_agents", "3,99"), ("hide_agents", "a,b"), ("hide_step", -2),
      ("goal_dist_max", 1.0), ("num_agents", 2.5), ("w_L", -1.0), ("K_p", float("nan")),
      ("prober_bearing_spread", -0.1), ("prober_bearing_spread", 4.0), ("boid_arrive_share", 1.5),

@@ -38,6 +38,17 @@ def test_mli_bottoms_at_minus_one_and_the_mask_quarters_it():
     assert float(R.distance_mask(2.0, 1.5, P)) == 0.25 and float(R.distance_mask(1.0, 1.5, P)) == 1.0
 
 
+def test_the_gains_mask_quarters_a_gain_and_never_a_penalty():
+    gains = make_params({"mli_mask": "gains"})
+    follower = jnp.zeros(N, jnp.int32).at[0].set(3000)  # every interaction with a follower: N Q_L - 1 = -1
+    # moving away (1.5 -> 2.0 m): the paper's mask quarters the penalty to -0.25, "gains" leaves it at -1
+    assert float(R.mli_reward(follower, ALL, 4, 2.0, 1.5, P)) == pytest.approx(-0.25, abs=1e-6)
+    assert float(R.mli_reward(follower, ALL, 4, 2.0, 1.5, gains)) == pytest.approx(-1.0, abs=1e-6)
+    leader = jnp.zeros(N, jnp.int32).at[4].set(50)  # a gain of N - 1 is quartered by both when moving away
+    assert float(R.mli_reward(leader, ALL, 4, 2.0, 1.5, gains)) == pytest.approx((N - 1) / 4, abs=1e-4)
+    assert float(R.mli_reward(leader, ALL, 4, 1.5, 1.5, gains)) == pytest.approx(N - 1, abs=1e-4)
+
+
 def test_ratio_softmax_mixture_hand_values():
     q = jnp.array([3, 1, 0, 0], jnp.int32)
     vis = jnp.ones(4, bool)

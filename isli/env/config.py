@@ -11,7 +11,7 @@ import dataclasses
 import math
 from typing import Any, Optional
 
-from isli.env.fields import FORCE_PATH_NAMES, LEADER_RULES, EnvFields
+from isli.env.fields import FORCE_PATH_NAMES, LEADER_RULES, MLI_MASKS, EnvFields
 
 
 _NULLABLE = {"sensing_radius": "to see every agent", "push_cap": "for the paper's unbounded push"}
@@ -64,7 +64,7 @@ def _check_types(values: dict) -> None:
         if name in _INT_FIELDS:
             if isinstance(value, bool) or not isinstance(value, int):
                 _fail(name, value, "must be an integer")
-        elif name in ("leader_rule", "hide_agents", "forces"):
+        elif name in ("leader_rule", "hide_agents", "forces", "mli_mask"):
             if not isinstance(value, str):
                 _fail(name, value, "must be a string")
         elif name in _NULLABLE and value is None:
@@ -94,6 +94,8 @@ def _check_ranges(v: dict) -> None:
               "boid_arrive leaders into the paper's law)")
     if v["forces"] not in FORCE_PATH_NAMES:
         _fail("forces", v["forces"], f"must be one of {FORCE_PATH_NAMES}")
+    if v["mli_mask"] not in MLI_MASKS:
+        _fail("mli_mask", v["mli_mask"], f"must be one of {MLI_MASKS}")
     # a swarm or prober that cannot move trains nothing; it once ran to "completed" with v_max = 0
     for name in ("d_coh", "d_al", "d_sep", "r_p", "dt", "term_dist", "nrp_scale", "spawn_ref_agents", "v_max",
                  "prober_v_max"):
@@ -167,7 +169,7 @@ def make_params(cfg: Any = None):
     values = env_values(cfg)
     kwargs = {k: val for k, val in values.items() if k not in ("hide_agents", *_NULLABLE)}
     for name in kwargs:
-        if name not in _INT_FIELDS and name not in ("leader_rule", "forces"):
+        if name not in _INT_FIELDS and name not in ("leader_rule", "forces", "mli_mask"):
             kwargs[name] = float(kwargs[name])
     unbounded = {name: float("inf") if values[name] is None else float(values[name]) for name in _NULLABLE}
     return EnvParams(

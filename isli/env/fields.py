@@ -9,6 +9,7 @@ from __future__ import annotations
 import dataclasses
 
 LEADER_RULES = ("boid", "boid_arrive", "paper")
+MLI_MASKS = ("paper", "gains")
 BOID_RULES = ("boid", "boid_arrive")  # the leader is a boid steered by a goal-heading energy (not the paper's law)
 FORCE_PATH_NAMES = ("by_hand", "autodiff")  # the keys of isli.env.energy.FORCE_PATHS (tests/test_env_forces.py)
 
@@ -32,6 +33,9 @@ class EnvFields:
     # the paper's leader law (its oracle bound at v_max 0.5 is 91% against 50% and 71% for the boid leaders, PARAMS.md)
     leader_rule: str = static("paper")  # "paper" | "boid" | "boid_arrive"
     forces: str = static("by_hand")  # -grad E: "by_hand" | "autodiff" (reference)
+    # what the distance mask 1_d scales (paper eq. (mli_rew)): "paper" scales r_MLI of either sign, so moving away from
+    # the leader quarters a penalty; "gains" (beyond the paper) scales only a positive r_MLI (isli/env/PARAMS.md)
+    mli_mask: str = static("paper")
 
     # --- swarm flocking energy (paper eqs. com_disp, cohesion_energy, align_energy, avoid_energy)
     v_max: float = 0.3  # m/s, agents' cruise speed

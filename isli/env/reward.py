@@ -47,11 +47,15 @@ def distance_mask(d_leader, d_leader_prev, params: EnvParams):
 def mli_reward(q, visible, leader, d_leader, d_leader_prev, params: EnvParams):
     """paper eq. mli_rew: r_MLI = 1_d (N_vis Q_L - 1), in [-1, N_vis - 1] before the mask.
 
-    A hidden leader has Q_L = 0, so r_MLI = -1_d.
+    A hidden leader has Q_L = 0, so r_MLI = -1_d. With `mli_mask` "gains" (beyond the paper) the mask scales only
+    a positive N_vis Q_L - 1: under the paper's mask, moving away from the leader quarters a penalty.
     """
     q_leader = interaction_mixture(q, visible)[leader]
     n_visible = jnp.sum(visible.astype(jnp.float32))
-    return distance_mask(d_leader, d_leader_prev, params) * (n_visible * q_leader - 1.0)
+    mask = distance_mask(d_leader, d_leader_prev, params)
+    if params.mli_mask == "gains":
+        mask = jnp.where(n_visible * q_leader - 1.0 > 0.0, mask, 1.0)
+    return mask * (n_visible * q_leader - 1.0)
 
 
 def leader_distance_penalty(p_p, p_leader):
