@@ -194,7 +194,7 @@ def numpy_batched_step(s: dict, action, prm):
     # observation: NRP, IO edges, graph-level features
     cq, sq = np.cos(-theta_p)[:, None], np.sin(-theta_p)[:, None]
     relp = p - pp[:, None]
-    nodes = np.stack([cq * relp[..., 0] - sq * relp[..., 1], sq * relp[..., 0] + cq * relp[..., 1]], -1) / f(prm.term_dist)
+    nodes = np.stack([cq * relp[..., 0] - sq * relp[..., 1], sq * relp[..., 0] + cq * relp[..., 1]], -1) / f(prm.nrp_scale)
     edges = np.ones((b, n + 1, n + 1), np.float32)
     edges[:, n, :n] = 0
     edges[:, :n, n] = 1 + q / np.maximum(tot, 1)

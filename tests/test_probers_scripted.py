@@ -272,3 +272,16 @@ def test_the_greedy_learned_prober_takes_the_argmax_action_and_the_evaluation_de
     sampled = make_policy("learned", params_env, net=net, greedy=False)
     _, drawn = sampled.act(params, net.initialize_carry(16), obs, first, keys)
     assert np.any(np.asarray(drawn) != np.asarray(action))
+
+
+@pytest.mark.parametrize("nrp_scale", [10.0, 1.0])
+def test_a_scripted_prober_reads_the_observation_in_metres_at_any_nrp_scale(nrp_scale):
+    from isli.env.geometry import rotate
+    from isli.probers.scripted import relative_positions
+
+    params = isli_env.make_params({"num_agents": 6, "nrp_scale": nrp_scale})
+    obs, state = isli_env.reset(jax.random.PRNGKey(3), params)
+    rel, visible = relative_positions(scripted_policy("oracle_station", params), obs)
+    truth = rotate(state.p - state.p_p, -state.theta_p)  # set C observes positions without noise
+    assert bool(visible.all())
+    np.testing.assert_allclose(np.asarray(rel), np.asarray(truth), rtol=1e-5, atol=1e-5)

@@ -34,7 +34,7 @@ class Policy:
     kind: str
     net: Any = None  # isli.models.ActorCritic for kind "learned"
     greedy: bool = False  # learned: argmax action instead of sampling the trained stochastic policy
-    term_dist: float = 10.0  # m, the NRP scale of the observation (env term_dist)
+    nrp_scale: float = 10.0  # m, the observation's NRP divisor (env nrp_scale): NRP x nrp_scale is metres
     prober_v_max: float = 0.3  # m/s, the largest action component
     r_p: float = 0.3  # m, interaction radius (scripted_sweep: "touched" = within 0.9 r_p)
     standoff: float = 1.0  # m, passive follower's distance to the visible centroid
@@ -149,5 +149,5 @@ def scripted_policy(kind: str, env_params: EnvParams | None = None, **options) -
 def _policy_env_fields(env_params: EnvParams | None) -> dict:
     if env_params is None:
         return {}
-    return {"term_dist": float(env_params.term_dist), "prober_v_max": float(env_params.prober_v_max),
+    return {"nrp_scale": float(env_params.nrp_scale), "prober_v_max": float(env_params.prober_v_max),
             "r_p": float(env_params.r_p)}

@@ -42,7 +42,7 @@ def velocity_to_action(v_local, prober_v_max: float = 0.3):
 
 def relative_positions(policy, obs: Graph):
     """Visible agents' positions relative to the prober in its frame (N, 2) m, and visibility (N,)."""
-    return obs.nodes[:-1] * policy.term_dist, obs.node_mask[:-1]
+    return obs.nodes[:-1] * policy.nrp_scale, obs.node_mask[:-1]
 
 
 def drive_toward(goal, active, speed):
