@@ -92,7 +92,7 @@ def test_gae_matches_a_hand_computed_case():
     value = np.array([[0.5], [1.0], [1.5]], np.float32)
     done = np.array([[False], [True], [False]])
     traj = Transition(obs=None, reset=None, action=None, log_prob=None, value=value, reward=reward, done=done, info=None,
-                      leader_offset=None, teacher_action=None)
+                      leader_offset=None, teacher_action=None, driven=None)
     adv, targets = compute_gae(setup, traj, last_value=np.array([2.0], np.float32))
     # t=2: 4 + 0.5*2 - 1.5 = 3.5 ; t=1 (done): 2 - 1 = 1 ; t=0: delta 1 + 0.5*1 - 0.5 = 1, + 0.5*1 = 1.5
     np.testing.assert_allclose(np.asarray(adv)[:, 0], [1.5, 1.0, 3.5], rtol=1e-6)
