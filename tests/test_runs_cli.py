@@ -139,3 +139,25 @@ def test_a_rejected_command_never_imports_jax(tmp_path, module, args):
     imported = {line.rsplit("|", 1)[1].strip() for line in lines if line.startswith("import time:")}
     assert "hydra" in imported  # the profile was read
     assert not {"jax", "flax", "optax", "orbax", "pandas", "scipy"} & {name.split(".")[0] for name in imported}
+
+
+def test_an_event_loop_collected_after_its_pipe_closed_is_kept_off_the_terminal(monkeypatch):
+    """CI saw it once after a Ctrl-C: asyncio's BaseEventLoop.__del__ raising ValueError on a closed self-pipe."""
+    import asyncio
+    import sys
+    import types
+
+    from isli.runs import cli
+
+    seen = []
+    monkeypatch.setattr(sys, "unraisablehook", lambda args: seen.append(args))
+    cli.drop_closed_loop_noise()
+
+    def unraisable(obj, exc):
+        return types.SimpleNamespace(exc_type=type(exc), exc_value=exc, exc_traceback=None, err_msg=None, object=obj)
+
+    sys.unraisablehook(unraisable(asyncio.BaseEventLoop.__del__, ValueError("Invalid file descriptor: -1")))
+    assert seen == []
+    other = unraisable(asyncio.BaseEventLoop.close, ValueError("Invalid file descriptor: -1"))
+    sys.unraisablehook(other)  # the same error from anywhere else is still reported
+    assert seen == [other]

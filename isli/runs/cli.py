@@ -98,6 +98,13 @@ def is_closed_loop_noise(err: BaseException | None) -> bool:
     return isinstance(err, RuntimeError) and str(err) == CLOSED_LOOP
 
 
+def is_loop_teardown_noise(args) -> bool:
+    """The same echo at exit: an asyncio event loop that orbax left behind is collected after its self-pipe was
+    closed, and its __del__ raises ValueError ("Invalid file descriptor: -1"). Only that __del__ is matched."""
+    where = getattr(args.object, "__qualname__", "")
+    return where == "BaseEventLoop.__del__" and isinstance(args.exc_value, ValueError)
+
+
 def is_schema_error(err: BaseException) -> bool:
     """An OmegaConf key or type error of the typed schema (a misspelt or appended key, a wrong type)."""
     from omegaconf.errors import OmegaConfBaseException
@@ -116,7 +123,8 @@ def drop_closed_loop_noise() -> None:
         return
 
     def on_unraisable(args):
-        if not (is_closed_loop_noise(args.exc_value) or is_deferred_stop(args.exc_value)):
+        if not (is_closed_loop_noise(args.exc_value) or is_deferred_stop(args.exc_value)
+                or is_loop_teardown_noise(args)):
             unraisable(args)
 
     def on_thread(args):
