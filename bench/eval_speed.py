@@ -53,7 +53,7 @@ def build(preset: str, seeds: int, n: int, steps: int):
     carry = setup.net.initialize_carry(2)
     keys = jax.random.split(jax.random.PRNGKey(1), seeds)
     params = jax.jit(jax.vmap(lambda k: setup.net.init(k, carry, seq, jnp.ones((1, 2), bool))))(keys)
-    return learned_policy(setup.net, env_params=envp), params, envp, cfg
+    return learned_policy(setup.net, envp), params, envp, cfg
 
 
 def time_rollout(preset, seeds, n, steps, batch, calls):

@@ -5,6 +5,7 @@ import jax
 import numpy as np
 import pytest
 
+from isli.env.params import EnvParams
 from isli.probers.policy import scripted_policy
 from isli.probers.program import KEY_STREAMS, compiled_rollout, episode_streams, one_stream
 
@@ -25,4 +26,4 @@ def test_an_episode_key_splits_into_four_streams_or_serves_all_four():
 def test_a_bad_rollout_option_is_refused_with_what_is_allowed(options, message):
     compiled_rollout.cache_clear()
     with pytest.raises(ValueError, match=message):
-        compiled_rollout(scripted_policy("random"), **{"num_steps": 8, **options})
+        compiled_rollout(scripted_policy("random", EnvParams()), **{"num_steps": 8, **options})

@@ -16,7 +16,7 @@ from isli.probers.registry import make_policy, rollout_prober
 from isli.evaluate.config import register_eval_configs, typed_eval
 from isli.env.types import Graph
 from isli.evaluate.rollout import evaluate_policy
-from isli.probers.policy import scripted_policy
+from isli.probers.policy import Policy, scripted_policy
 
 register_eval_configs()
 
@@ -233,7 +233,7 @@ def test_the_leader_head_prober_keeps_station_on_the_heads_guess():
     with pytest.raises(ValueError, match="reads the network's leader head"):
         make_policy("learned_head", params_env, net=make_actor_critic(ArchConfig("ds"), ModelConfig(**small)))
     net = make_actor_critic(ArchConfig("ds"), ModelConfig(**small, leader_head=True))
-    policy = learned_policy(net, env_params=params_env, kind="learned_head")
+    policy = learned_policy(net, params_env, kind="learned_head")
     obs, _ = jax.vmap(isli_env.reset, in_axes=(0, None))(jax.random.split(jax.random.PRNGKey(0), 3), params_env)
     first = jnp.ones((3,), bool)
     seq = jax.tree_util.tree_map(lambda x: x[None], obs)
@@ -285,3 +285,11 @@ def test_a_scripted_prober_reads_the_observation_in_metres_at_any_nrp_scale(nrp_
     truth = rotate(state.p - state.p_p, -state.theta_p)  # set C observes positions without noise
     assert bool(visible.all())
     np.testing.assert_allclose(np.asarray(rel), np.asarray(truth), rtol=1e-5, atol=1e-5)
+
+
+def test_a_prober_takes_its_radius_speed_and_nrp_divisor_from_the_env_it_is_built_for():
+    params = isli_env.make_params({"num_agents": 6, "r_p": 0.2, "prober_v_max": 0.25, "nrp_scale": 2.0})
+    policy = scripted_policy("oracle_station", params)
+    assert (policy.r_p, policy.prober_v_max, policy.nrp_scale) == pytest.approx((0.2, 0.25, 2.0))
+    with pytest.raises(TypeError):
+        Policy("oracle_station")  # no second home of r_p: the env's values have no default here

@@ -44,7 +44,7 @@ def rollout(setup, params, key, random_actions: bool):
     """Mean per-step reward and prober-leader distance over EVAL_EPISODES full episodes, on the network's argmax
     action (or uniform random actions)."""
     steps = setup.env_params.max_steps
-    greedy = learned_policy(setup.net, greedy=True)  # the evaluation's learned prober
+    greedy = learned_policy(setup.net, setup.env_params, greedy=True)  # the evaluation's learned prober
     k_reset, k_run = jax.random.split(key)
     obs, state = jax.vmap(isli_env.reset, in_axes=(0, None))(jax.random.split(k_reset, EVAL_EPISODES), setup.env_params)
     carry = setup.net.initialize_carry(EVAL_EPISODES)

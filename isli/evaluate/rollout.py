@@ -1,6 +1,6 @@
 """Evaluation rollouts: E episodes of a prober (learned or scripted) at one static N, in one jitted program.
 
-    policy = learned_policy(net)                        # isli.probers.policy; or scripted_policy("random" | ...)
+    policy = learned_policy(net, env_params)            # isli.probers.policy; or scripted_policy("random", env_params)
     out = evaluate_policy(policy, params, env_params, v_max=[0.3, 0.5], num_episodes=8, key=key)
     out.proportions                                     # (S, V, E, K, N) interaction shares R_k per step
 

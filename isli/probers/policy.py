@@ -1,7 +1,7 @@
 """The prober as the rollout sees it: a frozen, hashable `Policy` whose kind names a registry entry.
 
-    policy = learned_policy(net)                # the trained actor-critic
-    policy = scripted_policy("oracle_station")  # a behaviour of isli.probers.scripted
+    policy = learned_policy(net, env_params)                # the trained actor-critic
+    policy = scripted_policy("oracle_station", env_params)  # a behaviour of isli.probers.scripted
     carry, action = policy.act(params, carry, obs, first, key, leader)
 
 Every kind, learned or scripted, is one `Kind` of `KINDS`: a batched act, a batched initial carry and
@@ -27,16 +27,17 @@ class Policy:
     """A prober: `act(params, carry, obs (B, ...), first (B,), key, leader (B,)) -> (carry, action (B, 2))`.
 
     kind: a key of KINDS ("learned": the trained actor-critic `net`; otherwise a scripted behaviour of
-    `isli.probers.scripted`); the fields below are the behaviours' options. Frozen and hashable: one
-    compiled rollout per policy.
+    `isli.probers.scripted`); nrp_scale, prober_v_max and r_p are the env's and have no default here (build a
+    policy with learned_policy or scripted_policy from the env's params); the fields below them are the
+    behaviours' options. Frozen and hashable: one compiled rollout per policy.
     """
 
     kind: str
+    nrp_scale: float  # m, the env's NRP divisor: NRP x nrp_scale is metres
+    prober_v_max: float  # m/s, the env's largest action component
+    r_p: float  # m, the env's interaction radius (scripted_sweep: "touched" = within 0.9 r_p)
     net: Any = None  # isli.models.ActorCritic for kind "learned"
     greedy: bool = False  # learned: argmax action instead of sampling the trained stochastic policy
-    nrp_scale: float = 10.0  # m, the observation's NRP divisor (env nrp_scale): NRP x nrp_scale is metres
-    prober_v_max: float = 0.3  # m/s, the largest action component
-    r_p: float = 0.3  # m, interaction radius (scripted_sweep: "touched" = within 0.9 r_p)
     standoff: float = 1.0  # m, passive follower's distance to the visible centroid
     follow: bool = True  # passive: follow the swarm (True) or stand still (False)
     dwell_steps: int = 100  # scripted_sweep: policy steps spent on one agent at most
@@ -133,21 +134,19 @@ POLICY_KINDS = tuple(KINDS)
 SCRIPTED_KINDS = tuple(k for k, kind in KINDS.items() if not kind.seeded)
 
 
-def learned_policy(net, greedy: bool = False, env_params: EnvParams | None = None, kind: str = "learned") -> Policy:
+def learned_policy(net, env_params: EnvParams, greedy: bool = False, kind: str = "learned") -> Policy:
     """A prober of the trained network (params: a checkpoint's train_state.params with its leading seed axis):
     its actor ("learned") or its leader head driving station keeping ("learned_head")."""
     return Policy(kind, net=net, greedy=greedy, **_policy_env_fields(env_params))
 
 
-def scripted_policy(kind: str, env_params: EnvParams | None = None, **options) -> Policy:
+def scripted_policy(kind: str, env_params: EnvParams, **options) -> Policy:
     """A scripted prober of a kind in isli.probers.scripted.BEHAVIOURS (see Policy)."""
     if kind not in SCRIPTED_KINDS:
         raise ValueError(f"unknown scripted prober {kind!r}; allowed: {', '.join(SCRIPTED_KINDS)}")
     return Policy(kind, **_policy_env_fields(env_params), **options)
 
 
-def _policy_env_fields(env_params: EnvParams | None) -> dict:
-    if env_params is None:
-        return {}
+def _policy_env_fields(env_params: EnvParams) -> dict:
     return {"nrp_scale": float(env_params.nrp_scale), "prober_v_max": float(env_params.prober_v_max),
             "r_p": float(env_params.r_p)}

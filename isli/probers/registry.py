@@ -37,7 +37,7 @@ def make_policy(name: str, env_params: EnvParams, *, net=None, greedy: bool = Fa
     if KINDS[kind].seeded:
         if net is None:
             raise ValueError(f"the {kind} prober needs the trained network")
-        return learned_policy(net, greedy=greedy, env_params=env_params, kind=kind)
+        return learned_policy(net, env_params, greedy=greedy, kind=kind)
     build = OPTIONS.get(kind)
     options = build(env_params, passive_follow=passive_follow, passive_standoff=passive_standoff,
                     sweep_dwell_s=sweep_dwell_s, action_repeat=action_repeat) if build else {}
