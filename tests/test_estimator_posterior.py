@@ -183,3 +183,54 @@ def test_summarize_reports_the_metrics_of_its_own_prediction(informative):
 def test_bad_posterior_inputs_raise(call, match):
     with pytest.raises(ValueError, match=match):
         call()
+
+
+def test_temperature_fit_on_ragged_episodes_tempers_misleading_evidence():
+    from isli.estimator.posterior import fit_temperature
+    from isli.estimator.kde import KDELikelihood
+
+    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
+    props = [np.tile([1.0, 0.0, 0.0], (k, 1)) for k in (4, 7, 10, 5)]  # agent 0 always holds the interactions
+    masks = [np.ones_like(p, bool) for p in props]
+    honest = fit_temperature(lik, props, [0, 0, 0, 0], masks, mode="recursive")
+    misled = fit_temperature(lik, props, [0, 1, 0, 2], masks, mode="recursive")  # half the time it is someone else
+    assert misled < 1.0 < honest <= 10.0
+
+
+def test_temperature_fit_takes_episodes_of_several_swarm_sizes():
+    """The calibration episodes of an evaluation span several N (eval.estimator.fit_num_agents); the fit
+    once stacked their (N,) evidence and crashed ('all input arrays must have the same shape')."""
+    from isli.estimator.posterior import fit_temperature
+    from isli.estimator.kde import KDELikelihood
+
+    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
+    small = [np.tile([1.0, 0.0, 0.0], (k, 1)) for k in (4, 7, 10, 5)]
+    leaders = [0, 1, 0, 2]
+    alone = fit_temperature(lik, small, leaders, [np.ones_like(p, bool) for p in small], mode="recursive")
+    # the same episodes with two more agents that are never in view: they add no evidence, so the fit is unchanged
+    padded = [np.concatenate([p, np.zeros((len(p), 2))], 1) for p in small[:2]] + small[2:]
+    masks = [np.concatenate([np.ones_like(p, bool), np.zeros((len(p), 2), bool)], 1) for p in small[:2]]
+    masks += [np.ones_like(p, bool) for p in small[2:]]
+    assert fit_temperature(lik, padded, leaders, masks, mode="recursive") == pytest.approx(alone, rel=1e-6)
+    wide = [np.tile([1.0, 0.0, 0.0, 0.0, 0.0], (6, 1))] + small  # a visible 5-agent episode beside 3-agent ones
+    honest = fit_temperature(lik, wide, [0, 0, 0, 0, 0], [np.ones_like(p, bool) for p in wide], mode="recursive")
+    assert 1.0 < honest <= 10.0
+
+
+def test_the_snapshot_temperature_reads_the_last_step_at_its_own_time():
+    """A likelihood that carries evidence only late in the episode (time 1, none at time 0): the snapshot
+    fit once read the last row as if it were step 0, saw no evidence and returned an arbitrary temperature."""
+    from isli.estimator.kde import KDELikelihood
+    from isli.estimator.posterior import fit_temperature
+
+    lik = KDELikelihood.from_table(np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.0, 2.0]]),
+                                   horizon=10, time_scale="linear")
+    props = np.tile([1.0, 0.0, 0.0], (4, 10, 1))  # agent 0 holds every interaction; raw share 1 at the last step
+    # by hand, at the last step (time 1): evidence 2 for agent 0 and 0 for the others; with agent 0 the leader
+    # in 3 of 4 episodes, -log posterior = mean(log(e^{2t} + 2) - [2t, 2t, 2t, 0]) is least where e^{2t} = 3 * 2 / 1
+    want = np.log(6.0) / 2
+    got = fit_temperature(lik, props, [0, 0, 0, 1], mode="snapshot")
+    assert got == pytest.approx(want, rel=1e-3)
+    # the same episodes as a list (the ragged form an evaluation passes), with their masks
+    assert fit_temperature(lik, list(props), [0, 0, 0, 1], [np.ones((10, 3), bool)] * 4,
+                           mode="snapshot") == pytest.approx(want, rel=1e-3)

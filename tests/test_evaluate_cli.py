@@ -1,5 +1,5 @@
-"""The evaluation: rollouts agree with the env, action repeat and disconnection, the CLI end to end
-(record, index, rerun skip, multirun merge) and clear errors for bad input.
+"""isli.evaluate.cli: the evaluation command end to end (record, index, rerun skip, multirun merge), the headline
+beside its reference levels, and clear errors for bad input.
 
 Sizes are tiny (N in {6, 8}, 2 speeds, 2 episodes of 32 steps): compiling one rollout program per N
 is what costs time here, so every test reuses the same few programs (an in-memory cache in this
@@ -10,19 +10,13 @@ from __future__ import annotations
 import json
 import shutil
 
-import jax
-import jax.numpy as jnp
 import numpy as np
 import pytest
 
 from behaviour_pin import check_pinned, evaluation_fingerprint
-from conftest import ROOT, compose_eval, run_cli
+from conftest import compose_eval, run_cli
 from eval_fixtures import EPISODE_STEPS
-from isli import env as isli_env
 from isli.evaluate.config import register_eval_configs
-from isli.probers.program import episode_streams
-from isli.evaluate.rollout import episode_keys, evaluate_policy
-from isli.probers.policy import scripted_policy
 from isli.runs.record import RunRecord, run_index
 
 pytestmark = pytest.mark.e2e  # the tier of this file: most of its tests launch commands or evaluate end to end
@@ -30,9 +24,6 @@ pytestmark = pytest.mark.e2e  # the tier of this file: most of its tests launch 
 register_eval_configs()
 
 
-
-K = EPISODE_STEPS  # steps per test episode
-N = 6
 TINY = ("eval.v_max=[0.3,0.5]", "eval.episodes=2", "eval.estimator.fit_num_agents=[6,8]",
         "eval.estimator.fit_episodes=2", "progress=false", "eval.probers=[learned]",  # references: test_probers_scripted
         f"eval.env.max_steps={EPISODE_STEPS}")  # the default is the env's full 100 s
@@ -41,82 +32,6 @@ TINY = ("eval.v_max=[0.3,0.5]", "eval.episodes=2", "eval.estimator.fit_num_agent
 def cli(*args, root, cache):
     return run_cli("isli.evaluate", *args, f"output_root={root}", cwd=root, timeout=600,
                    env_extra={"ISLI_JAX_CACHE": str(cache)})
-
-
-def env_params(**kw):
-    return isli_env.make_params({"num_agents": N, "max_steps": K, **kw})
-
-
-# ------------------------------------------------------------------------------------------- rollout
-def test_rollout_agrees_with_stepping_the_env_by_hand():
-    params = env_params()
-    policy = scripted_policy("random", params)
-    key = jax.random.PRNGKey(3)
-    out = evaluate_policy(policy, None, params, [0.3, 0.45], 2, key, batch_size=4)
-    assert out.counts.shape == (1, 2, 2, K, N) and out.proportions.shape == (1, 2, 2, K, N)
-    step = jax.jit(isli_env.step_env)
-    for vi, v in enumerate([0.3, 0.45]):
-        for e in range(2):
-            k_reset, _, k_env, k_pol = episode_streams(episode_keys(key, [e])[0])
-            p = params.replace(v_max=jnp.float32(v))
-            obs, state = isli_env.reset(k_reset, p)
-            assert int(state.leader) == out.leader[0, vi, e]
-            ret = 0.0
-            for t in range(8):
-                action = jax.random.randint(jax.random.fold_in(k_pol, t), (2,), 0, isli_env.NUM_ACTIONS, jnp.int32)
-                obs, state, reward, done, _ = step(jax.random.fold_in(k_env, t), state, action, p)
-                ret += float(reward)
-                np.testing.assert_array_equal(np.asarray(state.q), out.counts[0, vi, e, t])
-                np.testing.assert_array_equal(np.asarray(obs.node_mask[:-1]), out.visible[0, vi, e, t])
-                np.testing.assert_array_equal(np.asarray(action), out.actions[0, vi, e, t])
-                assert not bool(done)
-    # the same swarm for every speed index of an episode, different swarms for different episodes
-    assert out.leader[0, 0, 0] == out.leader[0, 1, 0]
-
-
-def test_chunking_does_not_change_episodes():
-    params = env_params()
-    policy = scripted_policy("random", params)
-    key = jax.random.PRNGKey(5)
-    whole = evaluate_policy(policy, None, params, [0.3], 4, key, batch_size=4)
-    parts = [evaluate_policy(policy, None, params, [0.3], 2, key, first_episode=f, batch_size=4) for f in (0, 2)]
-    np.testing.assert_array_equal(whole.counts, np.concatenate([p.counts for p in parts], axis=2))
-    np.testing.assert_allclose(whole.returns, np.concatenate([p.returns for p in parts], axis=2), rtol=1e-6)
-
-
-def test_action_repeat_holds_each_action_and_disconnection_hides_the_chosen_agents():
-    params = env_params()
-    policy = scripted_policy("random", params)
-    hide = 9  # env step index from which the agents vanish
-    out = evaluate_policy(policy, None, params, [0.3], 4, jax.random.PRNGKey(1), batch_size=4, action_repeat=4,
-                          hide_step=hide, hide_followers=2)
-    acts = out.actions[0, 0]  # (E, K, 2)
-    blocks = acts.reshape(4, K // 4, 4, 2)
-    assert (blocks == blocks[:, :, :1]).all(), "an action changed inside its 4-step hold"
-    assert (blocks[:, 1:, 0] != blocks[:, :-1, 0]).any(axis=-1).all(), "actions never change between holds"
-    hidden = out.hidden[0, 0]  # (E, N)
-    assert (hidden.sum(-1) == 2).all()
-    assert not hidden[np.arange(4), out.leader[0, 0]].any(), "the leader was hidden"
-    vis = out.visible[0, 0]  # (E, K, N); row r is env step r + 1
-    before, after = vis[:, : hide - 1], vis[:, hide - 1:]
-    assert before.all(), "someone vanished before the hiding step"
-    np.testing.assert_array_equal(after, np.broadcast_to(~hidden[:, None, :], after.shape))
-    assert len({tuple(np.flatnonzero(h)) for h in hidden}) > 1, "the hidden followers are not drawn per episode"
-
-
-def test_disconnection_recovery_time_definition():
-    from isli.estimator.batch import recovery_times
-
-    # the agents vanish from row 3 on (env step 4); row 2 holds the posterior just before
-    p = np.array([[0.2, 0.93, 0.95, 0.40, 0.60, 0.95, 0.97],   # dips at the hiding, back above 0.9 two rows later
-                  [0.2, 0.50, 0.60, 0.70, 0.30, 0.20, 0.10],   # 0.6 before; falls under it and never comes back
-                  [0.2, 0.50, 0.95, 0.96, 0.97, 0.98, 0.99]])  # never below: recovery 0
-    before, low, rec = recovery_times(p, np.array([7, 7, 7]), hide_row=3, dt=0.5)
-    np.testing.assert_allclose(before, [0.95, 0.6, 0.95])
-    np.testing.assert_allclose(low, [0.40, 0.1, 0.96])
-    assert rec[0] == pytest.approx(1.0) and np.isinf(rec[1]) and rec[2] == 0.0
-    _, _, short = recovery_times(p, np.array([3, 3, 3]), hide_row=3, dt=0.5)
-    assert np.isnan(short).all()  # the episodes ended before the hiding
 
 
 # ------------------------------------------------------------------------------------------- the CLI
@@ -296,165 +211,6 @@ def test_misspelt_eval_key_fails_at_composition():
     assert "episdoes" in str(err.value)
 
 
-def test_posterior_is_cut_at_each_episode_end():
-    from isli.estimator.batch import posterior_to_end
-    from isli.estimator.metrics import first_stay_above
-    from isli.estimator.kde import KDELikelihood
-
-    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
-    prop = np.zeros((1, 10, 3))
-    prop[0, :, 0] = 1.0  # agent 0 holds every interaction: evidence for it at every step
-    post = posterior_to_end(lik, prop, np.ones_like(prop, bool), np.array([4]), mode="recursive")
-    np.testing.assert_allclose(post[0, 4:], np.broadcast_to(post[0, 3], (6, 3)))  # frozen after the end
-    assert post[0, 3, 0] > post[0, 0, 0]
-    vis = np.ones_like(prop, bool)
-    vis[0, :2] = False  # nobody in view for two steps, then agent 0 again
-    vis[0, 5:7] = False  # and once more in the middle
-    post = posterior_to_end(lik, prop, vis, np.array([10]), mode="recursive")
-    np.testing.assert_allclose(post[0, :2], 1 / 3)  # before anyone was seen: chance
-    np.testing.assert_allclose(post[0, 5], post[0, 4])  # out of view: the last belief is held
-    np.testing.assert_allclose(post.sum(-1), 1.0)
-    assert first_stay_above(np.array([[0.5, 0.95, 0.8, 0.91, 0.99]]), 0.9)[0] == 3
-    assert first_stay_above(np.array([[0.95, 0.95, 0.8]]), 0.9)[0] == 3  # K: never identified
-
-
-def test_temperature_fit_on_ragged_episodes_tempers_misleading_evidence():
-    from isli.estimator.posterior import fit_temperature
-    from isli.estimator.kde import KDELikelihood
-
-    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
-    props = [np.tile([1.0, 0.0, 0.0], (k, 1)) for k in (4, 7, 10, 5)]  # agent 0 always holds the interactions
-    masks = [np.ones_like(p, bool) for p in props]
-    honest = fit_temperature(lik, props, [0, 0, 0, 0], masks, mode="recursive")
-    misled = fit_temperature(lik, props, [0, 1, 0, 2], masks, mode="recursive")  # half the time it is someone else
-    assert misled < 1.0 < honest <= 10.0
-
-
-def test_temperature_fit_takes_episodes_of_several_swarm_sizes():
-    """The calibration episodes of an evaluation span several N (eval.estimator.fit_num_agents); the fit
-    once stacked their (N,) evidence and crashed ('all input arrays must have the same shape')."""
-    from isli.estimator.posterior import fit_temperature
-    from isli.estimator.kde import KDELikelihood
-
-    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 3.0]), np.array([[0.0, 3.0]]), horizon=10)
-    small = [np.tile([1.0, 0.0, 0.0], (k, 1)) for k in (4, 7, 10, 5)]
-    leaders = [0, 1, 0, 2]
-    alone = fit_temperature(lik, small, leaders, [np.ones_like(p, bool) for p in small], mode="recursive")
-    # the same episodes with two more agents that are never in view: they add no evidence, so the fit is unchanged
-    padded = [np.concatenate([p, np.zeros((len(p), 2))], 1) for p in small[:2]] + small[2:]
-    masks = [np.concatenate([np.ones_like(p, bool), np.zeros((len(p), 2), bool)], 1) for p in small[:2]]
-    masks += [np.ones_like(p, bool) for p in small[2:]]
-    assert fit_temperature(lik, padded, leaders, masks, mode="recursive") == pytest.approx(alone, rel=1e-6)
-    wide = [np.tile([1.0, 0.0, 0.0, 0.0, 0.0], (6, 1))] + small  # a visible 5-agent episode beside 3-agent ones
-    honest = fit_temperature(lik, wide, [0, 0, 0, 0, 0], [np.ones_like(p, bool) for p in wide], mode="recursive")
-    assert 1.0 < honest <= 10.0
-
-
-def test_the_snapshot_temperature_reads_the_last_step_at_its_own_time():
-    """A likelihood that carries evidence only late in the episode (time 1, none at time 0): the snapshot
-    fit once read the last row as if it were step 0, saw no evidence and returned an arbitrary temperature."""
-    from isli.estimator.kde import KDELikelihood
-    from isli.estimator.posterior import fit_temperature
-
-    lik = KDELikelihood.from_table(np.array([0.0, 1.0]), np.array([0.0, 1.0]), np.array([[0.0, 0.0], [0.0, 2.0]]),
-                                   horizon=10, time_scale="linear")
-    props = np.tile([1.0, 0.0, 0.0], (4, 10, 1))  # agent 0 holds every interaction; raw share 1 at the last step
-    # by hand, at the last step (time 1): evidence 2 for agent 0 and 0 for the others; with agent 0 the leader
-    # in 3 of 4 episodes, -log posterior = mean(log(e^{2t} + 2) - [2t, 2t, 2t, 0]) is least where e^{2t} = 3 * 2 / 1
-    want = np.log(6.0) / 2
-    got = fit_temperature(lik, props, [0, 0, 0, 1], mode="snapshot")
-    assert got == pytest.approx(want, rel=1e-3)
-    # the same episodes as a list (the ragged form an evaluation passes), with their masks
-    assert fit_temperature(lik, list(props), [0, 0, 0, 1], [np.ones((10, 3), bool)] * 4,
-                           mode="snapshot") == pytest.approx(want, rel=1e-3)
-
-
-def test_the_evaluation_posterior_follows_eval_estimator_mode():
-    """posterior_to_end in snapshot mode: Bayes' rule on each step's cumulative feature with the fixed prior,
-    so each step's posterior is the softmax of that step's evidence alone (the recursion sums them)."""
-    from isli.estimator.batch import posterior_to_end
-    from isli.estimator.kde import KDELikelihood
-    from isli.estimator.posterior import step_evidence
-
-    lik = KDELikelihood.from_table(np.zeros(1), np.array([0.0, 1.0]), np.array([[0.0, 1.0]]), horizon=4)
-    props = np.array([[[1.0, 0.0], [0.5, 0.5], [0.75, 0.25], [0.75, 0.25]]])  # (E=1, K=4, N=2)
-    vis = np.ones_like(props, bool)
-    ev = step_evidence(lik, props[0], vis[0])  # (K, N): the log ratio of each share
-    snap = posterior_to_end(lik, props, vis, np.array([3]), mode="snapshot")
-    np.testing.assert_allclose(snap[0, :3], np.exp(ev[:3]) / np.exp(ev[:3]).sum(-1, keepdims=True))
-    np.testing.assert_allclose(snap[0, 3], snap[0, 2])  # held after the end
-    rec = posterior_to_end(lik, props, vis, np.array([3]), mode="recursive")
-    cum = ev[:3].cumsum(0)
-    np.testing.assert_allclose(rec[0, :3], np.exp(cum) / np.exp(cum).sum(-1, keepdims=True))
-
-
-def test_best_tgr_run_is_the_best_of_the_longest_trained(tmp_path):
-    from isli.evaluate.every import best_tgr_run
-    from isli.runs.record import RunRecord
-
-    for run_id, arch, steps, ret, status in (("long-a", "tgr", 6_000_000, 5.0, "completed"),
-                                             ("long-b", "tgr", 6_000_000, 7.0, "completed"),
-                                             ("short", "tgr", 1_500_000, 50.0, "completed"),  # grid-search-sized
-                                             ("ds", "ds", 6_000_000, 90.0, "completed"),
-                                             ("longer", "tgr", 9_000_000, 99.0, "running")):
-        RunRecord(tmp_path / "runs" / run_id).update_summary(run_id=run_id, job_type="train", arch=arch, status=status,
-                                                             env_steps=steps, final_return=ret, created=1.0, preset="cpu")
-    assert best_tgr_run(tmp_path)["run_id"] == "long-b"
-
-
-def test_a_run_id_committed_with_the_repository_is_pointed_at(tmp_path, monkeypatch):
-    from isli.evaluate.source import EvalError, resolve_run
-
-    monkeypatch.chdir(ROOT)
-    with pytest.raises(EvalError, match=r"committed with the repository: run=trained/runs/tgr-a81e9c31f3$"):
-        resolve_run("tgr-a81e9c31f3", tmp_path / "outputs")
-    with pytest.raises(EvalError, match="neither a run folder nor a run id"):
-        resolve_run("tgr-nowhere", tmp_path / "outputs")
-
-
-def test_a_smoke_or_barely_trained_run_is_passed_over_and_the_line_says_why(tmp_path):
-    from isli.evaluate.every import SelectionError, best_tgr_run, choose_run
-    from isli.runs.record import RunRecord
-
-    def run(root, run_id, steps, preset, ret=5.0):
-        RunRecord(root / "runs" / run_id).update_summary(run_id=run_id, job_type="train", arch="tgr", preset=preset,
-                                                         status="completed", env_steps=steps, final_return=ret,
-                                                         created=1.0)
-
-    mine, shipped = tmp_path / "outputs", tmp_path / "trained"
-    run(mine, "tgr-smoke", 512, "smoke", ret=99.0)  # the README's first try: longest of nothing, highest return
-    run(mine, "tgr-brief", 999_999, "cpu")
-    run(shipped, "tgr-shipped", 6_000_000, "cpu")
-    with pytest.raises(SelectionError) as err:
-        best_tgr_run(mine)
-    assert "tgr-smoke (preset smoke checks the code, it trains no prober)" in str(err.value)
-    assert "tgr-brief (999,999 env steps, fewer than the 1,000,000" in str(err.value)
-    path, message = choose_run(mine, shipped)
-    assert path == str(shipped / "runs" / "tgr-shipped")
-    assert "passed over: " in message and "tgr-smoke (preset smoke" in message
-    assert "using the shipped prober: tgr-shipped" in message
-    run(mine, "tgr-mine", 1_000_000, "cpu_n6")  # from the threshold on, the user's own run comes first
-    assert choose_run(mine, shipped)[0] == str(mine / "runs" / "tgr-mine")
-
-
-def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
-    from isli.evaluate.every import EXPERIMENTS, QUICK, SelectionError, best_tgr_run, choose_run, main
-
-    root, run_path = trained
-    with pytest.raises(SelectionError, match="passed over: .*preset smoke"):  # the fixture run is a smoke run
-        best_tgr_run(root)
-    with pytest.raises(SelectionError, match="train one first"):
-        best_tgr_run(tmp_path / "empty")
-    assert main(["--root", str(tmp_path / "empty"), "--shipped-root", str(tmp_path / "none")]) == 2
-    # a fresh clone: nothing under --root, so the shipped prober, and it says so
-    from isli.runs.record import SHIPPED_ROOT
-
-    path, message = choose_run(tmp_path / "empty", SHIPPED_ROOT)
-    assert path == str(best_tgr_run(SHIPPED_ROOT)["path"]) and "using the shipped prober" in message
-    assert main(["--root", str(root), "--only", "nope"]) == 2
-    assert set(QUICK) == set(EXPERIMENTS)
-
-
 def test_every_learned_number_is_printed_beside_chance_its_oracle_bound_the_classifier_and_the_paper():
     from isli.evaluate.cli import print_headline
 
@@ -477,13 +233,3 @@ def test_every_learned_number_is_printed_beside_chance_its_oracle_bound_the_clas
     assert "oracle bound (oracle_station) 70.0%" in learned_a and "passive classifier" not in learned_a
 
 
-def test_the_best_tgr_run_is_the_one_that_targets_the_leader(tmp_path):
-    from isli.evaluate.every import best_tgr_run
-    from isli.runs.record import RunRecord
-
-    for run_id, ret, share in (("tgr-high-return", -100.0, 0.006), ("tgr-targets", -230.0, 0.041),
-                               ("tgr-shorter", 50.0, 0.9)):
-        RunRecord(tmp_path / "runs" / run_id).update_summary(
-            run_id=run_id, job_type="train", status="completed", arch="tgr", final_return=ret,
-            final_leader_share=share, env_steps=1_500_000 if run_id == "tgr-shorter" else 6_000_000)
-    assert best_tgr_run(tmp_path)["run_id"] == "tgr-targets"  # the longest-trained, then the leader share

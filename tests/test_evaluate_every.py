@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import subprocess
 
+import pytest
+
 from conftest import compose_eval
 from isli.evaluate.config import planned_work, typed_eval
 
@@ -39,3 +41,72 @@ def test_make_evaluate_prints_its_plan_its_pace_and_the_total(monkeypatch, capsy
     assert "1 of 2 experiments done in 0 min; " in out and "2 of 2 experiments done in 0 min; 100% done" in out
     assert "[evaluate_all] total: 0.0 min for 2 experiment(s)" in out
     assert [c[c.index("-m") + 2] for c in launched] == [f"+experiment={name}" for name in only]
+
+
+def test_best_tgr_run_is_the_best_of_the_longest_trained(tmp_path):
+    from isli.evaluate.every import best_tgr_run
+    from isli.runs.record import RunRecord
+
+    for run_id, arch, steps, ret, status in (("long-a", "tgr", 6_000_000, 5.0, "completed"),
+                                             ("long-b", "tgr", 6_000_000, 7.0, "completed"),
+                                             ("short", "tgr", 1_500_000, 50.0, "completed"),  # grid-search-sized
+                                             ("ds", "ds", 6_000_000, 90.0, "completed"),
+                                             ("longer", "tgr", 9_000_000, 99.0, "running")):
+        RunRecord(tmp_path / "runs" / run_id).update_summary(run_id=run_id, job_type="train", arch=arch, status=status,
+                                                             env_steps=steps, final_return=ret, created=1.0, preset="cpu")
+    assert best_tgr_run(tmp_path)["run_id"] == "long-b"
+
+
+def test_a_smoke_or_barely_trained_run_is_passed_over_and_the_line_says_why(tmp_path):
+    from isli.evaluate.every import SelectionError, best_tgr_run, choose_run
+    from isli.runs.record import RunRecord
+
+    def run(root, run_id, steps, preset, ret=5.0):
+        RunRecord(root / "runs" / run_id).update_summary(run_id=run_id, job_type="train", arch="tgr", preset=preset,
+                                                         status="completed", env_steps=steps, final_return=ret,
+                                                         created=1.0)
+
+    mine, shipped = tmp_path / "outputs", tmp_path / "trained"
+    run(mine, "tgr-smoke", 512, "smoke", ret=99.0)  # the README's first try: longest of nothing, highest return
+    run(mine, "tgr-brief", 999_999, "cpu")
+    run(shipped, "tgr-shipped", 6_000_000, "cpu")
+    with pytest.raises(SelectionError) as err:
+        best_tgr_run(mine)
+    assert "tgr-smoke (preset smoke checks the code, it trains no prober)" in str(err.value)
+    assert "tgr-brief (999,999 env steps, fewer than the 1,000,000" in str(err.value)
+    path, message = choose_run(mine, shipped)
+    assert path == str(shipped / "runs" / "tgr-shipped")
+    assert "passed over: " in message and "tgr-smoke (preset smoke" in message
+    assert "using the shipped prober: tgr-shipped" in message
+    run(mine, "tgr-mine", 1_000_000, "cpu_n6")  # from the threshold on, the user's own run comes first
+    assert choose_run(mine, shipped)[0] == str(mine / "runs" / "tgr-mine")
+
+
+def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
+    from isli.evaluate.every import EXPERIMENTS, QUICK, SelectionError, best_tgr_run, choose_run, main
+
+    root, run_path = trained
+    with pytest.raises(SelectionError, match="passed over: .*preset smoke"):  # the fixture run is a smoke run
+        best_tgr_run(root)
+    with pytest.raises(SelectionError, match="train one first"):
+        best_tgr_run(tmp_path / "empty")
+    assert main(["--root", str(tmp_path / "empty"), "--shipped-root", str(tmp_path / "none")]) == 2
+    # a fresh clone: nothing under --root, so the shipped prober, and it says so
+    from isli.runs.record import SHIPPED_ROOT
+
+    path, message = choose_run(tmp_path / "empty", SHIPPED_ROOT)
+    assert path == str(best_tgr_run(SHIPPED_ROOT)["path"]) and "using the shipped prober" in message
+    assert main(["--root", str(root), "--only", "nope"]) == 2
+    assert set(QUICK) == set(EXPERIMENTS)
+
+
+def test_the_best_tgr_run_is_the_one_that_targets_the_leader(tmp_path):
+    from isli.evaluate.every import best_tgr_run
+    from isli.runs.record import RunRecord
+
+    for run_id, ret, share in (("tgr-high-return", -100.0, 0.006), ("tgr-targets", -230.0, 0.041),
+                               ("tgr-shorter", 50.0, 0.9)):
+        RunRecord(tmp_path / "runs" / run_id).update_summary(
+            run_id=run_id, job_type="train", status="completed", arch="tgr", final_return=ret,
+            final_leader_share=share, env_steps=1_500_000 if run_id == "tgr-shorter" else 6_000_000)
+    assert best_tgr_run(tmp_path)["run_id"] == "tgr-targets"  # the longest-trained, then the leader share
