@@ -11,7 +11,7 @@ from pathlib import Path
 import pytest
 from hydra import compose, initialize_config_dir
 
-from isli.config import register_configs
+from isli.config import register_configs, to_container
 from isli.evaluate.config import register_eval_configs
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -27,6 +27,7 @@ CONF = ROOT / "conf"
 register_configs()
 register_eval_configs()
 from isli.runs.jax_cache import enable_compilation_cache  # noqa: E402
+from isli.runs.record import RunRecord, run_id_for  # noqa: E402
 
 enable_compilation_cache()
 
@@ -127,16 +128,26 @@ def compose_eval(overrides=(), return_hydra_config=False):
         return compose("evaluate", overrides=list(overrides), return_hydra_config=return_hydra_config)
 
 
-def run_cli(module: str, *args: str, cwd: Path, timeout: float = 600, env_extra: dict | None = None):
-    """Run `python -m module args` like a user would; returns the CompletedProcess."""
+def cli_env(**extra: str) -> dict:
+    """The environment of a command a test launches: CPU JAX, offline wandb, unbuffered output, this checkout."""
     env = dict(os.environ, JAX_PLATFORMS="cpu", WANDB_MODE="offline", WANDB_SILENT="true", PYTHONUNBUFFERED="1")
     env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    env.update(env_extra or {})
-    return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, env=env, capture_output=True,
-                          text=True, timeout=timeout)
+    return {**env, **extra}
+
+
+def run_cli(module: str, *args: str, cwd: Path, timeout: float = 600, env_extra: dict | None = None):
+    """Run `python -m module args` like a user would; returns the CompletedProcess."""
+    return subprocess.run([sys.executable, "-m", module, *args], cwd=cwd, env=cli_env(**(env_extra or {})),
+                          capture_output=True, text=True, timeout=timeout)
 
 
 SMOKE = ("preset=smoke", "logger=none", "progress=false")
+
+
+def smoke_record(root: Path, *overrides: str):
+    """The record a DS smoke training under `root` (with `overrides`) writes: its id from the composed config."""
+    cfg = compose_train(["+arch=ds", *SMOKE, f"output_root={root}", *overrides])
+    return RunRecord(root / "runs" / run_id_for(to_container(cfg)))
 
 
 def compose_typed(overrides=()):

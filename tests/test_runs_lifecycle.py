@@ -1,77 +1,25 @@
 """A run's whole life: one owner, a heartbeat, and a true status on every exit (issue: reliability).
 
-Each test reproduces one probe of the issue: an I/O failure mid-run, a kill -9, two launches of one
-config at once, and a launch that waits for the holder.
+Each test reproduces one probe of the issue: a kill -9, two launches of one config at once, a launch that waits
+for the holder, Ctrl-C and SIGTERM, damaged records. What a failing disk does is in test_runs_lifecycle_disk.py.
 """
 from __future__ import annotations
 
-import contextlib
 import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import pytest
 
-from conftest import ROOT, SMOKE, compose_train, run_cli
-from isli.config import to_container
+from conftest import ROOT, SMOKE, cli_env, compose_train, run_cli, smoke_record
 from isli.train.job import run_training
-from isli.runs.lifecycle import LOG_NAME, RunFailed
+from isli.runs.lifecycle import RunFailed
 from isli.runs.lock import RunLock
-from isli.runs.record import RunRecord, run_id_for, run_index
+from isli.runs.record import RunRecord, run_index
 
 pytestmark = pytest.mark.e2e  # every test here launches commands or trains end to end
-
-DISK_FULL = "OSError(28, 'No space left on device', str(self.metrics_path))"
-# a run whose metrics writer fails on the second chunk, as a full disk or a folder turned read-only would
-FAILING_RUN = f"""
-import runpy, sys
-import isli.runs.record as tracking
-calls = []
-original = tracking.RunRecord.append_metrics
-def append_then_fail(self, rows):
-    calls.append(1)
-    if len(calls) == 2:
-        raise {DISK_FULL}
-    return original(self, rows)
-tracking.RunRecord.append_metrics = append_then_fail
-sys.argv = ["isli.train"] + sys.argv[1:]
-runpy.run_module("isli.train", run_name="__main__")
-"""
-
-
-def _env():
-    env = dict(os.environ, JAX_PLATFORMS="cpu", WANDB_MODE="offline", WANDB_SILENT="true", PYTHONUNBUFFERED="1")
-    env["PYTHONPATH"] = str(ROOT) + os.pathsep + env.get("PYTHONPATH", "")
-    return env
-
-
-def _record(root: Path, *overrides: str) -> RunRecord:
-    cfg = compose_train(["+arch=ds", *SMOKE, f"output_root={root}", *overrides])
-    return RunRecord(root / "runs" / run_id_for(to_container(cfg)))
-
-
-def test_a_write_failure_mid_run_ends_in_one_line_a_failed_record_and_no_debris(tmp_path):
-    args = ["+arch=ds", *SMOKE, f"output_root={tmp_path}"]
-    result = subprocess.run([sys.executable, "-c", FAILING_RUN, *args], cwd=tmp_path, env=_env(),
-                            capture_output=True, text=True, timeout=600)
-    assert result.returncode == 1, result.stderr[-3000:]
-    lines = [line for line in result.stderr.splitlines() if line.strip()]
-    assert len(lines) == 1 and "Traceback" not in result.stderr, result.stderr[-3000:]
-    record = _record(tmp_path)
-    assert lines[0].startswith(f"error: run {record.path.name} failed: OSError: [Errno 28] No space left on device")
-    assert str(record.metrics_path) in lines[0] and str(record.path / LOG_NAME) in lines[0]
-    summary = record.read_summary()
-    assert summary["status"] == "failed" and summary["error"].startswith("OSError: [Errno 28]")
-    assert "Traceback" in (record.path / LOG_NAME).read_text()  # the whole traceback is in the run's log
-    assert not list(record.path.glob(".*.tmp"))
-    assert run_index(tmp_path).iloc[0]["status"] == "failed"
-    resumed = run_cli("isli.train", *args, cwd=tmp_path, timeout=600)  # the disk has room again
-    assert resumed.returncode == 0, resumed.stderr[-3000:]
-    assert record.read_summary()["status"] == "completed"
-    assert sorted(record.read_metrics()["update"]) == [0, 1, 2, 3]
 
 
 def test_an_exception_in_process_is_recorded_and_raised_as_one_line(tmp_path, monkeypatch):
@@ -89,8 +37,8 @@ def test_an_exception_in_process_is_recorded_and_raised_as_one_line(tmp_path, mo
 
 def test_a_killed_run_reads_interrupted_and_the_next_launch_takes_it_over(tmp_path):
     args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", f"output_root={tmp_path}"]
-    record = _record(tmp_path, "ppo.total_timesteps=1000000")
-    child = subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
+    record = smoke_record(tmp_path, "ppo.total_timesteps=1000000")
+    child = subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=cli_env(),
                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.time() + 300
@@ -114,11 +62,11 @@ def test_a_killed_run_reads_interrupted_and_the_next_launch_takes_it_over(tmp_pa
 
 def test_two_launches_of_one_config_at_once_one_trains_and_the_other_refuses(tmp_path):
     args = ["+arch=ds", *SMOKE, f"output_root={tmp_path}"]
-    launches = [subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
+    launches = [subprocess.Popen([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=cli_env(),
                                  stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
     outcomes = sorted((p.wait(timeout=600), p.stderr.read()) for p in launches)
     (ok, _), (busy, refusal) = outcomes
-    record = _record(tmp_path)
+    record = smoke_record(tmp_path)
     if busy == 0:  # the second started after the first had finished: it found the run completed
         assert ok == 0 and record.read_summary()["status"] == "completed"
     else:
@@ -129,18 +77,18 @@ def test_two_launches_of_one_config_at_once_one_trains_and_the_other_refuses(tmp
 
 
 def test_a_launch_with_wait_trains_once_the_holder_lets_go(tmp_path):
-    record = _record(tmp_path)
+    record = smoke_record(tmp_path)
     holder = f"from isli.runs.lock import RunLock; RunLock({str(record.path)!r}).acquire(); print('held', flush=True); " \
              "input()"  # holds the run folder until told to go
     child = subprocess.Popen([sys.executable, "-c", holder], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True,
-                             env=_env())
+                             env=cli_env())
     try:
         assert child.stdout.readline().strip() == "held"
         refused = run_cli("isli.train", "+arch=ds", *SMOKE, f"output_root={tmp_path}", cwd=tmp_path, timeout=300)
         assert refused.returncode == 4 and "in use by pid" in refused.stderr, refused.stderr[-3000:]
         assert not record.summary_path.exists()  # the refused launch wrote nothing
         waiter = subprocess.Popen([sys.executable, "-m", "isli.train", "+arch=ds", *SMOKE, f"output_root={tmp_path}",
-                                   "--wait"], cwd=tmp_path, env=_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
+                                   "--wait"], cwd=tmp_path, env=cli_env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                                   text=True)
         first = waiter.stdout.readline()
         assert "waiting for run folder" in first and f"pid {child.pid}" in first
@@ -186,8 +134,8 @@ _WITH_SIGINT = ("import runpy, signal, sys; signal.signal(signal.SIGINT, signal.
                                             (signal.SIGTERM, 143, "error: terminated (SIGTERM)")])
 def test_ctrl_c_or_sigterm_ends_in_one_line_and_an_interrupted_record_that_resumes(tmp_path, stop, code, line):
     args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", f"output_root={tmp_path}"]
-    record = _record(tmp_path, "ppo.total_timesteps=1000000")
-    child = subprocess.Popen([sys.executable, "-c", _WITH_SIGINT, *args], cwd=tmp_path, env=_env(),
+    record = smoke_record(tmp_path, "ppo.total_timesteps=1000000")
+    child = subprocess.Popen([sys.executable, "-c", _WITH_SIGINT, *args], cwd=tmp_path, env=cli_env(),
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
         deadline = time.time() + 300
@@ -207,85 +155,12 @@ def test_ctrl_c_or_sigterm_ends_in_one_line_and_an_interrupted_record_that_resum
     assert record.checkpoint_dir.exists() and not list(record.path.glob(".*.tmp"))
 
 
-@contextlib.contextmanager
-def small_disk(folder: Path, size: str):
-    """A tmpfs of `size` mounted at folder for the block (skips where this machine refuses the mount)."""
-    folder.mkdir()
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", f"size={size}", "tmpfs", str(folder)],
-                             capture_output=True, text=True)
-    if mounted.returncode != 0:
-        pytest.skip(f"a small disk needs a tmpfs mount, which this machine refused: {mounted.stderr.strip()}")
-    try:
-        yield folder
-    finally:
-        subprocess.run(["umount", "-l", str(folder)], capture_output=True)
-
-
-def test_a_disk_that_stays_full_ends_in_one_line_a_failed_record_and_no_unfinished_checkpoint(tmp_path):
-    import json
-
-    # 400 kB: room for the record and about one smoke checkpoint, never for the whole run
-    with small_disk(tmp_path / "disk", "400k") as disk:
-        args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=2048", f"output_root={disk}"]
-        result = subprocess.run([sys.executable, "-m", "isli.train", *args], cwd=tmp_path, env=_env(),
-                                capture_output=True, text=True, timeout=600)
-        lines = [text for text in result.stderr.splitlines() if text.strip()]
-        assert result.returncode == 1 and len(lines) == 1, result.stderr[-3000:]  # no logging tracebacks after it
-        assert lines[0].startswith("error: run ds-") and "No space left on device" in lines[0]
-        summary = json.loads(next((disk / "runs").glob("*/summary.json")).read_text())
-        assert summary["status"] == "failed" and "No space left on device" in summary["error"]
-        assert not list(disk.rglob("*.orbax-checkpoint-tmp*"))  # the save that never committed is gone
-
-
-def _fill(path: Path) -> None:
-    """Write zeros to `path` until the disk refuses another byte."""
-    with open(path, "wb", buffering=0) as filler:
-        for size in (65536, 4096, 512, 1):
-            with contextlib.suppress(OSError):
-                while True:
-                    filler.write(bytes(size))
-
-
-def test_a_disk_filled_to_the_last_byte_mid_run_still_gets_the_end_status(tmp_path):
-    """The failed status lands in summary.json though nothing else fits: the run's reserve gives the room back
-    (without it the record stayed `running` and the line ended "the record could not be updated")."""
-    from isli.runs.lifecycle import RESERVE_NAME, run_lifecycle
-
-    with small_disk(tmp_path / "disk", "128k") as disk:
-        record = RunRecord(disk / "run")
-        with pytest.raises(RunFailed, match="No space left on device") as failed:
-            with run_lifecycle(record) as life:
-                life.start(num_updates=3)
-                assert (record.path / RESERVE_NAME).stat().st_size > 0
-                _fill(disk / "filler")
-                with pytest.raises(OSError):  # the disk is full to the last byte
-                    (disk / "one more").write_bytes(b"x")
-                life.beat(updates_done=1)  # what the next heartbeat meets
-        assert "could not be updated" not in str(failed.value), failed.value
-        summary = record.read_summary()
-        assert summary["status"] == "failed" and "No space left on device" in summary["error"]
-        assert (record.path / summary["traceback_log"]).exists() or Path(summary["traceback_log"]).exists()
-        assert not (record.path / RESERVE_NAME).exists() and not list(record.path.glob(".*.tmp"))
-
-
-def test_a_disk_full_before_launch_is_exit_1_in_one_line_and_leaves_nothing(tmp_path):
-    with small_disk(tmp_path / "disk", "64k") as disk:
-        (disk / "filler").write_bytes(b"\0" * 60_000)
-        _fill(disk / "rest")
-        result = run_cli("isli.train", "+arch=ds", *SMOKE, f"output_root={disk}", cwd=tmp_path, timeout=300)
-        lines = [text for text in result.stderr.splitlines() if text.strip()]
-        assert result.returncode == 1, result.stderr[-3000:]
-        assert lines == [f"error: OSError: [Errno 28] No space left on device, writing Hydra's log folder under "
-                         f"{disk / 'hydra'}; nothing ran"], result.stderr[-3000:]
-        assert sorted(p.name for p in disk.iterdir()) == ["filler", "rest"]
-
-
 def test_ctrl_c_while_jax_compiles_stops_the_run_at_the_next_chance(tmp_path):
     # an empty compilation cache: the first programs compile for tens of seconds, and the signal lands in that
     # time, where Python may run its handler inside a compiler callback that drops the exception
     args = ["+arch=ds", *SMOKE, "ppo.total_timesteps=1000000", f"output_root={tmp_path}"]
-    record = _record(tmp_path, "ppo.total_timesteps=1000000")
-    env = dict(_env(), ISLI_JAX_CACHE=str(tmp_path / "empty-cache"))
+    record = smoke_record(tmp_path, "ppo.total_timesteps=1000000")
+    env = dict(cli_env(), ISLI_JAX_CACHE=str(tmp_path / "empty-cache"))
     child = subprocess.Popen([sys.executable, "-c", _WITH_SIGINT, *args], cwd=tmp_path, env=env,
                              stdout=subprocess.DEVNULL, stderr=subprocess.PIPE, text=True)
     try:
