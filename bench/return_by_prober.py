@@ -5,7 +5,7 @@ might be doing what the reward asks. This rolls out, in the run's own env (its r
 trained actor (argmax and sampled), the intercepting, station-keeping and pursuing oracles, the passive follower
 and a random prober on the same episode keys, and prints per prober: the mean episode return (eq.
 reward_total) with its t 95% interval, the leader's share of the prober's interactions, the share of steps
-with an interaction, and argmax q against the true leader beside chance 1/N. If an oracle that names the
+with an interaction, and argmax q against the true leader (ties split evenly, isli.estimator.metrics) beside chance 1/N. If an oracle that names the
 leader also earns more, the actor is stuck below what its own reward offers; if it earns less, the reward
 itself pays for staying out of contact.
 
@@ -18,9 +18,9 @@ import argparse
 
 import jax
 import numpy as np
-from scipy import stats
 
 from isli import env as isli_env
+from isli.estimator.metrics import argmax_correct, leader_share, t_interval
 from isli.evaluate.rollout import evaluate_policy
 from isli.evaluate.source import load_source
 from isli.probers.registry import make_policy
@@ -28,12 +28,6 @@ from isli.runs.record import RunRecord
 from machine import machine
 
 PROBERS = ("greedy", "sampled", "oracle_intercept", "oracle_station", "oracle_pursuit", "passive", "random")
-
-
-def t_interval(x: np.ndarray) -> tuple[float, float]:
-    """Mean and the half-width of its t 95% interval over the episodes."""
-    half = stats.t.ppf(0.975, x.size - 1) * x.std(ddof=1) / np.sqrt(x.size) if x.size > 1 else float("nan")
-    return float(x.mean()), float(half)
 
 
 def main() -> None:
@@ -61,13 +55,12 @@ def main() -> None:
         out = evaluate_policy(policy, params if learned else None, env_params, [args.v_max], args.envs, key,
                               batch_size=args.envs)
         counts = out.counts[0, 0]  # (E, K, N) cumulative interactions
-        final = counts[:, -1].astype(np.float64)
-        lead = out.leader[0, 0]
-        share = np.where(final.sum(-1) > 0, final[np.arange(lead.size), lead] / np.maximum(final.sum(-1), 1), 0.0)
+        final, lead = counts[:, -1].astype(np.float64), out.leader[0, 0]
         touching = (np.diff(counts.sum(-1), axis=-1, prepend=0) > 0).mean()
-        mean, half = t_interval(out.returns[0, 0].astype(np.float64))
-        named = (final.argmax(-1) == lead) & (final.sum(-1) > 0)
-        print(f"| {name} | {mean:,.0f} ± {half:,.0f} | {share.mean():.3f} | {touching:.1%} | {named.mean():.1%} |")
+        returns = out.returns[0, 0].astype(np.float64)
+        low, high = t_interval(returns)
+        print(f"| {name} | {returns.mean():,.0f} ± {(high - low) / 2:,.0f} | {leader_share(final, lead).mean():.3f} | "
+              f"{touching:.1%} | {argmax_correct(final, lead).mean():.1%} |")
 
 
 if __name__ == "__main__":
