@@ -60,3 +60,40 @@ def test_a_config_that_cannot_train_leaves_no_record(tmp_path, override, needle)
         run_training(cfg)
     assert needle in str(err.value) and "\n" not in str(err.value)
     assert not (tmp_path / "runs").exists()  # no record, no checkpoint, no wandb run
+
+
+class Stop(Exception):
+    """Raised where the record would be opened: run_training has checked (or not) by then, and trains nothing."""
+
+
+@pytest.fixture
+def counted(monkeypatch):
+    """The number of times run_training's config reaches validate_run_config; opening a record stops the run."""
+    import isli.train.checks as checks
+    import isli.train.job as job
+
+    calls = []
+    real = checks.validate_run_config
+    monkeypatch.setattr(checks, "validate_run_config", lambda cfg: (calls.append(cfg), real(cfg)))
+
+    def no_record(path):
+        raise Stop(path)
+
+    monkeypatch.setattr(job, "RunRecord", no_record)
+    return calls
+
+
+def test_the_command_lines_config_is_checked_once(tmp_path, counted):
+    from isli.train.cli import checked_config
+
+    cfg = compose_train(["+arch=ds", "preset=smoke", "logger=none", f"output_root={tmp_path}"])
+    once = checked_config(cfg, validate=True)  # what `python -m isli.train` does before the training libraries load
+    assert len(counted) == 1
+    with pytest.raises(Stop):
+        run_training(once)
+    assert len(counted) == 1  # not again
+    with pytest.raises(Stop):
+        run_training(cfg)  # any other form is checked here: the in-process entry, a sweep job's fresh process
+    assert len(counted) == 2
+    assert checked_config(cfg, validate=False) == once.config  # a sweep's parent leaves the check to each job
+    assert len(counted) == 2

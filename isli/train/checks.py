@@ -8,7 +8,9 @@ none of the network libraries, optax, orbax or the training loop.
 """
 from __future__ import annotations
 
-from isli.config import check_leader_head, validate_logger, validate_ppo, validate_train_loop
+from dataclasses import dataclass
+
+from isli.config import IsliConfig, check_leader_head, validate_logger, validate_ppo, validate_train_loop
 from isli.env.config import env_values
 from isli.models.config import validate as validate_model
 from isli.train.curriculum import validate_curriculum
@@ -28,3 +30,17 @@ def validate_run_config(cfg) -> None:
     check_leader_head(cfg.ppo, model)
     validate_curriculum(cfg.curriculum, str(cfg.env.leader_rule))
     env_values(cfg.env)
+
+
+@dataclass(frozen=True)
+class CheckedConfig:
+    """A typed training config that validate_run_config has passed (built by `checked` only): run_training takes it
+    as it is, so the command line, which checks before the training libraries load, checks each run once."""
+
+    config: IsliConfig
+
+
+def checked(cfg: IsliConfig) -> CheckedConfig:
+    """The config, validated (ValueError naming the bad value and what is allowed)."""
+    validate_run_config(cfg)
+    return CheckedConfig(cfg)

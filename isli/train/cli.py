@@ -18,7 +18,7 @@ from isli.runs.launch import job_arguments, point_to_run, run_in_fresh_process, 
 from isli import CONF_DIR
 from isli.config import ARCH_CHOICES, IsliConfig, register_configs, to_container, typed
 from isli.runs.record import run_id_for
-from isli.train.checks import validate_run_config
+from isli.train.checks import CheckedConfig, checked
 
 register_configs()
 
@@ -37,14 +37,13 @@ def require_arch(cfg: DictConfig) -> None:
         raise ConfigError(f"arch.name={cfg.arch.name!r} is unknown; allowed: {', '.join(ARCH_CHOICES)}")
 
 
-def checked_config(cfg: DictConfig, validate: bool) -> IsliConfig:
+def checked_config(cfg: DictConfig, validate: bool) -> CheckedConfig | IsliConfig:
     """The composed command as the typed IsliConfig, its arch required and, when `validate`, every bound checked
-    (isli.train.checks); ValueError names the bad value and what is allowed."""
+    (isli.train.checks.checked: run_training does not check it again); ValueError names the bad value and what is
+    allowed."""
     require_arch(cfg)
     config = typed(to_container(cfg))
-    if validate:
-        validate_run_config(config)
-    return config
+    return checked(config) if validate else config
 
 
 def run_dir_for(cfg: DictConfig) -> Path:
@@ -55,9 +54,9 @@ def run_dir_for(cfg: DictConfig) -> Path:
 @hydra.main(version_base="1.3", config_path=CONF_DIR, config_name="config")
 def main(cfg: DictConfig) -> None:
     mark_task_started()
-    checked: list[IsliConfig] = []  # the one form of the config from here on
+    checked_once: list[CheckedConfig | IsliConfig] = []  # the one form of the config from here on
     # a sweep's job checks itself in its own process, so one bad job stops no other
-    code = outcome(lambda: checked.append(checked_config(cfg, HydraConfig.get().mode != RunMode.MULTIRUN)))
+    code = outcome(lambda: checked_once.append(checked_config(cfg, HydraConfig.get().mode != RunMode.MULTIRUN)))
     if code:  # before the training libraries load: a rejected config costs what composing it did
         sys.exit(code)
     overrides = task_overrides()
@@ -67,7 +66,7 @@ def main(cfg: DictConfig) -> None:
         return
     from isli.train.job import run_training
 
-    code = outcome(lambda: run_training(checked[0], overrides=overrides, hydra_dir=str(job_dir)))
+    code = outcome(lambda: run_training(checked_once[0], overrides=overrides, hydra_dir=str(job_dir)))
     if code:
         leave(code)
 

@@ -23,7 +23,7 @@ from isli.runs.lifecycle import Lifecycle, portable_path, run_lifecycle
 from isli.runs.progress import Progress
 from isli.runs.record import RunRecord, machine_description, run_id_for
 from isli.runs.stops import raise_if_stopped
-from isli.train.checks import validate_run_config
+from isli.train.checks import CheckedConfig, checked
 from isli.train.heldout import probe_due
 from isli.train.select import select_after
 
@@ -90,17 +90,21 @@ def final_metrics(metrics: pd.DataFrame) -> dict:
     return out
 
 
-def run_training(cfg: IsliConfig | DictConfig | dict, overrides: str = "", hydra_dir: str | None = None) -> dict:
+def run_training(cfg: CheckedConfig | IsliConfig | DictConfig | dict, overrides: str = "",
+                 hydra_dir: str | None = None) -> dict:
     """Train (or resume, or skip) the run this config identifies; return its summary. From here on the config
     is the typed IsliConfig (isli.config.typed) down to the compiled programs; its plain dict is what the record
-    stores and the run id hashes.
+    stores and the run id hashes. A CheckedConfig (isli.train.checks.checked, what the command line passes) is
+    not checked again; any other form is checked here, before any record exists.
 
     ValueError (a config that cannot train: no record is written), RunBusy (another process holds the run),
     RunFailed (the run started and failed: its record says so), or KeyboardInterrupt.
     """
-    container = to_container(cfg)
-    cfg = cfg if isinstance(cfg, IsliConfig) else typed(container)
-    validate_run_config(cfg)  # before any record exists: a rejected config leaves nothing behind
+    if isinstance(cfg, CheckedConfig):
+        cfg, container = cfg.config, to_container(cfg.config)
+    else:  # checked before any record exists: a rejected config leaves nothing behind
+        container = to_container(cfg)
+        cfg = checked(cfg if isinstance(cfg, IsliConfig) else typed(container)).config
     run_id = run_id_for(container)
     record = RunRecord(Path(cfg.output_root) / "runs" / run_id)
     with run_lifecycle(record, wait=cfg.wait) as life:  # one process per run folder
