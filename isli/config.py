@@ -54,6 +54,10 @@ class PPOConfig:
     # the oracle the imitation loss imitates (isli.train.privileged.TEACHERS): station keeping holds 0.6 r_p from the
     # leader; interception also leads it on the flock's course, which the paper's leader law needs (isli/env/PARAMS.md, leader_rule)
     imitation_teacher: str = "oracle_station"
+    # beyond the paper: imitation_coef fades linearly to 0 over this fraction of the updates, so that PPO alone
+    # shapes the policy after it (the cross-entropy to a teacher that reads the true leader keeps the policy's entropy
+    # near that loss, about 1.1 nats; results/README.md); null = a constant weight
+    imitation_fade: Optional[float] = None
     # beyond the paper: the share of the envs (the first round(share x num_envs)) in which imitation_teacher acts
     # instead of the policy, so that the leader head and the imitation loss see the contact states a learner rarely
     # reaches (bench/leader_head.py: the head that finds the leader from afar loses it in contact); their steps are
@@ -179,8 +183,21 @@ def validate_ppo(ppo: PPOConfig) -> None:
     if ppo.leader_coef < 0.0:
         raise ValueError(f"ppo.leader_coef={ppo.leader_coef!r} must be >= 0 (0: no auxiliary leader loss)")
     validate_teacher_drive(ppo)
+    validate_imitation_fade(ppo)
     if not (math.isfinite(ppo.reward_scale) and ppo.reward_scale > 0.0):
         raise ValueError(f"ppo.reward_scale={ppo.reward_scale!r} must be a finite number > 0 (1: the env's reward)")
+
+
+def validate_imitation_fade(ppo: PPOConfig) -> None:
+    """ValueError for a ppo.imitation_fade outside (0, 1], or one with no imitation loss to fade."""
+    fade = ppo.imitation_fade
+    if fade is None:
+        return
+    if not (math.isfinite(fade) and 0.0 < fade <= 1.0):
+        raise ValueError(f"ppo.imitation_fade={fade!r} must lie in (0, 1] (the share of the updates over which "
+                         "imitation_coef fades to 0), or be null (a constant weight)")
+    if ppo.imitation_coef == 0.0:
+        raise ValueError(f"ppo.imitation_fade={fade!r} needs ppo.imitation_coef > 0: there is no imitation loss to fade")
 
 
 def driven_envs(ppo: PPOConfig) -> int:

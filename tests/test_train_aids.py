@@ -8,7 +8,7 @@ import pytest
 
 from conftest import compose_train, compose_typed
 from isli import env as isli_env
-from isli.train.curriculum import curriculum_params, validate_curriculum
+from isli.train.curriculum import curriculum_params, imitation_weight, validate_curriculum
 from isli.train.privileged import leader_loss, leader_offset
 from isli.train.setup import make_setup
 
@@ -23,6 +23,16 @@ def test_the_curriculum_fades_linearly_into_the_evaluated_env():
         assert float(p.r_p) == pytest.approx(r_p, rel=1e-6) and float(p.w_ld) == pytest.approx(w_ld, rel=1e-6)
     assert curriculum_params(None, env, jnp.int32(0), 100) is env
     assert validate_curriculum({"fade_fraction": 0.5, "r_p": None}) is None  # no aid at all
+
+
+def test_the_imitation_weight_fades_linearly_to_zero_or_stays_the_constant():
+    fading = compose_typed(["+arch=ds", "preset=smoke", "ppo.imitation_coef=2.0", "ppo.imitation_fade=0.5"]).ppo
+    # coef 2, 100 updates, fade over 50: 2 at 0, 1 at 25, 0.04 at 49, 0 from 50 on
+    for update, weight in ((0, 2.0), (25, 1.0), (49, 0.04), (50, 0.0), (99, 0.0)):
+        assert float(imitation_weight(fading, jnp.int32(update), 100)) == pytest.approx(weight, rel=1e-6, abs=1e-7)
+    constant = compose_typed(["+arch=ds", "preset=smoke", "ppo.imitation_coef=2.0"]).ppo
+    weight = imitation_weight(constant, jnp.int32(70), 100)
+    assert isinstance(weight, float) and weight == 2.0  # the python constant: the program is the one without a fade
 
 
 def test_the_boid_arrive_share_fades_to_the_papers_law_in_a_mixed_program():

@@ -58,3 +58,16 @@ def curriculum_params(curriculum, env_params, update, num_updates):
     if "boid_arrive_share" in changes:
         changes["leader_mixture"] = True  # static: the step compiles the mixture for the whole fade and after it
     return env_params.replace(**changes)
+
+
+def imitation_weight(ppo, update, num_updates):
+    """The imitation loss's weight at PPO update `update` (traced, so no recompile): ppo.imitation_coef, or with
+    ppo.imitation_fade f that weight times max(0, 1 - update / (f x num_updates)).
+
+    E.g. imitation_coef 1 with fade 0.5 of 100 updates: 1 at update 0, 0.5 at 25, 0 from 50.
+    """
+    if ppo.imitation_fade is None:
+        return ppo.imitation_coef  # a constant, as before the fade existed: the same program, bit for bit
+    import jax.numpy as jnp  # here, not above: validate_curriculum runs before JAX loads
+
+    return ppo.imitation_coef * jnp.clip(1.0 - update / jnp.maximum(ppo.imitation_fade * num_updates, 1.0), 0.0, 1.0)

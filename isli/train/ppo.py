@@ -16,7 +16,7 @@ import optax
 from flax.training.train_state import TrainState
 
 from isli import env as isli_env
-from isli.train.curriculum import aided_fields, curriculum_params
+from isli.train.curriculum import aided_fields, curriculum_params, imitation_weight
 from isli.train.policy import entropy_of, log_prob_of, policy_step, value_of
 from isli.train.privileged import leader_loss, leader_offset, teacher_action
 from isli.train.setup import (EPISODE_METRICS, LOSS_METRICS, STEP_METRICS, RunnerState, Setup, Transition, make_setup,
@@ -99,9 +99,10 @@ def own_mean(setup: Setup, batch: Transition) -> Callable:
     return lambda x: (x * own).sum() / count
 
 
-def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, targets):
-    """Clipped surrogate + (clipped) value loss - entropy bonus (+ the auxiliary leader loss), re-running
-    whole sequences."""
+def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, targets, imitation=None):
+    """Clipped surrogate + (clipped) value loss - entropy bonus (+ the auxiliary leader and imitation losses, the
+    latter weighted by `imitation`: this update's weight, isli.train.curriculum.imitation_weight; None: the
+    constant ppo.imitation_coef), re-running whole sequences."""
     if setup.ppo.leader_coef > 0:
         (_, (logits, value)), sown = setup.net.apply(params, init_carry, batch.obs, batch.reset,
                                                      mutable=["intermediates"])
@@ -130,7 +131,7 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
     loss_imitation = jnp.zeros(())
     if setup.ppo.imitation_coef > 0:  # nats per step, two action axes; skipped (0) for the paper's PPO
         loss_imitation = -log_prob_of(logits, batch.teacher_action).mean()
-        total = total + setup.ppo.imitation_coef * loss_imitation
+        total = total + (setup.ppo.imitation_coef if imitation is None else imitation) * loss_imitation
     stats = {
         "loss_total": total,
         "loss_actor": loss_actor,
@@ -144,11 +145,11 @@ def ppo_loss(setup: Setup, params, init_carry, batch: Transition, advantages, ta
     return total, stats
 
 
-def update_minibatch(setup: Setup, train_state: TrainState, minibatch):
+def update_minibatch(setup: Setup, train_state: TrainState, minibatch, imitation=None):
     """One gradient step on a minibatch of whole sequences (TrainState.apply_gradients, with the optimiser of
     the setup's traced numbers rather than the one the state was created with)."""
     init_carry, batch, advantages, targets = minibatch
-    grads, stats = jax.grad(partial(ppo_loss, setup), has_aux=True)(
+    grads, stats = jax.grad(partial(ppo_loss, setup, imitation=imitation), has_aux=True)(
         train_state.params, init_carry, batch, advantages, targets
     )
     updates, opt_state = optimiser(setup.ppo, setup.num_updates).update(grads, train_state.opt_state, train_state.params)
@@ -156,7 +157,7 @@ def update_minibatch(setup: Setup, train_state: TrainState, minibatch):
     return train_state.replace(step=train_state.step + 1, params=params, opt_state=opt_state), stats
 
 
-def update_epoch(setup: Setup, state, _):
+def update_epoch(setup: Setup, state, _, imitation=None):
     """Shuffle the envs, split them into minibatches (sequences stay whole), and step on each."""
     train_state, init_carry, traj, advantages, targets, key = state
     key, k_perm = jax.random.split(key)
@@ -169,7 +170,7 @@ def update_epoch(setup: Setup, state, _):
         return carry, jax.tree_util.tree_map(pick_env, traj), pick_env(advantages), pick_env(targets)
 
     minibatches = jax.vmap(take)(groups)
-    train_state, stats = jax.lax.scan(partial(update_minibatch, setup), train_state, minibatches)
+    train_state, stats = jax.lax.scan(partial(update_minibatch, setup, imitation=imitation), train_state, minibatches)
     return (train_state, init_carry, traj, advantages, targets, key), stats
 
 
@@ -183,12 +184,15 @@ def update_step(setup: Setup, runner: RunnerState, _):
     )
     key, k_epochs = jax.random.split(runner.key)
     state = (runner.train_state, init_carry, traj, advantages, targets, k_epochs)
-    state, stats = jax.lax.scan(partial(update_epoch, setup), state, None, setup.ppo.update_epochs)
+    imitation = imitation_weight(setup.ppo, runner.update, setup.num_updates)
+    state, stats = jax.lax.scan(partial(update_epoch, setup, imitation=imitation), state, None, setup.ppo.update_epochs)
     runner = runner._replace(train_state=state[0], key=key, update=runner.update + 1)
     metrics = update_metrics(setup, traj, stats)
     metrics["curriculum_r_p"], metrics["curriculum_w_ld"] = env_params.r_p, env_params.w_ld
     if "boid_arrive_share" in aided_fields(setup.curriculum):  # logged only where it is an aid: the pins keep keys
         metrics["curriculum_boid_arrive_share"] = env_params.boid_arrive_share
+    if setup.ppo.imitation_fade is not None:
+        metrics["imitation_weight"] = imitation
     return runner, metrics
 
 
