@@ -220,21 +220,6 @@ def test_bad_config_values_raise_a_clear_error(field, value):
     assert field in msg and ("must" in msg)
 
 
-def test_boid_arrive_leaders_mix_only_into_the_papers_law():
-    with pytest.raises(ValueError, match="boid_arrive_share = 0.5 is invalid: must be 0 with leader_rule=boid"):
-        make_params({"boid_arrive_share": 0.5, "leader_rule": "boid"})
-
-
-def test_an_episodes_leader_law_is_drawn_at_reset_on_its_own_stream():
-    keys = jax.random.split(jax.random.PRNGKey(0), 4000)
-    states = {}
-    for share in (0.0, 0.3, 1.0):
-        states[share] = jax.vmap(reset, in_axes=(0, None))(keys, make_params({"boid_arrive_share": share}))[1]
-    assert not states[0.0].boid_leader.any() and states[1.0].boid_leader.all()
-    assert float(states[0.3].boid_leader.mean()) == pytest.approx(0.3, abs=0.03)  # 4000 draws: 3.5 sigma is 0.025
-    np.testing.assert_array_equal(states[0.3].p, states[0.0].p)  # the spawn is that of an env without the aid
-
-
 def test_unknown_config_key_is_named():
     with pytest.raises(ValueError, match="v_maxx"):
         make_params({"v_maxx": 0.3})
@@ -292,21 +277,3 @@ def test_argmax_correct_by_hand(q, leader, expected):
     st = st.replace(q=jnp.asarray(q, jnp.int32), leader=jnp.int32(leader), p_p=far)
     _, _, _, _, info = STEP_ENV(jax.random.PRNGKey(1), st, jnp.array([6, 6]), params)
     assert float(info["argmax_correct"]) == pytest.approx(expected, rel=1e-6)
-
-
-def test_a_boid_episode_of_the_mixture_steps_as_the_boid_arrive_env():
-    # the state's draw reaches the dynamics: at share 1 every episode is the boid_arrive env's, at share 0 the paper's
-    # (another compiled program, so equal up to its last bits, not bit for bit)
-    key = jax.random.PRNGKey(4)
-    action = jnp.array([9, 3])
-    runs = {}
-    for name, cfg in (("mixed_boid", {"boid_arrive_share": 1.0}), ("arrive", {"leader_rule": "boid_arrive"}),
-                      ("mixed_paper", {"boid_arrive_share": 1e-9}), ("paper", {})):
-        params = make_params({"num_agents": 6, **cfg})
-        _, state = reset(key, params)
-        for k in range(30):
-            _, state, *_ = step_env(jax.random.fold_in(key, k), state, action, params)
-        runs[name] = np.asarray(state.p)
-    np.testing.assert_allclose(runs["mixed_boid"], runs["arrive"], atol=1e-5)
-    np.testing.assert_allclose(runs["mixed_paper"], runs["paper"], atol=1e-5)
-    assert np.abs(runs["arrive"] - runs["paper"]).max() > 1e-3  # the two laws part within 30 steps

@@ -5,7 +5,7 @@ import jax.numpy as jnp
 import numpy as np
 import pytest
 
-from isli.env import EnvParams, make_params
+from isli.env import EnvParams, make_params, reset, step_env
 from isli.env import dynamics as D
 from isli.env import energy as E
 
@@ -132,3 +132,43 @@ def test_params_defaults_are_set_c_with_the_papers_leader_and_ending():
                                                                                          0.05, 2000)
     leaves = jax.tree_util.tree_leaves(make_params())
     assert all(not isinstance(v, str) for v in leaves)  # static fields are not traced leaves
+
+
+def test_boid_arrive_leaders_mix_only_into_the_papers_law():
+    with pytest.raises(ValueError, match="boid_arrive_share = 0.5 is invalid: must be 0 with leader_rule=boid"):
+        make_params({"boid_arrive_share": 0.5, "leader_rule": "boid"})
+
+
+def test_an_episodes_leader_law_is_drawn_at_reset_on_its_own_stream():
+    keys = jax.random.split(jax.random.PRNGKey(0), 4000)
+    states = {}
+    for share in (0.0, 0.3, 1.0):
+        states[share] = jax.vmap(reset, in_axes=(0, None))(keys, make_params({"boid_arrive_share": share}))[1]
+    assert not states[0.0].boid_leader.any() and states[1.0].boid_leader.all()
+    assert float(states[0.3].boid_leader.mean()) == pytest.approx(0.3, abs=0.03)  # 4000 draws: 3.5 sigma is 0.025
+    np.testing.assert_array_equal(states[0.3].p, states[0.0].p)  # the spawn is that of an env without the aid
+
+
+@jax.jit
+def THIRTY_STEPS(key, state, action, params):
+    """30 steps of one action, step k's key folded from `key` and k: one compiled program per env program."""
+    def one(state, k):
+        return step_env(jax.random.fold_in(key, k), state, action, params)[1], None
+
+    return jax.lax.scan(one, state, jnp.arange(30))[0]
+
+
+def test_a_boid_episode_of_the_mixture_steps_as_the_boid_arrive_env():
+    # the state's draw reaches the dynamics: at share 1 every episode is the boid_arrive env's, at share 0 the paper's
+    # (another compiled program, so equal up to its last bits, not bit for bit)
+    key = jax.random.PRNGKey(4)
+    action = jnp.array([9, 3])
+    runs = {}
+    for name, cfg in (("mixed_boid", {"boid_arrive_share": 1.0}), ("arrive", {"leader_rule": "boid_arrive"}),
+                      ("mixed_paper", {"boid_arrive_share": 1e-9}), ("paper", {})):
+        params = make_params({"num_agents": 6, **cfg})
+        _, state = jax.jit(reset)(key, params)
+        runs[name] = np.asarray(THIRTY_STEPS(key, state, action, params).p)
+    np.testing.assert_allclose(runs["mixed_boid"], runs["arrive"], atol=1e-5)
+    np.testing.assert_allclose(runs["mixed_paper"], runs["paper"], atol=1e-5)
+    assert np.abs(runs["arrive"] - runs["paper"]).max() > 1e-3  # the two laws part within 30 steps

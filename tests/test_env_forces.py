@@ -74,7 +74,7 @@ def test_the_env_runs_the_same_on_either_force_path():
         traj = {}
         for path in ("by_hand", "autodiff"):
             params = make_params({"num_agents": n, "forces": path})
-            _, st = reset(jax.random.PRNGKey(2), params)
+            _, st = jax.jit(reset)(jax.random.PRNGKey(2), params)
             step = jax.jit(step_env)
             for t in range(50):
                 _, st, _, _, _ = step(jax.random.PRNGKey(t), st, jnp.array([t % 13, 12 - t % 13]), params)

@@ -30,12 +30,12 @@ def test_rollout_agrees_with_stepping_the_env_by_hand():
     key = jax.random.PRNGKey(3)
     out = evaluate_policy(policy, None, params, [0.3, 0.45], 2, key, batch_size=4)
     assert out.counts.shape == (1, 2, 2, K, N) and out.proportions.shape == (1, 2, 2, K, N)
-    step = jax.jit(isli_env.step_env)
+    step, reset = jax.jit(isli_env.step_env), jax.jit(isli_env.reset)
     for vi, v in enumerate([0.3, 0.45]):
         for e in range(2):
             k_reset, _, k_env, k_pol = episode_streams(episode_keys(key, [e])[0])
             p = params.replace(v_max=jnp.float32(v))
-            obs, state = isli_env.reset(k_reset, p)
+            obs, state = reset(k_reset, p)
             assert int(state.leader) == out.leader[0, vi, e]
             ret = 0.0
             for t in range(8):

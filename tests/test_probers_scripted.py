@@ -234,12 +234,16 @@ def test_the_leader_head_prober_keeps_station_on_the_heads_guess():
         make_policy("learned_head", params_env, net=make_actor_critic(ArchConfig("ds"), ModelConfig(**small)))
     net = make_actor_critic(ArchConfig("ds"), ModelConfig(**small, leader_head=True))
     policy = learned_policy(net, params_env, kind="learned_head")
-    obs, _ = jax.vmap(isli_env.reset, in_axes=(0, None))(jax.random.split(jax.random.PRNGKey(0), 3), params_env)
+    # each piece jitted: one compile apiece instead of the network's ops evaluated one by one
+    obs, _ = jax.jit(jax.vmap(isli_env.reset, in_axes=(0, None)))(jax.random.split(jax.random.PRNGKey(0), 3),
+                                                                  params_env)
     first = jnp.ones((3,), bool)
     seq = jax.tree_util.tree_map(lambda x: x[None], obs)
-    params = net.init(jax.random.PRNGKey(1), net.initialize_carry(3), seq, first[None])
-    _, action = policy.act(params, net.initialize_carry(3), obs, first, jax.random.split(jax.random.PRNGKey(2), 3))
-    (_, _), sown = net.apply(params, net.initialize_carry(3), seq, first[None], mutable=["intermediates"])
+    params = jax.jit(net.init)(jax.random.PRNGKey(1), net.initialize_carry(3), seq, first[None])
+    _, action = jax.jit(policy.act)(params, net.initialize_carry(3), obs, first,
+                                    jax.random.split(jax.random.PRNGKey(2), 3))
+    (_, _), sown = jax.jit(lambda *a: net.apply(*a, mutable=["intermediates"]))(params, net.initialize_carry(3), seq,
+                                                                                first[None])
     guess = sown["intermediates"]["leader_guess"][0][0]
     want = [velocity_to_action(station_velocity(g, 0.6 * policy.r_p, policy.station_gain, policy.prober_v_max),
                                policy.prober_v_max) for g in guess]

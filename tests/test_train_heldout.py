@@ -36,22 +36,31 @@ def test_each_episode_is_scored_on_its_final_counts():
     np.testing.assert_allclose(scores["heldout_leader_share"], [(0.75 + 0.5 + 0) / 3], rtol=1e-6)
 
 
-def _by_hand(setup, params, keys, env_params):
-    """The probe's score, step by step from Python: greedy actions, each episode scored at its first end."""
+def _stepper(setup, env_params):
+    """The greedy learned prober and one jitted step of it and the env, compiled once for every seed's parameters."""
     policy = make_policy("learned", env_params, net=setup.net, greedy=True)
 
     @jax.jit
-    def step(carry, obs, state, first, k):
+    def step(params, keys, carry, obs, state, first, k):
         step_keys = jax.vmap(lambda e: jax.random.fold_in(e, k))(keys)
         carry, action = policy.act(params, carry, obs, first, step_keys)
         return (carry, *jax.vmap(isli_env.step_env, in_axes=(0, 0, 0, None))(step_keys, state, action, env_params))
 
-    obs, state = jax.vmap(isli_env.reset, in_axes=(0, None))(keys, env_params)
+    return policy, step
+
+
+RESET_ALL = jax.jit(jax.vmap(isli_env.reset, in_axes=(0, None)))
+
+
+def _by_hand(stepper, params, keys, env_params):
+    """The probe's score, step by step from Python: greedy actions, each episode scored at its first end."""
+    policy, step = stepper
+    obs, state = RESET_ALL(keys, env_params)
     carry, first = policy.init_carry(len(keys)), jnp.ones((len(keys),), bool)
     hit, share = np.zeros(len(keys)), np.zeros(len(keys))
     ended = np.zeros(len(keys), bool)
     for k in range(int(env_params.max_steps)):
-        carry, obs, state, _, done, info = step(carry, obs, state, first, k)
+        carry, obs, state, _, done, info = step(params, keys, carry, obs, state, first, k)
         first = jnp.zeros_like(first)
         for e in np.flatnonzero(np.asarray(done) & ~ended):
             hit[e], share[e] = float(info["argmax_correct"][e]), float(info["leader_share"][e])
@@ -66,12 +75,13 @@ def test_the_probe_scores_what_a_step_by_step_rollout_scores(tmp_path):
     keys = jax.random.split(jax.random.fold_in(jax.random.PRNGKey(0), HELDOUT_KEY), 6)
     env_params = setup.env_params.replace(num_agents=4, v_max=0.3, hide_mask=None)
     # two seeds' initial networks: the claim holds for any parameters, so none are trained
-    obs, _ = jax.vmap(isli_env.reset, in_axes=(0, None))(keys, env_params)
+    obs, _ = RESET_ALL(keys, env_params)
     seeds_params = initial_params(setup.net, seed_keys(0, 2), obs)
     scores = jax.device_get(make_heldout(setup, 0, 4, 0.3, 6)(seeds_params))
+    stepper = _stepper(setup, env_params)
     for s in range(2):
         params = jax.tree_util.tree_map(lambda x: x[s], seeds_params)
-        hit, share = _by_hand(setup, params, keys, env_params)
+        hit, share = _by_hand(stepper, params, keys, env_params)
         # float32 sums of tie shares (1/3 of a hit) against numpy's float64 mean: equal to the last bit or two
         np.testing.assert_allclose(scores["heldout_argmax_q"][s], hit, rtol=1e-6)
         np.testing.assert_allclose(scores["heldout_leader_share"][s], share, rtol=1e-6)

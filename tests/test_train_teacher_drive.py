@@ -68,9 +68,15 @@ def test_the_teacher_acts_in_the_driven_envs_and_the_policy_in_the_others(rollou
 
 
 def test_the_ppo_losses_read_only_the_policys_own_envs(rollouts):
-    from isli.train.ppo import ppo_loss
+    from isli.train import ppo
 
     (free_setup, *_), (setup, params, carry, traj, adv, targets) = rollouts
+    # one compiled loss per setup (and batch shape) instead of the op-by-op evaluation of four
+    losses = {id(s): jax.jit(partial(ppo.ppo_loss, s)) for s in (setup, free_setup)}
+
+    def ppo_loss(s, *args):
+        return losses[id(s)](*args)
+
     own = np.arange(DRIVEN, 8)
     _, aided = ppo_loss(setup, params, carry, traj, adv, targets)
     # the same envs alone, with no env driven: the PPO terms are equal, the supervised ones read every env
