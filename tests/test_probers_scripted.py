@@ -264,17 +264,19 @@ def test_the_greedy_learned_prober_takes_the_argmax_action_and_the_evaluation_de
     params_env = isli_env.make_params({"num_agents": 4})
     small = dict(d_model=8, n_layers=1, ssm_size=4, hidden=8, gat_heads=2, t2v_dim=2, head_hidden=8, head_layers=1)
     net = make_actor_critic(ArchConfig("ds"), ModelConfig(**small))
-    obs, _ = jax.vmap(isli_env.reset, in_axes=(0, None))(jax.random.split(jax.random.PRNGKey(0), 16), params_env)
+    # each piece jitted: one compile apiece instead of the network's ops evaluated one by one
+    obs, _ = jax.jit(jax.vmap(isli_env.reset, in_axes=(0, None)))(jax.random.split(jax.random.PRNGKey(0), 16),
+                                                                  params_env)
     first = jnp.ones((16,), bool)
     seq = jax.tree_util.tree_map(lambda x: x[None], obs)
-    params = net.init(jax.random.PRNGKey(1), net.initialize_carry(16), seq, first[None])
-    _, (logits, _) = net.apply(params, net.initialize_carry(16), seq, first[None])
+    params = jax.jit(net.init)(jax.random.PRNGKey(1), net.initialize_carry(16), seq, first[None])
+    _, (logits, _) = jax.jit(net.apply)(params, net.initialize_carry(16), seq, first[None])
     keys = jax.random.split(jax.random.PRNGKey(2), 16)
     greedy = make_policy("learned", params_env, net=net, greedy=True)
-    _, action = greedy.act(params, net.initialize_carry(16), obs, first, keys)
+    _, action = jax.jit(greedy.act)(params, net.initialize_carry(16), obs, first, keys)
     np.testing.assert_array_equal(np.asarray(action), np.argmax(np.asarray(logits[0]), axis=-1))
     sampled = make_policy("learned", params_env, net=net, greedy=False)
-    _, drawn = sampled.act(params, net.initialize_carry(16), obs, first, keys)
+    _, drawn = jax.jit(sampled.act)(params, net.initialize_carry(16), obs, first, keys)
     assert np.any(np.asarray(drawn) != np.asarray(action))
 
 
