@@ -55,8 +55,8 @@ class PPOConfig:
     # leader; interception also leads it on the flock's course, which the paper's leader law needs (isli/env/PARAMS.md, leader_rule)
     imitation_teacher: str = "oracle_station"
     # beyond the paper: imitation_coef fades linearly to 0 over this fraction of the updates, so that PPO alone
-    # shapes the policy after it (the cross-entropy to a teacher that reads the true leader keeps the policy's entropy
-    # near that loss, about 1.1 nats; results/README.md); null = a constant weight
+    # shapes the policy after it (measured at 0.6: with the weight at 0 the prober left the leader and the held-out
+    # probe fell to chance; results/README.md); null = a constant weight
     imitation_fade: Optional[float] = None
     # beyond the paper: the share of the envs (the first round(share x num_envs)) in which imitation_teacher acts
     # instead of the policy, so that the leader head and the imitation loss see the contact states a learner rarely
