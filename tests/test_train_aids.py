@@ -150,6 +150,24 @@ def test_imitation_needs_a_nonnegative_weight_and_lowers_its_loss():
     assert np.all(np.isfinite(loss)) and loss[-1] < loss[0] - 0.05  # the policy moves toward the teacher
 
 
+def test_each_update_weighs_its_imitation_loss_by_the_faded_weight():
+    from isli.train.ppo import make_train
+    from isli.train.setup import seed_keys
+
+    # smoke: 4 updates, fade 0.5 of them, so the weights are 1, 0.5, 0, 0; the loss terms are means over the update's
+    # minibatches, and the total is linear in them, so what the total holds beyond the other terms is weight x loss
+    setup, init, chunk = make_train(compose_typed(["+arch=ds", "preset=smoke", "ppo.imitation_coef=1.0",
+                                                   "ppo.imitation_fade=0.5"]))
+    _, m = chunk(init(seed_keys(0, 1)), 4)
+    m = {k: np.asarray(v)[0] for k, v in m.items()}
+    np.testing.assert_allclose(m["imitation_weight"], [1.0, 0.5, 0.0, 0.0], atol=1e-7)
+    ppo = setup.ppo
+    others = (m["loss_actor"] + ppo.vf_coef * m["loss_value"] - ppo.ent_coef * m["entropy"]
+              + ppo.leader_coef * m["loss_leader"])
+    assert np.all(m["loss_imitation"] > 1.0)  # the term is computed at every update, weighted or not
+    np.testing.assert_allclose(m["loss_total"] - others, m["imitation_weight"] * m["loss_imitation"], atol=2e-4)
+
+
 def test_staggered_starts_put_the_envs_out_of_phase():
     from isli.train.ppo import init_runner, make_train, staggered_steps
     from isli.train.setup import seed_keys

@@ -68,31 +68,27 @@ def test_the_teacher_acts_in_the_driven_envs_and_the_policy_in_the_others(rollou
 
 
 def test_the_ppo_losses_read_only_the_policys_own_envs(rollouts):
-    from isli.train import ppo
+    from isli.train.ppo import ppo_loss
 
     (free_setup, *_), (setup, params, carry, traj, adv, targets) = rollouts
     # one compiled loss per setup (and batch shape) instead of the op-by-op evaluation of four
-    losses = {id(s): jax.jit(partial(ppo.ppo_loss, s)) for s in (setup, free_setup)}
-
-    def ppo_loss(s, *args):
-        return losses[id(s)](*args)
-
+    aided_loss, free_loss = jax.jit(partial(ppo_loss, setup)), jax.jit(partial(ppo_loss, free_setup))
     own = np.arange(DRIVEN, 8)
-    _, aided = ppo_loss(setup, params, carry, traj, adv, targets)
+    _, aided = aided_loss(params, carry, traj, adv, targets)
     # the same envs alone, with no env driven: the PPO terms are equal, the supervised ones read every env
-    _, alone = ppo_loss(free_setup, params, envs(carry, own, axis=0), envs(traj, own), adv[:, own], targets[:, own])
+    _, alone = free_loss(params, envs(carry, own, axis=0), envs(traj, own), adv[:, own], targets[:, own])
     for name in ("loss_actor", "loss_value", "entropy", "approx_kl", "clip_frac"):
         np.testing.assert_allclose(float(aided[name]), float(alone[name]), rtol=2e-5, atol=1e-7, err_msg=name)
     # what the driven envs' advantages, values and log-probs say moves no PPO term; their teacher labels do count
     poisoned = traj._replace(value=traj.value.at[:, :DRIVEN].add(50.0), log_prob=traj.log_prob.at[:, :DRIVEN].add(3.0),
                              teacher_action=traj.teacher_action.at[:, :DRIVEN].set(0))
-    _, moved = ppo_loss(setup, params, carry, poisoned, adv.at[:, :DRIVEN].add(100.0), targets.at[:, :DRIVEN].add(9.0))
+    _, moved = aided_loss(params, carry, poisoned, adv.at[:, :DRIVEN].add(100.0), targets.at[:, :DRIVEN].add(9.0))
     for name in ("loss_actor", "loss_value", "entropy", "approx_kl", "clip_frac", "loss_leader"):
         np.testing.assert_allclose(float(moved[name]), float(aided[name]), rtol=2e-5, atol=1e-7, err_msg=name)
     assert float(moved["loss_imitation"]) != float(aided["loss_imitation"])
     # the supervised terms average over every env: half the driven envs', half the own envs'
     driven = np.arange(DRIVEN)
-    _, teacher_only = ppo_loss(free_setup, params, envs(carry, driven, axis=0), envs(traj, driven), adv[:, driven],
+    _, teacher_only = free_loss(params, envs(carry, driven, axis=0), envs(traj, driven), adv[:, driven],
                                targets[:, driven])
     for name in ("loss_imitation", "loss_leader"):
         np.testing.assert_allclose(float(aided[name]), (float(alone[name]) + float(teacher_only[name])) / 2,
