@@ -112,7 +112,7 @@ def test_a_run_without_its_file_is_named(runs_root, capsys):
     assert report.skipped[0][1].startswith("eval run e-disc (disconnection) has no meta.json")
 
 
-def test_main_without_a_root_exits_zero(tmp_path, capsys):
+def test_main_without_a_root_exits_zero(tmp_path, capsys, shipped_prober_alone):
     code = figures.main(["--root", str(tmp_path / "nowhere"), "--out", str(tmp_path / "figs")])
     assert code == 0
     out = capsys.readouterr().out
@@ -120,9 +120,24 @@ def test_main_without_a_root_exits_zero(tmp_path, capsys):
     assert (tmp_path / "figs" / "INDEX.md").is_file()
 
 
-def test_every_skip_hint_on_a_fresh_clone_can_be_run_as_printed(tmp_path, monkeypatch, capsys):
-    """Nothing under --root: the figures fall back to the shipped prober, and each figure that cannot be drawn
-    names a command that runs: an evaluation hint names its run (python -m isli.evaluate needs run=)."""
+@pytest.fixture
+def shipped_prober_alone(tmp_path, monkeypatch) -> Path:
+    """A shipped root holding the shipped prober and none of the evaluation records shipped beside it."""
+    import shutil
+
+    import isli.runs.record
+    from conftest import ROOT
+
+    root = tmp_path / "trained"
+    shutil.copytree(ROOT / "trained" / "runs" / "tgr-a81e9c31f3", root / "runs" / "tgr-a81e9c31f3")
+    monkeypatch.setattr(isli.runs.record, "SHIPPED_ROOT", root)
+    return root
+
+
+def test_every_skip_hint_on_a_fresh_clone_can_be_run_as_printed(tmp_path, monkeypatch, capsys, shipped_prober_alone):
+    """Nothing under --root and no shipped evaluation records: the figures fall back to the shipped prober, and each
+    figure that cannot be drawn names a command that runs: an evaluation hint names its run (python -m
+    isli.evaluate needs run=)."""
     import re
     import shlex
 
@@ -139,3 +154,21 @@ def test_every_skip_hint_on_a_fresh_clone_can_be_run_as_printed(tmp_path, monkey
         assert any(o.startswith("run=") for o in overrides), overrides
         assert (ROOT / next(o for o in overrides if o.startswith("run="))[4:] / "summary.json").is_file()
         compose_eval(overrides)  # a config the evaluation composes, as printed
+
+
+def test_a_fresh_clone_draws_every_gallery_figure_from_the_shipped_records(tmp_path, monkeypatch, capsys):
+    """Nothing under --root: every figure of the README's gallery is drawn from the evaluation records shipped in
+    trained/evals/ (isli.runs.ship) beside the shipped prober; only the grid search, which needs its sweep, is not."""
+    import re
+
+    from conftest import ROOT
+
+    monkeypatch.chdir(ROOT)
+    assert figures.main(["--root", str(tmp_path / "empty"), "--out", str(tmp_path / "figs"), "--dpi", str(DPI)]) == 0
+    out = capsys.readouterr().out
+    gallery = set(re.findall(r"docs/figures/([\w.]+\.(?:png|gif))", (ROOT / "README.md").read_text()))
+    drawn = {p.name for p in (tmp_path / "figs").iterdir()}
+    assert len(gallery) >= 11 and gallery <= drawn, sorted(gallery - drawn)
+    assert "skipped 1: grid_search_table" in out, out
+    shipped = len(list((ROOT / "trained" / "evals").glob("*/summary.json")))
+    assert f"using the prober and the {shipped} evaluation record(s) shipped in trained/" in out, out

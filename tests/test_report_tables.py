@@ -14,14 +14,16 @@ from isli.evaluate.tables import accuracy_table, conditions_summary, headline, s
 from isli.runs.record import RunRecord
 
 
-def _train_run(root, arch, returns_per_seed):
-    """A completed arch_comparison run whose seed s logs returns_per_seed[s] at updates 0..U-1."""
+def _train_run(root, arch, returns_per_seed, name="x", sweep="arch_comparison", config=None):
+    """A completed train run (of `sweep`) whose seed s logs returns_per_seed[s] at updates 0..U-1."""
     rows = [{"update": u, "seed": s, "env_steps": (u + 1) * 100, "episode_return": float(r),
              "leader_share": 0.1 * s, "r_ld": 2.0}
             for s, seq in enumerate(returns_per_seed) for u, r in enumerate(seq)]
-    rec = RunRecord(root / "runs" / f"{arch}-x")
+    rec = RunRecord(root / "runs" / f"{arch}-{name}")
+    if config is not None:
+        rec.write_config(config)
     rec.write_table("metrics.parquet", pd.DataFrame(rows))
-    rec.update_summary(run_id=f"{arch}-x", job_type="train", sweep="arch_comparison", arch=arch, status="completed",
+    rec.update_summary(run_id=f"{arch}-{name}", job_type="train", sweep=sweep, arch=arch, status="completed",
                        preset="cpu", wall_time_s=10.0, created=1.0, machine="2-core CPU")
 
 
@@ -216,3 +218,18 @@ def test_each_identification_row_stands_beside_its_oracle_bound_and_the_passive_
         ["5.3%", "98.0%", "99.0%", "75.8%"]  # the bound is the best oracle of the setting (interception here)
     assert [learned_a[col[k]] for k in ("oracle bound", "passive classifier", "paper")] == ["79.0%", "–", "75.8%"]
     assert learned_c[col["other posterior, same episodes"]] == "snapshot 70%"  # the second posterior, beside
+
+
+def test_train_runs_of_different_recipes_are_never_pooled_as_seeds(tmp_path):
+    """Without the arch sweep the table falls back to every train run: one row per recipe, each over its own seeds
+    (entropy 0.01: finals 9 and 19, mean 14; entropy 0.05: final 100), not one TGR row of three seeds."""
+    root, out = tmp_path / "outputs", tmp_path / "results"
+    _train_run(root, "tgr", [list(range(10)), [10 + u for u in range(10)]], name="a", sweep=None,
+               config={"ppo": {"ent_coef": 0.01}})
+    _train_run(root, "tgr", [[100.0] * 10], name="b", sweep=None, config={"ppo": {"ent_coef": 0.05}})
+    report.build(root, out, log=lambda *_: None)
+    arch = pd.read_csv(out / "arch_comparison.csv").set_index("recipe")
+    assert len(arch) == 2 and set(arch["arch"]) == {"tgr"}, arch
+    rows = {label.split("ent_coef=")[1][:4]: row for label, row in arch.iterrows()}
+    assert rows["0.01"]["seeds"] == 2 and rows["0.01"]["final_return_mean"] == pytest.approx(14.0)
+    assert rows["0.05"]["seeds"] == 1 and rows["0.05"]["final_return_mean"] == pytest.approx(100.0)

@@ -6,7 +6,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from isli.runs.record import SHIPPED_ROOT, RunRecord, run_index
+from isli.runs.record import SHIPPED_ROOT, RunRecord, run_index, shown_path
 
 
 class EvalError(ValueError):
@@ -51,10 +51,8 @@ def resolve_run(run: str, output_root: str | Path) -> RunRecord:
     plain = not set(str(run)) & set("*?[]")  # a run id, not a pattern
     shipped = sorted(SHIPPED_ROOT.glob(f"**/runs/{run}/summary.json")) if plain else []
     if shipped:  # a run committed with the repository is in no user index: name its folder
-        folder = shipped[0].parent
-        shown = folder.relative_to(Path.cwd()) if folder.is_relative_to(Path.cwd()) else folder
         raise EvalError(f"run={run!r} is not in the index under output_root={str(output_root)!r}; it is a run "
-                        f"committed with the repository: run={shown}")
+                        f"committed with the repository: run={shown_path(shipped[0].parent)}")
     raise EvalError(f"run={run!r} is neither a run folder nor a run id in the index under "
                     f"output_root={str(output_root)!r}; train runs there: {known}")
 

@@ -167,7 +167,7 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--dpi {args.dpi}: the PNG resolution must be >= 10 dots per inch (default 150)")
     root = Path(args.root)
     try:
-        from isli.runs.record import SHIPPED_ROOT, run_index  # lazy: tracking is written alongside this module
+        from isli.runs.record import SHIPPED_ROOT, run_index, shown_path  # lazy: tracking is written alongside this module
     except ImportError as err:
         print(f"figures: cannot read the run index ({err}) — install the package: `make install`")
         return 1
@@ -177,7 +177,9 @@ def main(argv: list[str] | None = None) -> int:
     if not (len(index) and (index["job_type"] == "train").any()):
         shipped = _resolve_paths(run_index(SHIPPED_ROOT), SHIPPED_ROOT)
         if len(shipped):
-            print(f"figures: no training run under {root}/: using the prober shipped in {SHIPPED_ROOT}/")
+            evals = int((shipped["job_type"] == "eval").sum())
+            print(f"figures: no training run under {root}/: using the prober and the {evals} evaluation record(s) "
+                  f"shipped in {shown_path(SHIPPED_ROOT)}/")
             index = pd.concat([index, shipped], ignore_index=True) if len(index) else shipped
     report = build_all(index, args.out, dpi=args.dpi, only=args.only)
     index_md = write_index(report, args.out, args.root)

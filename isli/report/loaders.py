@@ -3,7 +3,6 @@
 that makes them."""
 from __future__ import annotations
 
-import contextlib
 import json
 from pathlib import Path
 
@@ -11,14 +10,15 @@ import numpy as np
 import pandas as pd
 
 from isli.runs.best import best_train_run
-from isli.runs.record import read_parquet_file
+from isli.runs.record import read_parquet_file, shown_path, source_folder
 from isli.report.frames import check_trajectory, disconnection_event, headline_rate, learned_isli
 from isli.report.recipes import label_runs_by_recipe, read_config
 
 # Where one recorded episode is wanted, eval experiments are searched in this order.
 CONFIDENCE_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast")  # one confidence-histogram figure each
-EPISODE_EXPERIMENTS = ("control_rate_5hz", "generalization", "confidence_n19", "confidence_n19_fast",
-                       "baselines", "disconnection")
+# The episode figures draw the first that recorded one: the headline 20 Hz episode before the 5 Hz one.
+EPISODE_EXPERIMENTS = ("generalization", "confidence_n19", "confidence_n19_fast", "baselines", "control_rate_5hz",
+                       "disconnection")
 RELIABILITY_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast", "baselines", "generalization")
 # The commands that produce each kind of input (the Makefile's front door where it has a target).
 SWEEP_COMMANDS = {"arch_comparison": "make sweep-arch", "grid_search": "make sweep-grid"}
@@ -33,10 +33,7 @@ def eval_command(experiment: str, run=None) -> str:
         return EVAL_COMMANDS[experiment]
     where = ""
     if run is not None and not (isinstance(run, float) and run != run):
-        folder = Path(str(run))
-        with contextlib.suppress(ValueError):
-            folder = folder.resolve().relative_to(Path.cwd().resolve())
-        where = f" run={folder}"
+        where = f" run={shown_path(str(run))}"
     return f"python -m isli.evaluate +experiment={experiment}{where}"
 
 
@@ -97,7 +94,7 @@ def latest_eval_run(index: pd.DataFrame, experiment: str, *files: str) -> pd.Ser
             return row
     latest = runs.iloc[-1]
     raise MissingInputs(f"eval run {latest['run_id']} ({experiment}) has no {', '.join(_has(latest, *files))}"
-                        f" — run `{eval_command(experiment, latest.get('source_path'))}`")
+                        f" — run `{eval_command(experiment, source_folder(latest['path'], latest))}`")
 
 
 def machine_of(path) -> str | None:

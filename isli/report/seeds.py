@@ -15,15 +15,15 @@ import pandas as pd
 
 from isli.estimator.metrics import expected_calibration_error, t_interval
 from isli.probers.policy import KINDS
-from isli.runs.record import RunRecord, read_parquet_file, recipe_hash
+from isli.runs.record import RunRecord, read_parquet_file, recipe_hash, source_folder
 
 SPREAD_GROUP = ["experiment", "estimator_mode", "variant", "prober", "env_setting", "control_hz", "recipe"]
 
 
-def _recipe(summary) -> str:
+def _recipe(record_path, summary) -> str:
     """The source run's recipe hash (10 hex), or its run id where its folder is not on this machine."""
-    source = Path(str(summary.get("source_path") or ""))
-    if (source / "config.yaml").exists():
+    source = source_folder(record_path, summary)
+    if source is not None and (source / "config.yaml").exists():
         return recipe_hash(RunRecord(source).read_config())[:10]
     return f"run {summary.get('source_run')}"
 
@@ -36,7 +36,7 @@ def per_seed_rows(experiment: str, run, summary, mode: str, variant: str) -> pd.
         return pd.DataFrame()
     episodes = read_parquet_file(path)
     episodes = episodes[episodes["prober"].map(lambda p: p in KINDS and KINDS[p].seeded)]
-    recipe, rows = _recipe(summary), []
+    recipe, rows = _recipe(run["path"], summary), []
     for (prober, setting, repeat, seed), g in episodes.groupby(["prober", "env_setting", "action_repeat", "seed"]):
         rows.append({"experiment": experiment, "estimator_mode": mode, "variant": variant, "prober": prober,
                      "env_setting": setting, "control_hz": 20 / int(repeat), "recipe": recipe,

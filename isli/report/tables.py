@@ -4,7 +4,8 @@
 
 Reads the run index (never wandb) like `isli.report.figures`, and writes into --out:
 
-* ``arch_comparison.csv``: per architecture of sweep arch_comparison, the return of each seed
+* ``arch_comparison.csv``: per recipe (an architecture of sweep arch_comparison; without the sweep, each recipe of
+  the train runs, `isli.report.recipes`: seeds of different recipes are never pooled), the return of each seed
   averaged over the last 10% of its updates (the window of the run's summary, `isli.train.job.final_window`;
   the last update alone is one noisy batch of episodes), then mean, s.d., min, max and a t-based 95%
   interval across seeds.
@@ -48,12 +49,13 @@ def seed_final_returns(metrics: pd.DataFrame) -> pd.DataFrame:
     """Per (arch, run_id, seed): the means over the run summary's final window (`isli.train.job.final_window`),
     and the start return over as many of its first updates that ended episodes."""
     rows = []
-    for (arch, run_id), run in metrics.groupby(["arch", "run_id"], sort=False):
+    recipe = metrics["recipe"] if "recipe" in metrics else metrics["arch"]
+    for (arch, label, run_id), run in metrics.groupby(["arch", recipe.rename("recipe"), "run_id"], sort=False):
         tail = final_window(run)
         ended = run.dropna(subset=["episode_return"]).sort_values("update")
         for seed, last in tail.groupby("seed"):
             first = ended[ended["seed"] == seed].head(len(last))
-            rows.append({"arch": arch, "run_id": run_id, "seed": int(seed),
+            rows.append({"arch": arch, "recipe": label, "run_id": run_id, "seed": int(seed),
                          "env_steps": int(run.loc[run["seed"] == seed, "env_steps"].max()),
                          "start_return": first["episode_return"].mean(), "final_return": last["episode_return"].mean(),
                          "final_leader_share": last["leader_share"].mean() if "leader_share" in last else math.nan,
@@ -62,15 +64,16 @@ def seed_final_returns(metrics: pd.DataFrame) -> pd.DataFrame:
 
 
 def arch_table(metrics: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
-    """One row per architecture: the seeds' final returns summarised (see the module docstring)."""
+    """One row per recipe (its label names the encoder where that is what differs): the seeds' final returns
+    summarised (see the module docstring)."""
     per_seed = seed_final_returns(metrics)
     rows = []
-    for arch, g in per_seed.groupby("arch", sort=False):
+    for (arch, recipe), g in per_seed.groupby(["arch", "recipe"], sort=False):
         lo, hi = t_interval(g["final_return"])
-        run = runs[runs["arch"] == arch].iloc[-1]
+        run = runs[runs["run_id"].isin(g["run_id"])].iloc[-1]
         wall = float(run["wall_time_s"]) if pd.notna(run.get("wall_time_s")) else math.nan
         steps = int(g["env_steps"].max())
-        rows.append({"arch": arch, "seeds": len(g), "env_steps_per_seed": steps,
+        rows.append({"arch": arch, "recipe": recipe, "seeds": len(g), "env_steps_per_seed": steps,
                      "start_return_mean": g["start_return"].mean(), "final_return_mean": g["final_return"].mean(),
                      "final_return_sd": g["final_return"].std(ddof=1) if len(g) > 1 else math.nan,
                      "final_return_ci_low": lo, "final_return_ci_high": hi,

@@ -258,8 +258,26 @@ def index_row(record: RunRecord) -> dict | None:
     return row
 
 
+def source_folder(record_path: str | Path, summary: dict) -> Path | None:
+    """The train run folder an eval record at `record_path` (ROOT/evals/ID) evaluated. A shipped record stores it
+    relative to its ROOT (isli.runs.ship), one written here may store it absolute."""
+    source = summary.get("source_path")
+    if not isinstance(source, str) or not source:  # absent, or NaN in an index row
+        return None
+    source = Path(source)
+    return source if source.is_absolute() else Path(record_path).parent.parent / source
+
+
 SHIPPED_ROOT = Path(__file__).resolve().parents[2] / "trained"
 """Run records committed with the repository (the trained prober that `make evaluate` falls back to)."""
+
+
+def shown_path(path: str | Path) -> Path:
+    """`path` as a user types it from here: relative to the working directory when it lies below it."""
+    path = Path(path)
+    with contextlib.suppress(ValueError):
+        return path.resolve().relative_to(Path.cwd().resolve())
+    return path
 
 
 def _readable_row(record: RunRecord) -> dict | None:

@@ -62,7 +62,10 @@ def fig_posterior_timeline(posterior: pd.DataFrame, out_dir: Path | str, *, pref
             verdict = f" · final posterior tied between {len(top)} agents" + (", the leader among them" if leader in top else "")
         else:
             verdict = " · final guess correct" if top[0] == leader else f" · final guess agent {top[0]} (wrong)"
-        ax.set_title(f"Leader posterior, N={n} ({experiment}, episode {episode})\n{verdict.lstrip(' ·')}", fontsize=9)
+        repeat = int(d["action_repeat"].iloc[0]) if "action_repeat" in d and len(d) else 1
+        rate = f", action repeat {repeat}" if repeat != 1 else ""  # a 5 Hz episode says so
+        ax.set_title(f"Leader posterior, N={n} ({experiment}{rate}, episode {episode})\n{verdict.lstrip(' ·')}",
+                     fontsize=9)
     return save_figure(fig, out_dir, "posterior_timeline", dpi)
 
 
@@ -86,7 +89,7 @@ def fig_disconnection_timeline(posterior: pd.DataFrame, meta: dict, out_dir: Pat
         leader = _draw_posteriors(ax, d, hidden)
         names = ", ".join(map(str, hidden)) or "?"
         ax.axvline(hide, color="0.25", ls="--", lw=1.2)
-        ax.text(hide, 1.0, f" agents {names} hidden", ha="left", va="top", fontsize=8, color="0.25")
+        ax.text(hide, 0.5, f"agents {names} hidden ", rotation=90, ha="right", va="center", fontsize=8, color="0.25")
         title = f"Disconnection at t={hide:.1f} s (episode {episode})"
         if leader is not None:
             dl = d[d["agent"] == leader]
@@ -94,8 +97,8 @@ def fig_disconnection_timeline(posterior: pd.DataFrame, meta: dict, out_dir: Pat
             after = dl[dl["time_s"] >= hide]
             if len(before):
                 t_b, p_b = before["time_s"].iloc[-1], before["posterior"].iloc[-1]
-                ax.annotate(f"before: $p_L$={p_b:.1%}", xy=(t_b, p_b), xytext=(-70, -24 if p_b > 0.8 else 12),
-                            textcoords="offset points", fontsize=8, arrowprops={"arrowstyle": "->"})
+                ax.annotate(f"before: $p_L$={p_b:.1%}", xy=(t_b, p_b), xytext=(-24, -24 if p_b > 0.8 else 12),
+                            textcoords="offset points", ha="right", fontsize=8, arrowprops={"arrowstyle": "->"})
             if len(after):
                 i = after["posterior"].idxmin()
                 t_m, p_m = after.loc[i, "time_s"], after.loc[i, "posterior"]

@@ -1,0 +1,114 @@
+"""isli.runs.ship: a completed eval record copied into the shipped root names no folder of the machine that made it,
+keeps the tables the figures read, and a record that is not a completed evaluation is refused in one line."""
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pandas as pd
+import pytest
+
+from isli.runs.record import RunRecord, run_index, source_folder
+from isli.runs.ship import main, ship_record
+
+pytestmark = pytest.mark.unit
+
+
+def _eval_record(repo: Path, status="completed", job_type="eval", big_bytes=0) -> Path:
+    """A record as `python -m isli.evaluate run=trained/runs/ID` leaves it in repo/outputs: paths absolute, the
+    evaluated run in the shipped root repo/trained."""
+    source = repo / "trained" / "runs" / "tgr-0000000000"
+    source.mkdir(parents=True, exist_ok=True)
+    RunRecord(source).update_summary(run_id=source.name, job_type="train", status="completed")
+    folder = repo / "outputs" / "evals" / f"confidence_n19-{status}-{job_type}"
+    folder.mkdir(parents=True)
+    record = RunRecord(folder)
+    record.write_config({"run": str(source), "source_run": source.name, "output_root": "outputs",
+                         "eval": {"name": "confidence_n19"}})
+    record.update_summary(run_id=folder.name, job_type=job_type, status=status, experiment="confidence_n19",
+                          source_run=source.name, source_path=str(source),
+                          overrides=f"+experiment=confidence_n19 run={source} output_root=outputs")
+    pd.DataFrame({"episode": [0, 1], "correct": [True, False]}).to_parquet(folder / "episodes.parquet")
+    (folder / "meta.json").write_text(json.dumps({"hide_time_s": 131.0}))
+    (folder / "likelihood-learned-isli-ar1-seed0.npz").write_bytes(b"0" * 64)  # the estimator's fit: not shipped
+    (folder / "run.log").write_text(f"log of {folder}\n")
+    (folder / ".lock").write_text("123\n")
+    if big_bytes:
+        (folder / "posterior.parquet").write_bytes(b"0" * big_bytes)
+    return folder
+
+
+@pytest.fixture
+def repo(tmp_path, monkeypatch) -> Path:
+    (tmp_path / "repo").mkdir()
+    monkeypatch.chdir(tmp_path / "repo")
+    return tmp_path / "repo"
+
+
+def _texts(folder: Path) -> str:
+    return "".join(p.read_text() for p in folder.iterdir() if p.suffix in (".json", ".yaml"))
+
+
+def test_a_shipped_record_keeps_its_tables_and_names_no_folder_of_its_machine(repo):
+    folder = _eval_record(repo)
+
+    copy, too_large = ship_record(folder, repo / "trained")
+
+    assert copy == repo / "trained" / "evals" / folder.name and too_large == []
+    assert sorted(p.name for p in copy.iterdir()) == ["config.yaml", "episodes.parquet", "meta.json", "summary.json"]
+    assert str(repo) not in _texts(copy)
+    summary = RunRecord(copy).read_summary()
+    assert summary["source_path"] == "runs/tgr-0000000000"  # relative to the shipped root
+    assert source_folder(copy, summary) == repo / "trained" / "runs" / "tgr-0000000000"
+    assert "run=trained/runs/tgr-0000000000" in summary["overrides"].split()
+    config = RunRecord(copy).read_config()
+    assert config["run"] == "trained/runs/tgr-0000000000" and config["output_root"] == "trained"
+    index = run_index(repo / "trained")
+    assert sorted(zip(index["job_type"], index["status"])) == [("eval", "completed"), ("train", "completed")]
+    pd.testing.assert_frame_equal(pd.read_parquet(copy / "episodes.parquet"),
+                                  pd.read_parquet(folder / "episodes.parquet"))
+    assert RunRecord(folder).read_summary()["source_path"] == str(repo / "trained" / "runs" / "tgr-0000000000")
+
+
+def test_an_absolute_source_outside_the_shipped_root_is_kept_and_still_found(repo):
+    folder = _eval_record(repo)
+    copy, _ = ship_record(folder, repo / "elsewhere")
+    summary = RunRecord(copy).read_summary()
+    assert source_folder(copy, summary) == repo / "trained" / "runs" / "tgr-0000000000"
+
+
+def test_a_table_over_the_size_limit_is_left_out_and_named(repo, capsys):
+    folder = _eval_record(repo, big_bytes=2 * 2**20)
+    assert main([str(folder), "--to", "trained", "--max-mb", "1"]) == 0
+    out = capsys.readouterr().out.strip()
+    assert out.count("\n") == 0 and "posterior.parquet (2.0 MB > --max-mb 1)" in out, out
+    assert not (repo / "trained" / "evals" / folder.name / "posterior.parquet").exists()
+
+
+def test_shipping_again_replaces_the_earlier_copy(repo):
+    folder = _eval_record(repo)
+    copy, _ = ship_record(folder, repo / "trained")
+    (copy / "stale.csv").write_text("a\n1\n")
+    ship_record(folder, repo / "trained")
+    assert not (copy / "stale.csv").exists() and (copy / "episodes.parquet").is_file()
+    assert [p.name for p in (repo / "trained" / "evals").iterdir()] == [folder.name]  # no staging folder left
+
+
+@pytest.mark.parametrize("status, job_type, said", [("running", "eval", "status 'running'"),
+                                                    ("completed", "train", "a train record")])
+def test_a_record_that_is_not_a_completed_evaluation_is_refused_in_one_line(repo, capsys, status, job_type, said):
+    good = _eval_record(repo)
+    bad = _eval_record(repo, status=status, job_type=job_type)
+    assert main([str(good), str(bad), "--to", "trained"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and said in err and str(bad) in err, err
+    assert not (repo / "trained" / "evals").exists()  # checked before anything is copied
+
+
+def test_a_folder_without_a_summary_and_a_bad_size_limit_are_refused_in_one_line(repo, capsys):
+    assert main([str(repo / "nothing"), "--to", "trained"]) == 2
+    assert "no summary.json" in capsys.readouterr().err
+    with pytest.raises(SystemExit) as stop:
+        main([str(_eval_record(repo)), "--max-mb", "0"])
+    assert stop.value.code == 2 and "--max-mb 0.0: must be a size in MB above 0" in capsys.readouterr().err
+    assert not (repo / "trained" / "evals").exists()
