@@ -3,6 +3,8 @@ from __future__ import annotations
 
 import subprocess
 
+from pathlib import Path
+
 import pytest
 
 from conftest import compose_eval
@@ -95,7 +97,10 @@ def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
     from isli.runs.record import SHIPPED_ROOT
 
     path, message = choose_run(tmp_path / "empty", SHIPPED_ROOT)
-    assert path == str(best_tgr_run(SHIPPED_ROOT)["path"]) and "using the shipped prober" in message
+    assert Path(path).resolve() == Path(best_tgr_run(SHIPPED_ROOT)["path"]).resolve()
+    assert "using the shipped prober" in message
+    if SHIPPED_ROOT.is_relative_to(Path.cwd().resolve()):  # from the checkout: a run= the user can copy
+        assert not Path(path).is_absolute() and message.endswith(f", {path})"), message
     assert main(["--root", str(root), "--only", "nope"]) == 2
     assert set(QUICK) == set(EXPERIMENTS)
 

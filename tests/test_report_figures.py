@@ -172,3 +172,7 @@ def test_a_fresh_clone_draws_every_gallery_figure_from_the_shipped_records(tmp_p
     assert "skipped 1: grid_search_table" in out, out
     shipped = len(list((ROOT / "trained" / "evals").glob("*/summary.json")))
     assert f"using the prober and the {shipped} evaluation record(s) shipped in trained/" in out, out
+    rows = {line.split(" | ")[1]: line for line in (tmp_path / "figs" / "INDEX.md").read_text().splitlines()
+            if line.startswith("| [")}
+    for episode_figure in ("episode_snapshots", "episode_gif"):  # the headline 20 Hz episode, not the 5 Hz one
+        assert "generalization-" in rows[episode_figure] and "control_rate_5hz-" not in rows[episode_figure]

@@ -103,6 +103,9 @@ def test_posterior_timeline_prefers_n8_then_the_smallest(tmp_path):
     leader = next(line for line in ax.get_lines() if line.get_label().startswith("leader"))
     assert leader.get_color() == "black" and leader.get_linewidth() > 2
     assert pick_small_swarm_episode(make_posterior(sizes=(12, 10, 11))) == ("generalization", 1)
+    assert "action repeat" not in ax.get_title()
+    slow = figures.fig_posterior_timeline(make_posterior(sizes=(8,)).assign(action_repeat=4), tmp_path, dpi=DPI)
+    assert "(generalization, action repeat 4, episode 0)" in slow.figure.axes[0].get_title()  # a 5 Hz episode
 
 
 def test_disconnection_timeline_marks_and_annotates(tmp_path):

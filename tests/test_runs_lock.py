@@ -49,12 +49,3 @@ def test_the_lock_is_free_again_after_its_holder_is_killed(tmp_path):
     assert run_index(tmp_path).iloc[0]["status"] == "interrupted"  # its process is gone
     with RunLock(record.path):  # taken over without any manual cleanup
         assert is_held(record.path)
-
-
-def test_a_record_stores_paths_inside_its_root_relative_to_it(tmp_path):
-    from isli.runs.lifecycle import portable_path
-
-    assert portable_path(tmp_path / "hydra" / "2026-12-17_x", tmp_path) == "hydra/2026-12-17_x"
-    assert portable_path(tmp_path / "runs" / "r" / "run.log", tmp_path / "runs" / "r") == "run.log"
-    assert portable_path("/elsewhere/run.log", tmp_path) == "/elsewhere/run.log"  # outside: kept as it is
-    assert portable_path(None, tmp_path) is None

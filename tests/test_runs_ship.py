@@ -11,8 +11,6 @@ import pytest
 from isli.runs.record import RunRecord, run_index, source_folder
 from isli.runs.ship import main, ship_record
 
-pytestmark = pytest.mark.unit
-
 
 def _eval_record(repo: Path, status="completed", job_type="eval", big_bytes=0) -> Path:
     """A record as `python -m isli.evaluate run=trained/runs/ID` leaves it in repo/outputs: paths absolute, the
@@ -112,3 +110,80 @@ def test_a_folder_without_a_summary_and_a_bad_size_limit_are_refused_in_one_line
         main([str(_eval_record(repo)), "--max-mb", "0"])
     assert stop.value.code == 2 and "--max-mb 0.0: must be a size in MB above 0" in capsys.readouterr().err
     assert not (repo / "trained" / "evals").exists()
+
+
+def test_a_shipped_record_shipped_again_keeps_its_relative_paths(repo):
+    """Shipping a copy (its source already relative to the shipped root) onto itself or elsewhere in the repo."""
+    copy, _ = ship_record(_eval_record(repo), repo / "trained")
+    again, _ = ship_record(copy, repo / "trained")
+    summary, config = RunRecord(again).read_summary(), RunRecord(again).read_config()
+    assert summary["source_path"] == "runs/tgr-0000000000" and config["run"] == "trained/runs/tgr-0000000000"
+    assert source_folder(again, summary) == repo / "trained" / "runs" / "tgr-0000000000"
+    assert sorted(p.name for p in (repo / "trained" / "evals").iterdir()) == [again.name]
+
+
+def test_the_record_files_ship_whatever_the_size_limit(repo, capsys):
+    folder = _eval_record(repo)
+    assert main([str(folder), "--to", "trained", "--max-mb", "0.000001"]) == 0
+    copy = repo / "trained" / "evals" / folder.name
+    assert RunRecord(copy).read_summary()["status"] == "completed" and RunRecord(copy).read_config()["eval"]
+    out = capsys.readouterr().out
+    assert "episodes.parquet (" in out and "summary.json" not in out and "config.yaml" not in out, out
+
+
+def test_a_link_is_left_out_and_named(repo, capsys):
+    folder = _eval_record(repo)
+    (folder / "notes.md").symlink_to(repo / "outside.md")  # dangling: its target was never written
+    (folder / "host.json").symlink_to(folder / "meta.json")
+    assert main([str(folder), "--to", "trained"]) == 0
+    out = capsys.readouterr().out
+    assert "host.json (a link or not a file)" in out and "notes.md (a link or not a file)" in out, out
+    assert not {"notes.md", "host.json"} & {p.name for p in (repo / "trained" / "evals" / folder.name).iterdir()}
+
+
+@pytest.mark.parametrize("config_text, said", [(None, "config.yaml does not read (FileNotFoundError)"),
+                                               ("run: [unclosed\n", "config.yaml does not read"),
+                                               ("", "config.yaml holds NoneType, not a mapping")])
+def test_a_record_whose_config_does_not_read_is_refused_in_one_line(repo, capsys, config_text, said):
+    folder = _eval_record(repo)
+    if config_text is None:
+        (folder / "config.yaml").unlink()
+    else:
+        (folder / "config.yaml").write_text(config_text)
+    assert main([str(folder), "--to", "trained"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and said in err and str(folder) in err, err
+    assert not (repo / "trained" / "evals").exists()
+
+
+def test_a_bad_target_a_path_like_run_id_and_an_id_given_twice_are_refused_in_one_line(repo, capsys):
+    folder = _eval_record(repo)
+    (repo / "afile").write_text("")
+    assert main([str(folder), "--to", "afile"]) == 2
+    assert "--to afile: a file" in capsys.readouterr().err
+    assert main([str(folder), str(folder), "--to", "trained"]) == 2
+    assert f"run id {folder.name} given more than once" in capsys.readouterr().err
+    RunRecord(folder).update_summary(run_id="../../escaped")
+    assert main([str(folder), "--to", "trained"]) == 2
+    assert "run_id '../../escaped' is not a plain folder name" in capsys.readouterr().err
+    assert not (repo / "trained" / "evals").exists() and not (repo / "escaped").exists()
+
+
+def test_a_write_that_fails_keeps_the_earlier_copy_and_leaves_no_staging(repo, capsys, monkeypatch):
+    import shutil
+
+    folder = _eval_record(repo)
+    copy, _ = ship_record(folder, repo / "trained")
+    real_copy2 = shutil.copy2
+
+    def full_disk(src, dst, *args, **kwargs):
+        if Path(src).name == "episodes.parquet":
+            raise OSError(28, "No space left on device")
+        return real_copy2(src, dst, *args, **kwargs)
+
+    monkeypatch.setattr(shutil, "copy2", full_disk)
+    assert main([str(folder), "--to", "trained"]) == 1
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "No space left on device" in err, err
+    assert sorted(p.name for p in (repo / "trained" / "evals").iterdir()) == [copy.name]  # no staging, no aside
+    assert (copy / "episodes.parquet").is_file() and RunRecord(copy).read_summary()["status"] == "completed"

@@ -27,6 +27,7 @@ from pathlib import Path
 from isli import CONF_DIR
 from isli.evaluate.config import EVAL_EXPERIMENTS
 from isli.runs.best import best_train_run, passed_over
+from isli.runs.paths import shown_path
 from isli.runs.record import SHIPPED_ROOT, run_index
 from isli.runs.cli import OneLineParser
 from isli.runs.progress import remaining
@@ -79,8 +80,9 @@ def choose_run(root: str | Path, shipped_root: str | Path) -> tuple[str, str]:
         where = f"{err}; using the shipped prober"
     share = best.get("final_leader_share")
     share_text = f"final leader share {share:.3f}, " if share is not None and share == share else ""
-    return str(best["path"]), (f"{where}: {best['run_id']} ({share_text}final_return {best['final_return']:.2f}, "
-                                f"preset {best.get('preset')}, {best['path']})")
+    path = shown_path(best["path"])  # a command the user can copy: relative to where they stand
+    return str(path), (f"{where}: {best['run_id']} ({share_text}final_return {best['final_return']:.2f}, "
+                       f"preset {best.get('preset')}, {path})")
 
 
 def composed(overrides: list[str]) -> tuple[Path, int]:

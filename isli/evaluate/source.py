@@ -6,7 +6,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from isli.runs.record import SHIPPED_ROOT, RunRecord, run_index, shown_path
+from isli.runs.paths import shown_path
+from isli.runs.record import SHIPPED_ROOT, RunRecord, run_index
 
 
 class EvalError(ValueError):

@@ -167,7 +167,8 @@ def main(argv: list[str] | None = None) -> int:
         parser.error(f"--dpi {args.dpi}: the PNG resolution must be >= 10 dots per inch (default 150)")
     root = Path(args.root)
     try:
-        from isli.runs.record import SHIPPED_ROOT, run_index, shown_path  # lazy: tracking is written alongside this module
+        from isli.runs.paths import shown_path
+        from isli.runs.record import SHIPPED_ROOT, run_index  # lazy: tracking is written alongside this module
     except ImportError as err:
         print(f"figures: cannot read the run index ({err}) — install the package: `make install`")
         return 1

@@ -10,7 +10,8 @@ import numpy as np
 import pandas as pd
 
 from isli.runs.best import best_train_run
-from isli.runs.record import read_parquet_file, shown_path, source_folder
+from isli.runs.paths import shown_path
+from isli.runs.record import read_parquet_file, source_folder
 from isli.report.frames import check_trajectory, disconnection_event, headline_rate, learned_isli
 from isli.report.recipes import label_runs_by_recipe, read_config
 

@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import Callable, Iterator
 
 from isli.runs.lock import RunLock
+from isli.runs.paths import portable_path
 from isli.runs.record import RunRecord
 
 LOG_NAME = "run.log"
@@ -128,15 +129,6 @@ def reserve_end_status(record: RunRecord) -> None:
 def free_end_status_reserve(record: RunRecord) -> None:
     with contextlib.suppress(OSError):
         (record.path / RESERVE_NAME).unlink(missing_ok=True)
-
-
-def portable_path(path: str | Path | None, root: str | Path) -> str | None:
-    """`path` as the record stores it: relative to `root` where it lies inside, so a copied or committed record
-    names no folder of the machine that wrote it."""
-    if path is None:
-        return None
-    path, root = Path(path).absolute(), Path(root).absolute()
-    return str(path.relative_to(root)) if path.is_relative_to(root) else str(path)
 
 
 def _record_end(record: RunRecord, status: str, error: str, **fields) -> str:

@@ -272,14 +272,6 @@ SHIPPED_ROOT = Path(__file__).resolve().parents[2] / "trained"
 """Run records committed with the repository (the trained prober that `make evaluate` falls back to)."""
 
 
-def shown_path(path: str | Path) -> Path:
-    """`path` as a user types it from here: relative to the working directory when it lies below it."""
-    path = Path(path)
-    with contextlib.suppress(ValueError):
-        return path.resolve().relative_to(Path.cwd().resolve())
-    return path
-
-
 def _readable_row(record: RunRecord) -> dict | None:
     try:
         return index_row(record)

@@ -4,57 +4,67 @@ repository (`trained/evals/` by default), so that a fresh clone's `make figures`
     python -m isli.runs.ship outputs/evals/confidence_n19-0123456789 [...] [--to trained] [--max-mb 5]
 
 What is copied is what the figures and the result tables read: the summary, the config and the tables
-(`*.parquet`, `*.csv`, `*.json`, `*.md`, `trajectory.npz`). The estimator's fitted likelihoods, the log and the
-lock are left out, as is any file over --max-mb (named in the output). The copy stores no folder of the machine
-that made it: the source run, the config's `run:` and the overrides' `run=` are rewritten relative to --to, as
-`portable_path` does for every other record. A record that is not a completed evaluation is refused in one line.
+(`*.parquet`, `*.csv`, `*.json`, `*.md`, `trajectory.npz`). The estimator's fitted likelihoods, the log, the lock,
+links and any table over --max-mb are left out (named in the output). The copy names no folder of the machine
+that made it where the evaluated run lies inside --to: the summary's source run is stored relative to --to (as
+`isli.runs.record.source_folder` reads it), and the config's `run:` and `output_root` and the overrides' `run=`
+relative to the folder that holds --to (the repository root, where commands are typed). A record that is not a
+completed evaluation, a config that does not read, a run id that is not a plain name and two records of one id are
+refused in one line before anything is copied.
 """
 from __future__ import annotations
 
+import contextlib
 import shutil
 import sys
+from dataclasses import dataclass
 from pathlib import Path
+
+import yaml
 
 from isli.runs.cli import OneLineParser
 from isli.runs.exit_codes import ExitCode
-from isli.runs.lifecycle import portable_path
-from isli.runs.record import SHIPPED_ROOT, CorruptRecord, RunRecord, shown_path
+from isli.runs.paths import portable_path, shown_path
+from isli.runs.record import SHIPPED_ROOT, CorruptRecord, RunRecord, source_folder
 
-SHIPPED = ("summary.json", "config.yaml", "*.parquet", "*.csv", "*.json", "*.md", "trajectory.npz")
+TABLES = ("*.parquet", "*.csv", "*.json", "*.md", "trajectory.npz")
+RECORD_FILES = ("summary.json", "config.yaml")  # the record itself: shipped whatever its size
 MAX_MB = 5.0  # chosen: the largest table of a full `make evaluate` (baselines' episodes.parquet) is well below it
 
 
 class NotShippable(ValueError):
-    """The folder is not a completed evaluation record; the message says why."""
+    """The folder is not a completed evaluation record, or cannot be shipped as asked; the message says why."""
+
+
+@dataclass(frozen=True)
+class Shipment:
+    """One checked record and where its copy goes."""
+    source: RunRecord
+    summary: dict
+    config: dict
+    evaluated: Path | None  # the train run folder it evaluated
+    target: Path
 
 
 def shipped_files(folder: Path, max_mb: float) -> tuple[list[Path], list[str]]:
-    """The files of `folder` that ship, and 'name (why)' for each table left out for its size."""
-    chosen, too_large = set(), []
-    for pattern in SHIPPED:
-        for path in folder.glob(pattern):
-            if not path.is_file() or path.name.startswith("."):
-                continue
-            size_mb = path.stat().st_size / 2**20
-            if size_mb > max_mb:
-                too_large.append(f"{path.name} ({size_mb:.1f} MB > --max-mb {max_mb:g})")
-            else:
-                chosen.add(path)
-    return sorted(chosen), sorted(set(too_large))
+    """The files of `folder` that ship, and 'name (why)' for each file left out: a link, or a table over max_mb."""
+    chosen, left_out = {folder / name for name in RECORD_FILES}, set()
+    for path in (p for pattern in TABLES for p in folder.glob(pattern)):
+        if path.name.startswith(".") or path.name in RECORD_FILES:
+            continue
+        if path.is_symlink() or not path.is_file():
+            left_out.add(f"{path.name} (a link or not a file)")
+            continue
+        size_mb = path.stat().st_size / 2**20
+        if size_mb > max_mb:
+            left_out.add(f"{path.name} ({size_mb:.1f} MB > --max-mb {max_mb:g})")
+        else:
+            chosen.add(path)
+    return sorted(chosen), sorted(left_out)
 
 
-def _portable_overrides(overrides: str) -> str:
-    """The overrides with `run=FOLDER` named relative to the working directory where it lies inside it."""
-    words = []
-    for word in str(overrides or "").split():
-        if word.startswith("run=") and Path(word[4:]).is_absolute():
-            word = "run=" + portable_path(word[4:], Path.cwd())
-        words.append(word)
-    return " ".join(words)
-
-
-def shippable_summary(source: str | Path) -> dict:
-    """The summary of a completed eval record at `source`; NotShippable naming the folder otherwise."""
+def plan(source: str | Path, to: str | Path) -> Shipment:
+    """The shipment of the record at `source` into `to`; NotShippable naming the folder and the reason otherwise."""
     record = RunRecord(source)
     try:
         summary = record.read_summary()
@@ -65,58 +75,96 @@ def shippable_summary(source: str | Path) -> dict:
     if summary.get("job_type") != "eval" or summary.get("status") != "completed":
         raise NotShippable(f"{source}: a {summary.get('job_type')} record with status {summary.get('status')!r}; "
                            "only completed eval records ship")
-    return summary
+    try:
+        config = yaml.safe_load(record.config_path.read_text())
+    except (OSError, yaml.YAMLError) as err:
+        raise NotShippable(f"{source}: config.yaml does not read ({type(err).__name__}); a record ships whole") from None
+    if not isinstance(config, dict):
+        raise NotShippable(f"{source}: config.yaml holds {type(config).__name__}, not a mapping of settings")
+    run_id = str(summary.get("run_id") or record.path.name)
+    if Path(run_id).name != run_id or run_id in ("", ".", ".."):
+        raise NotShippable(f"{source}: run_id {run_id!r} is not a plain folder name")
+    return Shipment(record, summary, config, source_folder(record.path, summary), Path(to) / "evals" / run_id)
 
 
-def ship_record(source: str | Path, to: str | Path = SHIPPED_ROOT, max_mb: float = MAX_MB) -> tuple[Path, list[str]]:
-    """Copy one completed eval record to `to`/evals/<run id>/ (replacing an earlier copy); returns the copy's
-    folder and the files left out for their size."""
-    summary, record, root = shippable_summary(source), RunRecord(source), Path(to)
-    files, too_large = shipped_files(record.path, max_mb)
-    target = RunRecord(root / "evals" / str(summary.get("run_id", record.path.name)))
-    staging = target.path.with_name(f".{target.path.name}.shipping")
-    shutil.rmtree(staging, ignore_errors=True)
-    try:  # the copy is made aside and moved in whole, so a failed copy leaves neither debris nor half a record
+def _portable_overrides(overrides, run: str | None) -> str:
+    """The overrides with their `run=` naming the evaluated run as the copy's config does."""
+    return " ".join(f"run={run}" if word.startswith("run=") and run else word for word in str(overrides or "").split())
+
+
+def ship(shipment: Shipment, to: Path, max_mb: float = MAX_MB) -> list[str]:
+    """Copy one checked record to its target (replacing an earlier copy); returns the files left out."""
+    files, left_out = shipped_files(shipment.source.path, max_mb)
+    to, typed_from = Path(to), Path(to).absolute().parent
+    target = shipment.target
+    staging, aside = (target.with_name(f".{target.name}.{what}") for what in ("shipping", "replaced"))
+    for folder in (staging, aside):
+        shutil.rmtree(folder, ignore_errors=True)
+    try:  # made aside and moved in whole: a failed copy leaves neither debris nor half a record, nor loses the old
         staging.mkdir(parents=True)
         for path in files:
             shutil.copy2(path, staging / path.name)
         copy = RunRecord(staging)
-        config = copy.read_config()
-        if config.get("run"):
-            config["run"] = portable_path(config["run"], Path.cwd())
-        config["output_root"] = portable_path(root, Path.cwd())
+        run = portable_path(shipment.evaluated, typed_from)
+        config = dict(shipment.config, output_root=portable_path(to, typed_from))
+        if run is not None:
+            config["run"] = run
         copy.write_config(config)
-        copy.update_summary(source_path=portable_path(summary.get("source_path"), root),
-                            overrides=_portable_overrides(summary.get("overrides")))
-        shutil.rmtree(target.path, ignore_errors=True)
-        staging.rename(target.path)
+        copy.update_summary(source_path=portable_path(shipment.evaluated, to),
+                            overrides=_portable_overrides(shipment.summary.get("overrides"), run))
+        if target.exists():
+            target.rename(aside)
+        staging.rename(target)
     finally:
         shutil.rmtree(staging, ignore_errors=True)
-    return target.path, too_large
+        shutil.rmtree(aside, ignore_errors=True)
+    return left_out
+
+
+def ship_record(source: str | Path, to: str | Path = SHIPPED_ROOT, max_mb: float = MAX_MB) -> tuple[Path, list[str]]:
+    """Check and copy one completed eval record to `to`/evals/<run id>/; returns the copy and the files left out."""
+    shipment = plan(source, to)
+    return shipment.target, ship(shipment, Path(to), max_mb)
+
+
+def _checked(records: list[str], to: Path) -> list[Shipment]:
+    """Every record checked before any is copied."""
+    if to.exists() and not to.is_dir():
+        raise NotShippable(f"--to {to}: a file; give the folder that holds the shipped records (default: trained)")
+    shipments = [plan(source, to) for source in records]
+    targets = [s.target.name for s in shipments]
+    twice = sorted({t for t in targets if targets.count(t) > 1})
+    if twice:
+        raise NotShippable(f"run id {', '.join(twice)} given more than once; each record ships to evals/<run id>/")
+    return shipments
 
 
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(prog="python -m isli.runs.ship", description=__doc__.splitlines()[0])
     parser.add_argument("records", nargs="+", help="completed eval record folders (outputs/evals/NAME-HASH)")
     parser.add_argument("--to", default=str(SHIPPED_ROOT), help=f"the shipped root (default: {SHIPPED_ROOT})")
-    parser.add_argument("--max-mb", type=float, default=MAX_MB, help=f"leave out larger files (default: {MAX_MB:g})")
+    parser.add_argument("--max-mb", type=float, default=MAX_MB, help=f"leave out larger tables (default: {MAX_MB:g})")
     args = parser.parse_args(argv)
     if not args.max_mb > 0:
         parser.error(f"--max-mb {args.max_mb}: must be a size in MB above 0")
+    to = Path(args.to)
     try:
-        for source in args.records:  # every record is checked before any is copied
-            shippable_summary(source)
+        shipments = _checked(args.records, to)
     except NotShippable as why:
         print(f"error: {why}", file=sys.stderr)
         return ExitCode.USAGE
-    try:
-        shipped = [ship_record(source, args.to, args.max_mb) for source in args.records]
-    except OSError as err:
-        print(f"error: could not write the shipped copy under {args.to}: {err}", file=sys.stderr)
-        return ExitCode.RUN_FAILED
-    for folder, too_large in shipped:
-        left_out = f" (left out for size: {', '.join(too_large)})" if too_large else ""
-        print(f"shipped {shown_path(folder)}{left_out}")
+    for shipment in shipments:
+        try:
+            left_out = ship(shipment, to, args.max_mb)
+        except OSError as err:
+            with contextlib.suppress(OSError):  # the evals/ folder this call made, if it holds nothing
+                shipment.target.parent.rmdir()
+            print(f"error: could not write the shipped copy {shown_path(shipment.target)}: {err}", file=sys.stderr)
+            return ExitCode.RUN_FAILED
+        outside = "" if shipment.evaluated is None or shipment.evaluated.absolute().is_relative_to(to.absolute()) \
+            else f"; it names its run by the absolute path {shipment.evaluated}, which lies outside --to"
+        skipped = f" (left out: {', '.join(left_out)})" if left_out else ""
+        print(f"shipped {shown_path(shipment.target)}{skipped}{outside}")
     return ExitCode.OK
 
 

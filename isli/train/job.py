@@ -19,8 +19,9 @@ from omegaconf import DictConfig, OmegaConf
 from isli.config import IsliConfig, to_container, typed
 from isli.runs.cli import outcome
 from isli.runs.exit_codes import ExitCode
-from isli.runs.lifecycle import Lifecycle, portable_path, run_lifecycle
+from isli.runs.lifecycle import Lifecycle, run_lifecycle
 from isli.runs.progress import Progress
+from isli.runs.paths import portable_path
 from isli.runs.record import RunRecord, machine_description, run_id_for
 from isli.runs.stops import raise_if_stopped
 from isli.train.checks import CheckedConfig, checked
