@@ -19,3 +19,5 @@ def test_a_path_is_shown_relative_to_the_working_directory_where_it_lies_below_i
     assert shown_path(tmp_path / "trained" / "runs" / "tgr-x") == Path("trained/runs/tgr-x")
     assert shown_path("trained/evals") == Path("trained/evals")  # already as typed
     assert shown_path("/elsewhere/trained") == Path("/elsewhere/trained")
+    assert portable_path(tmp_path / "trained" / "evals" / ".." / ".." / "trained" / "runs", tmp_path) == "trained/runs"
+    assert shown_path("trained/evals/../runs") == Path("trained/runs")  # `..` normalised, not compared as text

@@ -160,7 +160,7 @@ def test_a_bad_target_a_path_like_run_id_and_an_id_given_twice_are_refused_in_on
     folder = _eval_record(repo)
     (repo / "afile").write_text("")
     assert main([str(folder), "--to", "afile"]) == 2
-    assert "--to afile: a file" in capsys.readouterr().err
+    assert "--to afile: afile is a file" in capsys.readouterr().err
     assert main([str(folder), str(folder), "--to", "trained"]) == 2
     assert f"run id {folder.name} given more than once" in capsys.readouterr().err
     RunRecord(folder).update_summary(run_id="../../escaped")
@@ -187,3 +187,83 @@ def test_a_write_that_fails_keeps_the_earlier_copy_and_leaves_no_staging(repo, c
     assert err.count("\n") == 0 and "No space left on device" in err, err
     assert sorted(p.name for p in (repo / "trained" / "evals").iterdir()) == [copy.name]  # no staging, no aside
     assert (copy / "episodes.parquet").is_file() and RunRecord(copy).read_summary()["status"] == "completed"
+
+
+def test_a_record_that_names_its_run_as_typed_from_the_repository_ships_portable(repo, capsys):
+    """An earlier evaluation stored `run=trained/runs/ID` as typed (relative to the repository root, not to its
+    own root outputs/): the run is found there, and its copy names it relative to the shipped root."""
+    folder = _eval_record(repo)
+    RunRecord(folder).update_summary(source_path="trained/runs/tgr-0000000000",
+                                     overrides="+experiment=confidence_n19 run=trained/runs/tgr-0000000000 "
+                                               "output_root=outputs")
+    assert source_folder(folder, RunRecord(folder).read_summary()) == repo / "trained" / "runs" / "tgr-0000000000"
+    assert main([f"outputs/evals/{folder.name}", "--to", "trained"]) == 0
+    assert "outside" not in capsys.readouterr().out
+    copy = RunRecord(repo / "trained" / "evals" / folder.name)
+    summary = copy.read_summary()
+    assert summary["source_path"] == "runs/tgr-0000000000"
+    assert summary["overrides"].split()[1:] == ["run=trained/runs/tgr-0000000000", "output_root=trained"]
+    assert copy.read_config()["run"] == "trained/runs/tgr-0000000000"
+
+
+def test_shipping_from_a_subfolder_with_relative_paths_names_the_same_folders(repo, monkeypatch):
+    copy, _ = ship_record(_eval_record(repo), repo / "trained")
+    monkeypatch.chdir(repo / "trained" / "evals")
+    assert main([copy.name, "--to", ".."]) == 0
+    summary, config = RunRecord(copy).read_summary(), RunRecord(copy).read_config()
+    assert summary["source_path"] == "runs/tgr-0000000000"
+    assert config["run"] == "trained/runs/tgr-0000000000" and config["output_root"] == "trained"
+
+
+def test_a_summary_without_its_source_takes_the_run_from_the_config(repo):
+    folder = _eval_record(repo)
+    summary = json.loads((folder / "summary.json").read_text())
+    del summary["source_path"]
+    (folder / "summary.json").write_text(json.dumps(summary))
+    copy, _ = ship_record(folder, repo / "trained")
+    assert str(repo) not in _texts(copy)
+    assert RunRecord(copy).read_summary()["source_path"] == "runs/tgr-0000000000"
+
+
+def test_a_replace_that_fails_puts_the_earlier_copy_back_and_removes_only_what_it_made(repo, capsys, monkeypatch):
+    import shutil
+
+    folder = _eval_record(repo)
+    copy, _ = ship_record(folder, repo / "trained")
+    real_rename = Path.rename
+
+    def refused(self, target):
+        if self.name.endswith(".shipping"):
+            raise OSError(5, "Input/output error")
+        return real_rename(self, target)
+
+    monkeypatch.setattr(Path, "rename", refused)
+    assert main([str(folder), "--to", "trained"]) == 1
+    assert "Input/output error" in capsys.readouterr().err
+    assert [p.name for p in (repo / "trained" / "evals").iterdir()] == [copy.name]
+    assert RunRecord(copy).read_summary()["status"] == "completed"
+    monkeypatch.undo()
+    monkeypatch.chdir(repo)
+
+    def full_disk(src, dst, *args, **kwargs):
+        raise OSError(28, "No space left on device")
+
+    monkeypatch.setattr(shutil, "copy2", full_disk)
+    assert main([str(folder), "--to", "new/root"]) == 1
+    assert not (repo / "new").exists()  # the folders it made are gone again
+
+
+def test_a_record_file_that_does_not_read_or_is_a_link_and_a_target_under_a_file_are_refused(repo, capsys):
+    folder = _eval_record(repo)
+    (repo / "afile").write_text("")
+    assert main([str(folder), "--to", "afile/sub"]) == 2
+    assert "is a file" in capsys.readouterr().err
+    (folder / "config.yaml").write_bytes(b"\xff\xfe")
+    assert main([str(folder), "--to", "trained"]) == 2
+    assert "config.yaml does not read (UnicodeDecodeError)" in capsys.readouterr().err
+    (folder / "config.yaml").unlink()
+    (folder / "config.yaml").symlink_to(repo / "afile")
+    assert main([str(folder), "--to", "trained"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "config.yaml is a link" in err, err
+    assert not (repo / "trained" / "evals").exists()

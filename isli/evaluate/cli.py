@@ -95,7 +95,7 @@ def _evaluate(cfg, ev, life, eval_id: str, source_record: RunRecord, source_summ
     group = eval_identity(source_run, ev, drop=("num_agents",)) if ev.merge_parts else None
     life.start(
         run_id=eval_id, job_type="eval", experiment=ev.name, source_run=source_run,
-        source_path=str(source_record.path), arch=source.arch, preset=source.preset,
+        source_path=str(source_record.path.absolute()), arch=source.arch, preset=source.preset,
         created=previous.get("created", time.time()), machine=machine_description(), overrides=overrides,
         num_seeds=len(source.seeds), seeds=source.seeds, checkpoint=ev.checkpoint, num_agents=evaluation.ns, v_max=evaluation.vs,
         episodes_per_point=ev.episodes, episode_steps=evaluation.max_steps, dt=evaluation.dt,

@@ -2,6 +2,7 @@
 wrote it, and in a printed command, so that the user can type it as shown."""
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 
@@ -10,7 +11,7 @@ def portable_path(path: str | Path | None, root: str | Path) -> str | None:
     committed record names no folder of the machine that wrote it) and how a printed command names one."""
     if path is None:
         return None
-    path, root = Path(path).absolute(), Path(root).absolute()
+    path, root = Path(os.path.abspath(path)), Path(os.path.abspath(root))  # `..` normalised before comparing
     return str(path.relative_to(root)) if path.is_relative_to(root) else str(path)
 
 

@@ -260,12 +260,17 @@ def index_row(record: RunRecord) -> dict | None:
 
 def source_folder(record_path: str | Path, summary: dict) -> Path | None:
     """The train run folder an eval record at `record_path` (ROOT/evals/ID) evaluated. A shipped record stores it
-    relative to its ROOT (isli.runs.ship), one written here may store it absolute."""
+    relative to its ROOT (isli.runs.ship), an evaluation writes it absolute; a record an earlier evaluation wrote
+    from `run=trained/runs/ID` holds it relative to where that command ran, read so where ROOT does not hold it."""
     source = summary.get("source_path")
     if not isinstance(source, str) or not source:  # absent, or NaN in an index row
         return None
     source = Path(source)
-    return source if source.is_absolute() else Path(record_path).parent.parent / source
+    if source.is_absolute():
+        return source
+    in_root = Path(os.path.abspath(Path(record_path).parent.parent / source))
+    typed = Path(os.path.abspath(source))
+    return typed if not (in_root / "summary.json").is_file() and (typed / "summary.json").is_file() else in_root
 
 
 SHIPPED_ROOT = Path(__file__).resolve().parents[2] / "trained"

@@ -9,12 +9,14 @@ links and any table over --max-mb are left out (named in the output). The copy n
 that made it where the evaluated run lies inside --to: the summary's source run is stored relative to --to (as
 `isli.runs.record.source_folder` reads it), and the config's `run:` and `output_root` and the overrides' `run=`
 relative to the folder that holds --to (the repository root, where commands are typed). A record that is not a
-completed evaluation, a config that does not read, a run id that is not a plain name and two records of one id are
-refused in one line before anything is copied.
+completed evaluation, a summary or config that does not read or is a link, a run id that is not a plain name, two
+records of one id and a --to under a file are refused in one line before anything is copied. A copy that fails
+keeps the earlier one and removes the folders it made.
 """
 from __future__ import annotations
 
 import contextlib
+import os
 import shutil
 import sys
 from dataclasses import dataclass
@@ -65,11 +67,14 @@ def shipped_files(folder: Path, max_mb: float) -> tuple[list[Path], list[str]]:
 
 def plan(source: str | Path, to: str | Path) -> Shipment:
     """The shipment of the record at `source` into `to`; NotShippable naming the folder and the reason otherwise."""
-    record = RunRecord(source)
+    record = RunRecord(Path(os.path.abspath(source)))
+    linked = [name for name in RECORD_FILES if (record.path / name).is_symlink()]
+    if linked:
+        raise NotShippable(f"{source}: {', '.join(linked)} is a link; a record ships as its own files")
     try:
         summary = record.read_summary()
-    except CorruptRecord as err:
-        raise NotShippable(str(err)) from None
+    except (CorruptRecord, OSError, UnicodeDecodeError) as err:
+        raise NotShippable(f"{source}: summary.json does not read ({type(err).__name__})") from None
     if not summary:
         raise NotShippable(f"{source}: no summary.json, so not a run record")
     if summary.get("job_type") != "eval" or summary.get("status") != "completed":
@@ -77,47 +82,74 @@ def plan(source: str | Path, to: str | Path) -> Shipment:
                            "only completed eval records ship")
     try:
         config = yaml.safe_load(record.config_path.read_text())
-    except (OSError, yaml.YAMLError) as err:
+    except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
         raise NotShippable(f"{source}: config.yaml does not read ({type(err).__name__}); a record ships whole") from None
     if not isinstance(config, dict):
         raise NotShippable(f"{source}: config.yaml holds {type(config).__name__}, not a mapping of settings")
     run_id = str(summary.get("run_id") or record.path.name)
     if Path(run_id).name != run_id or run_id in ("", ".", ".."):
         raise NotShippable(f"{source}: run_id {run_id!r} is not a plain folder name")
-    return Shipment(record, summary, config, source_folder(record.path, summary), Path(to) / "evals" / run_id)
+    evaluated = source_folder(record.path, summary)
+    if evaluated is None and config.get("run"):  # a summary without its source: the config names the run
+        evaluated = Path(os.path.abspath(str(config["run"])))
+    return Shipment(record, summary, config, evaluated, Path(os.path.abspath(to)) / "evals" / run_id)
 
 
-def _portable_overrides(overrides, run: str | None) -> str:
-    """The overrides with their `run=` naming the evaluated run as the copy's config does."""
-    return " ".join(f"run={run}" if word.startswith("run=") and run else word for word in str(overrides or "").split())
+def _portable_overrides(overrides, run: str | None, output_root: str) -> str:
+    """The overrides with their `run=` and `output_root=` as the copy's config names them."""
+    def portable(word: str) -> str:
+        if word.startswith("run=") and run:
+            return f"run={run}"
+        return f"output_root={output_root}" if word.startswith("output_root=") else word
+
+    return " ".join(portable(word) for word in str(overrides or "").split())
+
+
+def _missing_folders(folder: Path) -> list[Path]:
+    """`folder` and its ancestors that do not exist yet, deepest first: what a failed copy removes again."""
+    missing = []
+    while not folder.exists() and folder != folder.parent:
+        missing.append(folder)
+        folder = folder.parent
+    return missing
 
 
 def ship(shipment: Shipment, to: Path, max_mb: float = MAX_MB) -> list[str]:
     """Copy one checked record to its target (replacing an earlier copy); returns the files left out."""
     files, left_out = shipped_files(shipment.source.path, max_mb)
-    to, typed_from = Path(to), Path(to).absolute().parent
-    target = shipment.target
+    to = Path(os.path.abspath(to))
+    typed_from, target = to.parent, shipment.target
     staging, aside = (target.with_name(f".{target.name}.{what}") for what in ("shipping", "replaced"))
     for folder in (staging, aside):
         shutil.rmtree(folder, ignore_errors=True)
+    made = _missing_folders(target.parent)
     try:  # made aside and moved in whole: a failed copy leaves neither debris nor half a record, nor loses the old
         staging.mkdir(parents=True)
         for path in files:
             shutil.copy2(path, staging / path.name)
         copy = RunRecord(staging)
-        run = portable_path(shipment.evaluated, typed_from)
-        config = dict(shipment.config, output_root=portable_path(to, typed_from))
+        run, output_root = portable_path(shipment.evaluated, typed_from), portable_path(to, typed_from)
+        config = dict(shipment.config, output_root=output_root)
         if run is not None:
             config["run"] = run
         copy.write_config(config)
         copy.update_summary(source_path=portable_path(shipment.evaluated, to),
-                            overrides=_portable_overrides(shipment.summary.get("overrides"), run))
+                            overrides=_portable_overrides(shipment.summary.get("overrides"), run, output_root))
         if target.exists():
             target.rename(aside)
-        staging.rename(target)
-    finally:
+        try:
+            staging.rename(target)
+        except OSError:
+            if aside.exists():  # the earlier copy goes back where it was
+                aside.rename(target)
+            raise
+    except OSError:
         shutil.rmtree(staging, ignore_errors=True)
-        shutil.rmtree(aside, ignore_errors=True)
+        for folder in made:  # only the folders this copy made, and only if it left them empty
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+        raise
+    shutil.rmtree(aside, ignore_errors=True)
     return left_out
 
 
@@ -129,8 +161,10 @@ def ship_record(source: str | Path, to: str | Path = SHIPPED_ROOT, max_mb: float
 
 def _checked(records: list[str], to: Path) -> list[Shipment]:
     """Every record checked before any is copied."""
-    if to.exists() and not to.is_dir():
-        raise NotShippable(f"--to {to}: a file; give the folder that holds the shipped records (default: trained)")
+    existing = next(folder for folder in (to, *to.absolute().parents) if folder.exists())
+    if not existing.is_dir():
+        raise NotShippable(f"--to {to}: {existing} is a file; give the folder that holds the shipped records "
+                           "(default: trained)")
     shipments = [plan(source, to) for source in records]
     targets = [s.target.name for s in shipments]
     twice = sorted({t for t in targets if targets.count(t) > 1})
@@ -157,12 +191,11 @@ def main(argv: list[str] | None = None) -> int:
         try:
             left_out = ship(shipment, to, args.max_mb)
         except OSError as err:
-            with contextlib.suppress(OSError):  # the evals/ folder this call made, if it holds nothing
-                shipment.target.parent.rmdir()
             print(f"error: could not write the shipped copy {shown_path(shipment.target)}: {err}", file=sys.stderr)
             return ExitCode.RUN_FAILED
-        outside = "" if shipment.evaluated is None or shipment.evaluated.absolute().is_relative_to(to.absolute()) \
-            else f"; it names its run by the absolute path {shipment.evaluated}, which lies outside --to"
+        evaluated = portable_path(shipment.evaluated, to)
+        outside = "" if evaluated is None or not Path(evaluated).is_absolute() \
+            else f"; it names its run by the absolute path {evaluated}, which lies outside --to"
         skipped = f" (left out: {', '.join(left_out)})" if left_out else ""
         print(f"shipped {shown_path(shipment.target)}{skipped}{outside}")
     return ExitCode.OK
