@@ -156,8 +156,14 @@ def test_seed_spread_pools_the_seeds_of_one_recipe_across_runs(tmp_path):
 
 def test_report_on_an_empty_root_names_what_to_run(tmp_path, capsys):
     (tmp_path / "outputs").mkdir()
+    (tmp_path / "r").mkdir()
+    (tmp_path / "r" / "RESULTS.md").write_text("the committed tables\n")
     assert report.main(["--root", str(tmp_path / "outputs"), "--out", str(tmp_path / "r")]) == 0
-    assert "make sweep-arch" in capsys.readouterr().out
+    out = capsys.readouterr().out
+    assert "make sweep-arch" in out and "nothing written" in out and "results/gallery/" in out, out
+    assert (tmp_path / "r" / "RESULTS.md").read_text() == "the committed tables\n"  # not replaced by an empty page
+    hints = [line for line in out.splitlines() if "+experiment=" in line]
+    assert hints and all("run=trained/runs/" in line and "(the shipped prober, tgr-" in line for line in hints), hints
     assert report.main(["--root", str(tmp_path / "nowhere")]) == 2
     assert "nowhere" in capsys.readouterr().err
 

@@ -11,7 +11,7 @@ import pandas as pd
 
 from isli.runs.best import best_train_run
 from isli.runs.paths import shown_path
-from isli.runs.record import read_parquet_file, source_folder
+from isli.runs.record import SHIPPED_ROOT, read_parquet_file, run_index, source_folder
 from isli.report.frames import check_trajectory, disconnection_event, headline_rate, learned_isli
 from isli.report.recipes import label_runs_by_recipe, read_config
 
@@ -79,8 +79,10 @@ def _has(row, *files: str) -> list[str]:
 
 def best_eval_command(index: pd.DataFrame, experiment: str) -> str:
     """'`python -m isli.evaluate +experiment=NAME run=FOLDER` (the best train run, ID)', as a hint prints it."""
-    best = best_train_run(index)
-    on = f" (the best train run, {best['run_id']})" if best is not None else ""
+    best, on = best_train_run(index), "the best train run"
+    if best is None:  # nothing trained here: the prober committed with the repository (`make evaluate`'s fallback)
+        best, on = best_train_run(run_index(SHIPPED_ROOT)), "the shipped prober"
+    on = f" ({on}, {best['run_id']})" if best is not None else ""
     return f"`{eval_command(experiment, best['path'] if best is not None else None)}`{on}"
 
 

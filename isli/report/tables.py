@@ -209,9 +209,11 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
     for line in skipped:
         lines.append(f"- skipped {line}")
         log(f"[report] skipped {line}")
-    if not written:
-        log(f"[report] nothing to report under {root}: run `{SWEEP_COMMANDS['arch_comparison']}` and "
-            f"`{EVAL_COMMANDS['generalization']}` first")
+    if not written:  # a page of nothing would replace the tables already there (a fresh clone's results/)
+        log(f"[report] nothing to report under {root}, so nothing written: run `{SWEEP_COMMANDS['arch_comparison']}` "
+            f"and `{EVAL_COMMANDS['generalization']}` first; the shipped prober's tables are in results/gallery/ "
+            "(python -m isli.report.tables --root trained --out results/gallery)")
+        return []
     (out / "RESULTS.md").write_text("\n".join(lines) + "\n")
     written.append(out / "RESULTS.md")
     for path in written:
