@@ -96,11 +96,13 @@ def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
     # a fresh clone: nothing under --root, so the shipped prober, and it says so
     from isli.runs.record import SHIPPED_ROOT
 
-    path, message = choose_run(tmp_path / "empty", SHIPPED_ROOT)
-    assert Path(path).resolve() == Path(best_tgr_run(SHIPPED_ROOT)["path"]).resolve()
+    with pytest.MonkeyPatch.context() as at:
+        at.chdir(SHIPPED_ROOT.parent)  # from the checkout's root: a run= the user can copy as printed
+        path, message = choose_run(tmp_path / "empty", SHIPPED_ROOT)
+    best = best_tgr_run(SHIPPED_ROOT)
+    assert path == f"trained/runs/{best['run_id']}" and message.endswith(f", {path})"), message
+    assert (SHIPPED_ROOT.parent / path).resolve() == Path(best["path"]).resolve()
     assert "using the shipped prober" in message
-    if SHIPPED_ROOT.is_relative_to(Path.cwd().resolve()):  # from the checkout: a run= the user can copy
-        assert not Path(path).is_absolute() and message.endswith(f", {path})"), message
     assert main(["--root", str(root), "--only", "nope"]) == 2
     assert set(QUICK) == set(EXPERIMENTS)
 

@@ -81,7 +81,7 @@ def plan(source: str | Path, to: str | Path) -> Shipment:
         raise NotShippable(f"{source}: a {summary.get('job_type')} record with status {summary.get('status')!r}; "
                            "only completed eval records ship")
     try:
-        config = yaml.safe_load(record.config_path.read_text())
+        config = record.read_config()
     except (OSError, UnicodeDecodeError, yaml.YAMLError) as err:
         raise NotShippable(f"{source}: config.yaml does not read ({type(err).__name__}); a record ships whole") from None
     if not isinstance(config, dict):
@@ -114,11 +114,12 @@ def _missing_folders(folder: Path) -> list[Path]:
     return missing
 
 
-def ship(shipment: Shipment, to: Path, max_mb: float = MAX_MB) -> list[str]:
-    """Copy one checked record to its target (replacing an earlier copy); returns the files left out."""
+def ship(shipment: Shipment, max_mb: float = MAX_MB) -> list[str]:
+    """Copy one checked record to its target, TO/evals/ID (replacing an earlier copy); returns the files left out."""
     files, left_out = shipped_files(shipment.source.path, max_mb)
-    to = Path(os.path.abspath(to))
-    typed_from, target = to.parent, shipment.target
+    target = shipment.target
+    to = target.parent.parent
+    typed_from = to.parent
     staging, aside = (target.with_name(f".{target.name}.{what}") for what in ("shipping", "replaced"))
     for folder in (staging, aside):
         shutil.rmtree(folder, ignore_errors=True)
@@ -156,7 +157,7 @@ def ship(shipment: Shipment, to: Path, max_mb: float = MAX_MB) -> list[str]:
 def ship_record(source: str | Path, to: str | Path = SHIPPED_ROOT, max_mb: float = MAX_MB) -> tuple[Path, list[str]]:
     """Check and copy one completed eval record to `to`/evals/<run id>/; returns the copy and the files left out."""
     shipment = plan(source, to)
-    return shipment.target, ship(shipment, Path(to), max_mb)
+    return shipment.target, ship(shipment, max_mb)
 
 
 def _checked(records: list[str], to: Path) -> list[Shipment]:
@@ -176,7 +177,7 @@ def _checked(records: list[str], to: Path) -> list[Shipment]:
 def main(argv: list[str] | None = None) -> int:
     parser = OneLineParser(prog="python -m isli.runs.ship", description=__doc__.splitlines()[0])
     parser.add_argument("records", nargs="+", help="completed eval record folders (outputs/evals/NAME-HASH)")
-    parser.add_argument("--to", default=str(SHIPPED_ROOT), help=f"the shipped root (default: {SHIPPED_ROOT})")
+    parser.add_argument("--to", default=str(SHIPPED_ROOT), help=f"the shipped root (default: {shown_path(SHIPPED_ROOT)})")
     parser.add_argument("--max-mb", type=float, default=MAX_MB, help=f"leave out larger tables (default: {MAX_MB:g})")
     args = parser.parse_args(argv)
     if not args.max_mb > 0:
@@ -189,7 +190,7 @@ def main(argv: list[str] | None = None) -> int:
         return ExitCode.USAGE
     for shipment in shipments:
         try:
-            left_out = ship(shipment, to, args.max_mb)
+            left_out = ship(shipment, args.max_mb)
         except OSError as err:
             print(f"error: could not write the shipped copy {shown_path(shipment.target)}: {err}", file=sys.stderr)
             return ExitCode.RUN_FAILED
