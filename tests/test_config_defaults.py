@@ -103,9 +103,10 @@ def test_make_train_composes_the_recipe_of_the_shipped_run():
 
 @pytest.mark.xfail(strict=True, reason=f"make train's recipe changed with the paper's episode ending and leader law; "
                    f"its run trained/{RETRAINING} completed without learning to identify (final leader share "
-                   "0.127, held-out argmax q 10.7-15.7%), so the one rule keeps the former recipe's tgr-a81e9c31f3 "
-                   "(share 0.284) and a fresh clone evaluates it (strict: this fails once a run of make train's "
-                   "recipe is the best TGR run, and the mark must go)")
+                   "0.127, held-out argmax q 10.7-15.7%); the one rule takes the longest-trained TGR run, "
+                   "one of trained/long_budget's (4x make train's env steps, env.nrp_scale=1), and a fresh "
+                   "clone evaluates it (strict: this fails once a run of make train's recipe is the best TGR run, "
+                   "and the mark must go)")
 def test_a_fresh_clone_evaluates_the_run_make_train_trains():
     """With nothing under outputs/, `make evaluate` and `make figures` take the best TGR run of trained/ (the one
     rule, best_train_run); every other committed run (earlier aids, the v 0.5 option, more seeds of the same

@@ -100,7 +100,9 @@ def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):
         at.chdir(SHIPPED_ROOT.parent)  # from the checkout's root: a run= the user can copy as printed
         path, message = choose_run(tmp_path / "empty", SHIPPED_ROOT)
     best = best_tgr_run(SHIPPED_ROOT)
-    assert path == f"trained/runs/{best['run_id']}" and message.endswith(f", {path})"), message
+    shipped_at = Path(best["path"]).resolve().relative_to(SHIPPED_ROOT.parent)  # e.g. trained/runs/ID
+    assert path == str(shipped_at) and path.startswith("trained/") and path.endswith(f"/runs/{best['run_id']}")
+    assert message.endswith(f", {path})"), message
     assert (SHIPPED_ROOT.parent / path).resolve() == Path(best["path"]).resolve()
     assert "using the shipped prober" in message
     assert main(["--root", str(root), "--only", "nope"]) == 2

@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -163,7 +164,13 @@ def test_report_on_an_empty_root_names_what_to_run(tmp_path, capsys):
     assert "make sweep-arch" in out and "nothing written" in out and "results/gallery/" in out, out
     assert (tmp_path / "r" / "RESULTS.md").read_text() == "the committed tables\n"  # not replaced by an empty page
     hints = [line for line in out.splitlines() if "+experiment=" in line]
-    assert hints and all("run=trained/runs/" in line and "(the shipped prober, tgr-" in line for line in hints), hints
+    from isli.evaluate.every import best_tgr_run
+    from isli.runs.record import SHIPPED_ROOT
+
+    shipped = best_tgr_run(SHIPPED_ROOT)  # the hint names the run make evaluate falls back to, as a user types it
+    run_as_typed = Path(shipped["path"]).resolve().relative_to(SHIPPED_ROOT.parent)
+    assert hints and all(f"run={run_as_typed}`" in line and f"(the shipped prober, {shipped['run_id']})" in line
+                         for line in hints), hints
     assert report.main(["--root", str(tmp_path / "nowhere")]) == 2
     assert "nowhere" in capsys.readouterr().err
 
