@@ -11,7 +11,8 @@ ppo:
   num_steps: 64         # S5 training sequence length: the schema's 64 envs x 64 steps = 4096 env steps per update
   total_timesteps: 6000000  # chosen: 54 min on the 2-core Xeon (bench/RESULTS.md)
   # under the paper's leader law 6M steps do not teach identification (3 seeds: 10.7-15.7% at N = 19); 24M with
-  # env.nrp_scale=1 read 60.7% (1 seed, results/README.md): the default waits for more seeds
+  # env.nrp_scale=1 read 60.7% (1 seed; chance 5.3%, oracle bound 98.8%, passive classifier 100%, paper 75.8%;
+  # results/README.md): the default waits for more seeds
   lr: 1.0e-3            # chosen for short runs: at 1e-3 a DS prober at N=6 improved its return -94 -> -63 in 300k steps
 model:
   d_model: 32           # small S5: the per-node layers and S5 width dominate CPU cost
