@@ -8,7 +8,7 @@ defaults:
   - logger: wandb     # wandb offline under the run folder; logger=none for local files only
   - curriculum: none  # training aids that fade into the trained env (conf/curriculum/); none = no aid
   - recipe: paper     # the training aids: paper (none) or identify (make train's; the cpu preset picks it)
-  - preset: cpu       # sizes: cpu (default, about an hour on 2 cores), cpu_n6, smoke (< 1 min), paper (GPU scale)
+  - preset: cpu       # sizes: cpu (default, 24M steps: about 4 h on 2 Xeon cores), cpu_n6, smoke (< 1 min), paper (GPU scale)
 # +experiment=NAME composes experiments/NAME.yaml and +sweep=NAME composes sweeps/NAME.yaml:
 # conf/experiment and conf/sweep are links to those top-level folders.
 
@@ -42,7 +42,7 @@ hydra:
 
       Main overrides
         +arch=tgr|gat_ds_rn|gat_ds|ds   the encoder (required)
-        preset=cpu|cpu_n6|smoke|paper   sizes: cpu (default: N = 15, 6M steps, about an hour on 2 cores, with
+        preset=cpu|cpu_n6|smoke|paper   sizes: cpu (default: N = 15, 24M steps, about 4 h on 2 Xeon cores, with
                                         recipe=identify), cpu_n6 (N = 6, set A, minutes), smoke (< 1 min), paper
                                         (the paper's widths and 100M steps: a GPU)
         recipe=identify|paper           the training aids: identify (make train's: curriculum, leader head,

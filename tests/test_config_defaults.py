@@ -83,9 +83,11 @@ def test_the_env_settings_of_the_evaluation_are_the_env_groups_overlays():
     assert settings["isli_strong_leader"] == env_overlay("isli_strong_leader") == {"w_L": 25.0, "K_La": 0.0}
 
 
-RETRAINING = "paper_law/runs/tgr-3b1da70046"
-"""The 3-seed run of `make train`'s recipe on the paper's episode ending and leader law, trained to its end (1464
-updates) with `python -m isli.train +arch=tgr seed=0 num_seeds=3 output_root=trained/paper_law`."""
+RETRAINING = "long_budget/runs/tgr-24aeb92581"
+"""Seed 0 of `make train`'s recipe on the paper's episode ending and leader law, trained to its end (5859 updates,
+24M env steps) with `python -m isli.train +arch=tgr seed=0 env.nrp_scale=1.0 ppo.total_timesteps=24000000
+train.heldout_every_updates=100 train.keep_every_updates=500 "train.select_after=[]" output_root=trained/long_budget`
+(its recipe before the cpu preset took those values; train.* is not part of a run's identity)."""
 
 
 def test_make_train_composes_the_recipe_of_the_shipped_run():
@@ -101,22 +103,17 @@ def test_make_train_composes_the_recipe_of_the_shipped_run():
     assert shipped.saved_steps(), "no checkpoint to resume from"
 
 
-@pytest.mark.xfail(strict=True, reason=f"make train's recipe changed with the paper's episode ending and leader law; "
-                   f"its run trained/{RETRAINING} completed without learning to identify (final leader share "
-                   "0.127, held-out argmax q 10.7-15.7%); the one rule takes the longest-trained TGR run, "
-                   "one of trained/long_budget's (4x make train's env steps, env.nrp_scale=1), and a fresh "
-                   "clone evaluates it (strict: this fails once a run of make train's recipe is the best TGR run, "
-                   "and the mark must go)")
-def test_a_fresh_clone_evaluates_the_run_make_train_trains():
+def test_a_fresh_clone_evaluates_a_run_of_the_recipe_make_train_trains():
     """With nothing under outputs/, `make evaluate` and `make figures` take the best TGR run of trained/ (the one
-    rule, best_train_run); every other committed run (earlier aids, the v 0.5 option, more seeds of the same
-    recipe in trained/seeds/) must leave that choice on the run `make train` composes."""
+    rule, best_train_run); every other committed run (earlier aids, the former env, the v 0.5 option) must leave
+    that choice on a seed of the recipe `make train` composes: the same config hash but for the seed keys."""
     from conftest import compose_train
     from isli.config import to_container
     from isli.evaluate.every import best_tgr_run
-    from isli.runs.record import SHIPPED_ROOT, run_id_for
+    from isli.runs.record import SHIPPED_ROOT, RunRecord, recipe_hash
 
-    assert best_tgr_run(SHIPPED_ROOT)["run_id"] == run_id_for(to_container(compose_train(["+arch=tgr"])))
+    chosen = RunRecord(SHIPPED_ROOT / best_tgr_run(SHIPPED_ROOT)["path"])
+    assert recipe_hash(chosen.read_config()) == recipe_hash(to_container(compose_train(["+arch=tgr"])))
 
 
 def test_the_committed_run_records_name_no_folder_of_the_machine_that_made_them():

@@ -119,3 +119,40 @@ def test_the_best_tgr_run_is_the_one_that_targets_the_leader(tmp_path):
             run_id=run_id, job_type="train", status="completed", arch="tgr", final_return=ret,
             final_leader_share=share, env_steps=1_500_000 if run_id == "tgr-shorter" else 6_000_000)
     assert best_tgr_run(tmp_path)["run_id"] == "tgr-targets"  # the longest-trained, then the leader share
+
+
+def test_make_evaluate_takes_the_checkpoint_the_runs_own_selection_chose(monkeypatch, capsys, tmp_path):
+    """A run that recorded a selection is evaluated at it: the criteria of its train.select_after first, then a
+    zero-shot criterion recorded by hand; never `heldout` unless the run names it; `-- eval.checkpoint=...` wins."""
+    import yaml
+
+    from isli.evaluate import every
+    from isli.runs.record import RunRecord
+
+    def run_with(name, select_after, recorded):
+        record = RunRecord(tmp_path / "runs" / name)
+        record.update_summary(run_id=name, job_type="train", status="completed", arch="tgr")
+        record.config_path.write_text(yaml.safe_dump({"train": {"select_after": select_after}}))
+        record.selected_dir.mkdir()
+        for criterion in recorded:
+            (record.selected_dir / f"{criterion}.json").write_text("{}")
+        return str(record.path)
+
+    named = run_with("named", ["validation"], ["midway", "validation"])
+    assert every.selected_checkpoint(named, tmp_path) == "validation"
+    assert every.selected_checkpoint(run_with("by-hand", [], ["heldout", "midway"]), tmp_path) == "midway"
+    assert every.selected_checkpoint(run_with("test-size-only", [], ["heldout"]), tmp_path) is None
+    assert every.selected_checkpoint(run_with("named-heldout", ["heldout"], ["heldout"]), tmp_path) == "heldout"
+    assert every.selected_checkpoint(run_with("not-yet", ["midway"], []), tmp_path) is None
+    assert every.selected_checkpoint(str(tmp_path / "no-such-run"), tmp_path) is None
+
+    launched = []
+    monkeypatch.setattr(every.subprocess, "run",
+                        lambda command, env=None: launched.append(command) or subprocess.CompletedProcess(command, 0))
+    by_hand = str(tmp_path / "runs" / "by-hand")
+    assert every.main(["--run", by_hand, "--root", str(tmp_path), "--only", "disconnection"]) == 0
+    assert "eval.checkpoint=midway" in launched[-1]
+    assert "the checkpoint its midway selection chose" in capsys.readouterr().out
+    assert every.main(["--run", by_hand, "--root", str(tmp_path), "--only", "disconnection", "--",
+                       "eval.checkpoint=last"]) == 0
+    assert [o for o in launched[-1] if o.startswith("eval.checkpoint=")] == ["eval.checkpoint=last"]

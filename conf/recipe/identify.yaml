@@ -12,6 +12,10 @@ ppo:
   imitation_coef: 1.0   # chosen, beyond the paper: cross-entropy to an oracle's action (docs/configs.md)
   imitation_teacher: oracle_intercept  # chosen: the best oracle under the paper's leader law (N = 15, v 0.3: 98.4%
                         # against station keeping's 86.7%, results/identifiability.csv)
+env:
+  nrp_scale: 1.0        # chosen: NRP in metres, not tenths of term_dist (the paper names no scale); at 6M steps the
+                        # held-out probe's second half read 17.5% [2.3, 32.8] over 2 seeds against 10 m's 12.4%
+                        # [3.6, 21.2] over 3 (results/README.md): a hint only, and the 24M-step runs used it
 model:
   leader_head: true     # the head ppo.leader_coef trains (ignored when acting)
 train:

@@ -28,6 +28,7 @@ from isli import CONF_DIR
 from isli.evaluate.config import EVAL_EXPERIMENTS
 from isli.runs.best import best_train_run, passed_over
 from isli.runs.paths import shown_path
+from isli.evaluate.source import EvalError, resolve_run
 from isli.runs.record import SHIPPED_ROOT, run_index
 from isli.runs.cli import OneLineParser
 from isli.runs.progress import remaining
@@ -83,6 +84,26 @@ def choose_run(root: str | Path, shipped_root: str | Path) -> tuple[str, str]:
     path = shown_path(best["path"])  # a command the user can copy: relative to where they stand
     return str(path), (f"{where}: {best['run_id']} ({share_text}final_return {best['final_return']:.2f}, "
                        f"preset {best.get('preset')}, {path})")
+
+
+# isli.train.select's criteria that never see the test's swarm size, in the order of preference: a run that
+# recorded one of them without naming it in train.select_after (it was selected by hand) is still reported at it
+ZERO_SHOT_CRITERIA = ("midway", "validation")
+
+
+def selected_checkpoint(run: str | Path, root: str | Path) -> str | None:
+    """The checkpoint the run's own selection chose: the first criterion of its `train.select_after`, then of
+    ZERO_SHOT_CRITERIA, whose choice is recorded (`selected/<criterion>.json`, isli.train.select); None: its last
+    checkpoint (also for a run that does not resolve, which the experiment itself then names). Why: a recipe that
+    selects is reported at its selected checkpoint, so `make evaluate` remakes those figures."""
+    try:
+        record = resolve_run(str(run), root)
+    except EvalError:
+        return None
+    if not record.config_path.exists():
+        return None
+    criteria = list((record.read_config().get("train") or {}).get("select_after") or []) + list(ZERO_SHOT_CRITERIA)
+    return next((c for c in criteria if (record.selected_dir / f"{c}.json").exists()), None)
 
 
 def composed(overrides: list[str]) -> tuple[Path, int]:
@@ -164,9 +185,14 @@ def main(argv: list[str] | None = None) -> int:
     except SelectionError as err:
         print(f"error: {err}", file=sys.stderr)
         return 2
+    chosen = None if any(o.startswith("eval.checkpoint=") for o in extra) else selected_checkpoint(run, args.root)
+    if chosen:
+        print(f"[evaluate_all] the checkpoint its {chosen} selection chose (eval.checkpoint={chosen}; "
+              "-- eval.checkpoint=last for the last)", flush=True)
     plan, results = [], []
     for name in names:
         overrides = [f"+experiment={name}", f"run={run}", f"output_root={args.root}"]
+        overrides += [f"eval.checkpoint={chosen}"] if chosen else []
         overrides += (QUICK_ALL + QUICK.get(name, []) if args.quick else []) + extra
         try:
             plan.append((name, overrides, *composed(overrides)))

@@ -11,7 +11,7 @@ if TYPE_CHECKING:
 PLUMBING_PRESETS = ("smoke",)  # presets that check the code runs; they train nothing worth evaluating
 COUNTS_FROM_ENV_STEPS = 1_000_000
 """Chosen: a shorter run has not been seen to identify. At the cpu preset (tgr-86ebb30574) the held-out probe read
-1% at 0.2M env steps, 58% at 0.6M and 85% at 1.4M; the smoke preset trains 512 steps, cpu_n6 1.5M, cpu 6M."""
+1% at 0.2M env steps, 58% at 0.6M and 85% at 1.4M; the smoke preset trains 512 steps, cpu_n6 1.5M, cpu 24M."""
 
 
 def _numeric(frame: pd.DataFrame, name: str) -> pd.Series:
