@@ -11,9 +11,9 @@ defaults:
 ppo:
   num_steps: 64         # S5 training sequence length: the schema's 64 envs x 64 steps = 4096 env steps per update
   total_timesteps: 24000000  # chosen: under the paper's leader law 6M steps did not teach identification (3 seeds:
-  # 10.7-15.7% at N = 19); 24M read 60.7% (seed 0; chance 5.3%, oracle bound 98.8%, passive classifier 100%, paper
-  # 75.8%; results/README.md). 85.7 min on the AVX-512 EPYC host with other work beside it; about 4 h on the Xeon
-  # (4x the 54 min of 6M, bench/RESULTS.md)
+  # 10.7-15.7% at N = 19); 24M read 51.2% [27.8, 74.6] over 3 seeds (chance 5.3%, oracle bound 98.8%, passive
+  # classifier 100%, paper 75.8%; results/README.md). Seed 0 took 85.7 min on the AVX-512 EPYC host with other work
+  # beside it; about 4 h on the Xeon (4x the 54 min of 6M, bench/RESULTS.md)
   lr: 1.0e-3            # chosen for short runs: at 1e-3 a DS prober at N=6 improved its return -94 -> -63 in 300k steps
 model:
   d_model: 32           # small S5: the per-node layers and S5 width dominate CPU cost
