@@ -15,7 +15,8 @@ ppo:
 env:
   nrp_scale: 1.0        # chosen: NRP in metres, not tenths of term_dist (the paper names no scale); at 6M steps the
                         # held-out probe's second half read 17.5% [2.3, 32.8] over 2 seeds against 10 m's 12.4%
-                        # [3.6, 21.2] over 3 (results/README.md): a hint only, and the 24M-step runs used it
+                        # [3.6, 21.2] over 3 (N = 19: chance 5.3%, oracle bound 98.4%, passive classifier 100%;
+                        # results/README.md): a hint only, and the 24M-step runs used it
 model:
   leader_head: true     # the head ppo.leader_coef trains (ignored when acting)
 train:

@@ -8,8 +8,9 @@ index under --root: among the completed runs that count as trained probers (not 
 leader share, then the highest final_return. With none there, the same rule over the runs committed with
 the repository (--shipped-root). Each experiment runs in its own process,
 `python -m isli.evaluate +experiment=NAME run=RUN output_root=ROOT`, one after the other, and the
-line it ends with says where its record landed. An experiment that is already completed is
-skipped by isli.evaluate.cli itself. --quick shrinks every experiment (few episodes, a coarse grid,
+line it ends with says where its record landed. A run whose checkpoint selection is recorded is evaluated at
+the checkpoint it chose (selected_checkpoint; `-- eval.checkpoint=last` for the last one). An experiment that
+is already completed is skipped by isli.evaluate.cli itself. --quick shrinks every experiment (few episodes, a coarse grid,
 short fits) to check the whole chain: on the 2-core Intel Xeon host, beside a niced training (load 3.5-5), the
 six took 49.6 min on the shipped prober (223, 747, 480, 524, 470 and 529 s in the order of EXPERIMENTS); its records
 are separate (another config hash).
@@ -26,9 +27,9 @@ from pathlib import Path
 
 from isli import CONF_DIR
 from isli.evaluate.config import EVAL_EXPERIMENTS
+from isli.evaluate.source import EvalError, resolve_run
 from isli.runs.best import best_train_run, passed_over
 from isli.runs.paths import shown_path
-from isli.evaluate.source import EvalError, resolve_run
 from isli.runs.record import SHIPPED_ROOT, run_index
 from isli.runs.cli import OneLineParser
 from isli.runs.progress import remaining
