@@ -50,7 +50,7 @@ select: install  ## each seed's best kept checkpoint of a run (ARGS="RUN --crite
 sweep-grid: install  ## paper Table I: 16 TGR runs (clip x entropy x d_model x layers)
 	$(PY) -m isli.train -m +sweep=grid_search $(ARGS)
 
-sweep-arch: install  ## ds, gat_ds, gat_ds_rn, tgr with 5 vmapped seeds each
+sweep-arch: install  ## ds, gat_ds, gat_ds_rn, tgr x seeds 0-2 at make train's recipe; skips or resumes the runs in trained/long_budget
 	$(PY) -m isli.train -m +sweep=arch_comparison $(ARGS)
 
 evaluate: install  ## every evaluation experiment on the best TGR run in the index

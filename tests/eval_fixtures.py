@@ -31,7 +31,8 @@ def make_checkpoint_run(output_root: Path, overrides=(), final_return: float = -
     from isli.config import typed
     from isli.train.ppo import init_runner
     from isli.train.setup import make_setup, seed_keys
-    from isli.runs.record import RunRecord, machine_description, run_id_for
+    from isli.runs.machine import machine_description
+    from isli.runs.record import RunRecord, run_id_for
 
     register_configs()
     with initialize_config_dir(config_dir=str(ROOT / "conf"), version_base="1.3"):

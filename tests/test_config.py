@@ -57,7 +57,9 @@ def test_every_experiment_composes(path):
 @pytest.mark.parametrize("path", sorted((ROOT / "sweeps").glob("*.yaml")), ids=lambda p: p.stem)
 def test_every_sweep_composes(path):
     cfg = compose_train([f"+sweep={path.stem}"], return_hydra_config=True)
-    assert cfg.sweep_name == path.stem
+    # arch_comparison's tgr jobs are make train's committed runs, trained without the label (it is part of a run's
+    # identity), so that sweep alone carries none
+    assert cfg.sweep_name == (None if path.stem == "arch_comparison" else path.stem)
     assert len(cfg.hydra.sweeper.params) >= 1
 
 
@@ -84,12 +86,24 @@ def test_grid_search_expands_to_table_one():
         assert cfg.arch.name == "tgr"
 
 
-def test_arch_comparison_expands_to_four_archs_with_five_seeds():
+def test_arch_comparison_expands_to_four_archs_by_three_seeds_of_make_trains_recipe():
+    """12 jobs, one run each; every job is `make train`'s recipe but for its arch, and the tgr jobs are the committed
+    seeds of trained/long_budget (the same run ids), so the sweep skips them and resumes across sittings."""
+    from isli.config import to_container
+    from isli.runs.record import SHIPPED_ROOT, recipe_hash, run_id_for
+
     jobs = expand_sweep("arch_comparison")
-    assert sorted(job[0] for job in jobs) == ["arch=ds", "arch=gat_ds", "arch=gat_ds_rn", "arch=tgr"]
+    assert sorted(map(tuple, jobs)) == sorted((f"arch={a}", f"seed={s}")
+                                              for a in ("ds", "gat_ds", "gat_ds_rn", "tgr") for s in range(3))
+    make_train = to_container(compose_train(["+arch=tgr"]))
     for job in jobs:
         cfg = compose_train(["+sweep=arch_comparison", *job])
-        assert cfg.num_seeds == 5 and cfg.arch.name == job[0].split("=")[1]
+        arch = job[0].split("=")[1]
+        assert cfg.num_seeds == 1 and cfg.arch.name == arch and cfg.output_root == "trained/long_budget"
+        if arch == "tgr":
+            run_id = run_id_for(to_container(cfg))
+            assert (SHIPPED_ROOT / "long_budget" / "runs" / run_id / "checkpoints").is_dir(), run_id
+            assert recipe_hash(to_container(cfg)) == recipe_hash(make_train)
 
 
 def test_wandb_is_offline_by_default():

@@ -76,7 +76,7 @@ def test_footer_names_preset_machine_and_run(runs_root):
 def test_return_curves_fall_back_to_all_train_runs(runs_root):
     _, index = runs_root
     kwargs, runs = loaders.load_return_curves(index[index["sweep"] != "arch_comparison"])
-    assert kwargs["source"].startswith("all train runs") and list(runs["run_id"]) == ["g0"]
+    assert kwargs["source"] == "every train run under the root" and list(runs["run_id"]) == ["g0"]
 
 
 def test_latest_eval_run_by_folder_mtime_and_file(runs_root):
@@ -176,3 +176,37 @@ def test_a_fresh_clone_draws_every_gallery_figure_from_the_shipped_records(tmp_p
             if line.startswith("| [")}
     for episode_figure in ("episode_snapshots", "episode_gif"):  # the headline 20 Hz episode, not the 5 Hz one
         assert "generalization-" in rows[episode_figure] and "control_rate_5hz-" not in rows[episode_figure]
+
+
+def test_the_index_names_the_exact_command_of_each_eval_record_a_figure_used():
+    """A figure drawn from eval records names each record's own command (its `run=` included); one drawn from train
+    runs, or from a record that kept no overrides, names its experiment's or sweep's command."""
+    import pandas as pd
+
+    command = "+experiment=confidence_n19 run=trained/runs/tgr-a"
+    evals = pd.DataFrame({"job_type": ["eval", "eval"], "run_id": ["c-1", "c-2"], "overrides": [command, command]})
+    assert figures.inputs_made_by(evals, "make evaluate") == \
+        "`python -m isli.evaluate +experiment=confidence_n19 run=trained/runs/tgr-a`"  # one line for one command
+    bare = evals.assign(overrides=["", None])
+    assert figures.inputs_made_by(bare, "make evaluate") == "`make evaluate`"
+    train = pd.DataFrame({"job_type": ["train"], "run_id": ["tgr-a"], "overrides": ["+arch=tgr"]})
+    assert figures.inputs_made_by(train, "make sweep-arch") == "`make sweep-arch`"
+    mixed = pd.concat([evals.iloc[:1], train], ignore_index=True)
+    assert figures.inputs_made_by(mixed, "make train") == \
+        "`python -m isli.evaluate +experiment=confidence_n19 run=trained/runs/tgr-a`; `make train`"
+
+
+def test_the_confidence_figure_reads_its_bound_and_passive_classifier_from_the_record():
+    """The best oracle of the record's set C, 20 Hz conditions, and its motion classifier; other settings and
+    control rates are not mixed in, and a reference the record lacks is left out."""
+    from isli.report.frames import condition_references
+
+    conditions = [{"prober": "learned", "env_setting": "isli", "action_repeat": 1, "accuracy": 0.6},
+                  {"prober": "oracle_station", "env_setting": "isli", "action_repeat": 1, "accuracy": 0.885},
+                  {"prober": "oracle_intercept", "env_setting": "isli", "action_repeat": 1, "accuracy": 0.988},
+                  {"prober": "oracle_intercept", "env_setting": "set_a", "action_repeat": 1, "accuracy": 0.999},
+                  {"prober": "oracle_intercept", "env_setting": "isli", "action_repeat": 4, "accuracy": 0.999},
+                  {"prober": "motion_classifier", "env_setting": "isli", "action_repeat": 1, "accuracy": 1.0}]
+    assert condition_references(conditions) == {"oracle bound": 0.988, "passive classifier": 1.0}
+    assert condition_references(conditions[:1]) == {}
+    assert condition_references(conditions, setting="set_a") == {"oracle bound": 0.999}

@@ -77,7 +77,8 @@ def test_generalization_surface_marks_the_training_point(tmp_path):
 
 def test_confidence_histograms(tmp_path):
     e = make_episodes()
-    split = tables.confidence_split(e, "confidence_n19", paper_accuracy=0.758, posterior="snapshot")
+    split = tables.confidence_split(e, "confidence_n19", paper_accuracy=0.758, posterior="snapshot",
+                                    references={"oracle bound": 0.988, "passive classifier": 1.0})
     assert split["ece"] == pytest.approx(expected_calibration_error(e["confidence"], e["correct"]))
     written = figures.fig_confidence_histograms(**split, out_dir=tmp_path, dpi=DPI)
     assert_files(written)
@@ -88,7 +89,8 @@ def test_confidence_histograms(tmp_path):
     assert to_rgba(wrong.patches[0].get_facecolor(), 1) == to_rgba("tab:red", 1)
     assert to_rgba(right.patches[0].get_facecolor(), 1) == to_rgba("tab:blue", 1)
     sup = fig.get_suptitle()
-    assert f"accuracy {e['correct'].mean():.1%}" in sup and "paper: 75.8%" in sup
+    assert f"accuracy {e['correct'].mean():.1%}" in sup
+    assert f"oracle bound 98.8% · passive classifier 100.0% · chance {(1 / e['num_agents']).mean():.1%} · paper 75.8%" in sup
     assert "posterior snapshot (Bayes' rule on the cumulative counts)" in sup and f"ECE {split['ece']:.3f}" in sup
     unknown = tables.confidence_split(e, "confidence_n19")  # a record that does not say which posterior scored it
     assert unknown["posterior"] == "posterior mode unknown"

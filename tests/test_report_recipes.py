@@ -7,7 +7,8 @@ import pytest
 import yaml
 
 from isli.report import figure_tables as tables
-from isli.report.recipes import distinguishing_keys, label_runs_by_recipe, recipe_label, recipe_of
+from isli.report.recipes import (distinguishing_keys, encoder_comparison, label_runs_by_recipe, recipe_label,
+                                 recipe_of)
 
 pytestmark = pytest.mark.unit
 
@@ -74,6 +75,19 @@ def test_seeds_of_one_recipe_share_a_label_and_recipes_do_not(tmp_path):
     labels = label_runs_by_recipe(runs)
     assert labels["r1"] == labels["r2"] == "leader_rule=paper, teacher=intercept"
     assert labels["r3"] == "leader_rule=paper, teacher=station" and labels["r4"] == "leader_rule=boid, teacher=intercept"
+
+
+def test_the_encoder_comparison_is_the_recipe_trained_with_the_most_encoders(tmp_path):
+    """Two seeds each of ds and tgr at one recipe, beside three tgr runs of other recipes and a gat_ds run of a
+    fourth: the comparison is the four runs of the first recipe (two encoders), the others are left out."""
+    seed = {"seed": 1, "output_root": "trained/long_budget"}
+    runs = _runs(tmp_path, {"t0": _with(), "t1": {**_with(), **seed}, "d0": _with(arch__name="ds"),
+                            "d1": {**_with(arch__name="ds"), **seed},
+                            "x0": _with(env__leader_rule="boid"), "x1": _with(ppo__imitation_coef=0.1),
+                            "g0": _with(arch__name="gat_ds", ppo__reward_scale=1.0)})
+    assert sorted(encoder_comparison(runs)["run_id"]) == ["d0", "d1", "t0", "t1"]
+    assert encoder_comparison(runs[runs["arch"] == "tgr"]).empty  # one encoder: no comparison
+    assert encoder_comparison(runs.iloc[:0]).empty
 
 
 def _metrics(recipe: str, run_id: str, seeds, returns, update_count=3) -> list[dict]:

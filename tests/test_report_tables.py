@@ -246,3 +246,18 @@ def test_train_runs_of_different_recipes_are_never_pooled_as_seeds(tmp_path):
     rows = {label.split("ent_coef=")[1][:4]: row for label, row in arch.iterrows()}
     assert rows["0.01"]["seeds"] == 2 and rows["0.01"]["final_return_mean"] == pytest.approx(14.0)
     assert rows["0.05"]["seeds"] == 1 and rows["0.05"]["final_return_mean"] == pytest.approx(100.0)
+
+
+def test_a_recipe_trained_as_one_run_per_seed_sums_its_runs_wall_time(tmp_path):
+    """The arch sweep trains each seed as its own run: the recipe's row pools them as seeds, its wall time is the
+    sum of the runs' (10 s each: 20 s) and its rate every seed's steps over that (2 x 1000 / 20 = 100 per s)."""
+    root, out = tmp_path / "outputs", tmp_path / "results"
+    for seed in (0, 1):
+        _train_run(root, "ds", [[float(seed)] * 10], name=f"s{seed}", sweep=None, config={"seed": seed})
+    report.build(root, out, log=lambda *_: None)
+    arch = pd.read_csv(out / "arch_comparison.csv")
+    assert len(arch) == 1, arch
+    row = arch.iloc[0]
+    assert row["seeds"] == 2 and row["final_return_mean"] == pytest.approx(0.5)
+    assert row["wall_time_s"] == pytest.approx(20.0) and row["env_steps_per_s_all_seeds"] == pytest.approx(100.0)
+    assert set(row["run_id"].split()) == {"ds-s0", "ds-s1"}

@@ -103,6 +103,10 @@ def fit_likelihoods(rollouts: Rollouts, est, grid: FitGrid, kind: str, setting: 
             held = list(range(1, len(props), 2))
             temp = fit_temperature(lik, [props[i] for i in held], [leaders[i] for i in held],
                                    [masks[i] for i in held], mode=est.mode)
+            # the record keeps the fitted value: a confidence is read only beside the temperature that made it
+            notes.append(f"{kind}/{setting}/seed {seed_label(s)}: evidence temperature {temp:.4g}, fitted "
+                         f"({est.mode}) on {len(held)} calibration episodes")
+            log(f"[eval] {notes[-1]}")
         lik.save(Path(save_dir) / f"likelihood-{kind}-{setting}-ar{fit_ar}-seed{seed_label(s)}.npz")
         out.append((lik, temp, note))
     log(f"[eval] fitted the {kind} likelihood ({setting}, action repeat {fit_ar}) on "

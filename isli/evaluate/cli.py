@@ -44,7 +44,8 @@ from isli.runs.cli import exit_with, hydra_exit, leave, mark_task_started, outco
 from isli.evaluate.source import load_source, resolve_run
 from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import run_lifecycle
-from isli.runs.record import RunRecord, machine_description
+from isli.runs.machine import machine_description
+from isli.runs.record import RunRecord
 
 def run_evaluation(cfg, overrides: str = "", log=print) -> dict:
     """Evaluate (or skip, if completed) the eval record this config identifies; return its summary."""

@@ -147,7 +147,7 @@ def baseline_accuracy(episodes: pd.DataFrame) -> dict:
 
 
 def confidence_split(episodes: pd.DataFrame, experiment: str, paper_accuracy: float | None = None,
-                     posterior: str | None = None) -> dict:
+                     posterior: str | None = None, references: dict | None = None) -> dict:
     """The learned prober's scored episodes of one experiment, its accuracy, chance mean(1/N), the posterior mode
     that scored them (the record's eval.estimator.mode) with what it is, and its ECE over 10 bins: the inputs of
     the paper's confidence histograms."""
@@ -155,7 +155,7 @@ def confidence_split(episodes: pd.DataFrame, experiment: str, paper_accuracy: fl
     hit = e["correct"].astype(bool)
     ece = expected_calibration_error(e["confidence"].to_numpy(), hit.to_numpy()) if len(e) else float("nan")
     mode = f"{posterior} ({MODE_SUMMARIES[posterior]})" if posterior in MODE_SUMMARIES else "posterior mode unknown"
-    return {"episodes": e, "experiment": experiment, "paper_accuracy": paper_accuracy,
+    return {"episodes": e, "experiment": experiment, "paper_accuracy": paper_accuracy, "references": references,
             "accuracy": float(hit.mean()) if len(e) else float("nan"), "correct": int(hit.sum()),
             "chance": float((1.0 / e["num_agents"]).mean()) if len(e) else float("nan"),
             "posterior": mode, "ece": ece}

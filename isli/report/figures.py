@@ -83,9 +83,11 @@ REGISTRY: dict[str, FigureSpec] = {s.name: s for s in [
 
 @dataclass
 class Report:
-    """What one pass wrote (figure, path, runs used), skipped (figure, why) and failed (figure, error)."""
+    """What one pass wrote (figure, path, runs used), skipped (figure, why) and failed (figure, error), and per
+    figure the commands that made its inputs."""
 
     written: list[tuple[str, Path, list[str]]] = field(default_factory=list)
+    made_by: dict[str, str] = field(default_factory=dict)
     skipped: list[tuple[str, str]] = field(default_factory=list)
     failed: list[tuple[str, str]] = field(default_factory=list)
 
@@ -114,7 +116,19 @@ def build_all(index: pd.DataFrame, out_dir: Path | str, *, dpi: int = 150, only=
             continue
         ids = [str(r) for r in runs.get("run_id", [])]
         report.written.extend((spec.name, Path(p), ids) for p in written)
+        report.made_by[spec.name] = inputs_made_by(runs, spec.command)
     return report
+
+
+def inputs_made_by(runs: pd.DataFrame, fallback: str) -> str:
+    """The commands that made a figure's eval records, as each record's summary gives them (`python -m isli.evaluate`
+    and its overrides, the evaluated run's `run=` among them); `fallback` (the experiment's or sweep's command) for
+    train runs and for records that kept no overrides."""
+    evals = runs[runs["job_type"] == "eval"] if "job_type" in runs else runs.iloc[:0]
+    commands = [f"python -m isli.evaluate {o}" for o in evals.get("overrides", []) if isinstance(o, str) and o.strip()]
+    if not commands or len(commands) < len(runs):
+        commands.append(fallback)
+    return "; ".join(f"`{c}`" for c in dict.fromkeys(commands))
 
 
 def write_index(report: Report, out_dir: Path | str, root: Path | str) -> Path:
@@ -131,7 +145,7 @@ def write_index(report: Report, out_dir: Path | str, root: Path | str) -> Path:
         files = " ".join(f"[{p.name}]({p.name})" for p in paths)
         runs = ", ".join(ids[:6]) + (" …" if len(ids) > 6 else "")
         lines.append(f"| {files} | {name} | `python -m isli.report.figures --root {root} --out {out} --only {name}` | "
-                     f"{runs} | `{REGISTRY[name].command}` |")
+                     f"{runs} | {report.made_by.get(name, f'`{REGISTRY[name].command}`')} |")
     if report.skipped or report.failed:
         lines += ["", "## Not written", ""]
         lines += [f"- {name}: {why}" for name, why in report.skipped]

@@ -12,8 +12,9 @@ import pandas as pd
 from isli.runs.best import best_train_run
 from isli.runs.paths import shown_path
 from isli.runs.record import SHIPPED_ROOT, read_parquet_file, run_index, source_folder
-from isli.report.frames import check_trajectory, disconnection_event, headline_rate, learned_isli
-from isli.report.recipes import label_runs_by_recipe, read_config
+from isli.report.frames import (check_trajectory, condition_references, disconnection_event, headline_rate,
+                                 learned_isli)
+from isli.report.recipes import encoder_comparison, label_runs_by_recipe, read_config
 
 # Where one recorded episode is wanted, eval experiments are searched in this order.
 CONFIDENCE_EXPERIMENTS = ("confidence_n19", "confidence_n19_fast")  # one confidence-histogram figure each
@@ -135,14 +136,17 @@ Loaded = tuple[dict, pd.DataFrame]
 
 
 def load_return_curves(index: pd.DataFrame) -> Loaded:
-    """Train runs of sweep arch_comparison (else every train run), metrics concatenated, not failed ones, each row
-    with its recipe's label (isli.report.recipes: seeds of one recipe share it)."""
+    """Train runs labelled sweep arch_comparison, else the runs of one recipe trained with several encoders (today's
+    sweep, which carries no label: isli.report.recipes.encoder_comparison), else every train run; not failed ones,
+    metrics concatenated, each row with its recipe's label (isli.report.recipes: seeds of one recipe share it)."""
     train = _select(index, job_type="train")
     if "status" in train:
         train = train[train["status"] != "failed"]
     runs, source = _select(train, sweep="arch_comparison"), "sweep arch_comparison"
     if runs.empty:
-        runs, source = train, "all train runs; no arch_comparison sweep yet"
+        runs, source = encoder_comparison(train), "encoder comparison at one recipe"
+    if runs.empty:
+        runs, source = train, "every train run under the root"
     if runs.empty:
         raise MissingInputs(f"no runs of sweep arch_comparison (nor other train runs that did not fail) — run `{SWEEP_COMMANDS['arch_comparison']}`")
     runs = runs[[not _has(r, "metrics.parquet") for _, r in runs.iterrows()]]
@@ -208,9 +212,11 @@ def load_confidence(index: pd.DataFrame, experiment: str) -> Loaded:
     if episodes.empty:
         raise MissingInputs(f"eval run {run['run_id']} has no episodes of the learned prober — run `{eval_command(experiment)}`")
     estimator = ((read_config(run["path"]).get("eval") or {}).get("estimator") or {})
+    summary = RunRecord(run["path"]).read_summary()
     return {"episodes": episodes, "experiment": experiment, "posterior": estimator.get("mode"),
+            "references": condition_references(summary.get("conditions") or []),
             # the paper's figure lives once, in experiments/<name>.yaml, and each eval summary carries it
-            "paper_accuracy": RunRecord(run["path"]).read_summary().get("paper_accuracy")}, run.to_frame().T
+            "paper_accuracy": summary.get("paper_accuracy")}, run.to_frame().T
 
 
 def _concat_runs(runs, name: str, select=None) -> pd.DataFrame:

@@ -130,3 +130,21 @@ def label_runs_by_recipe(runs: pd.DataFrame) -> dict[str, str]:
     distinct = list({repr(sorted(rec.items())): rec for rec in recipes.values()}.values())
     keys = distinguishing_keys(distinct)
     return {run_id: recipe_label(rec, keys) for run_id, rec in recipes.items()}
+
+
+def encoder_comparison(runs: pd.DataFrame) -> pd.DataFrame:
+    """The rows of `runs` that compare encoders: the runs of the one recipe (but for arch.name) trained with the most
+    encoders, at least two; of two such recipes, the one with more runs. Empty where no recipe has two encoders.
+
+    This finds `make sweep-arch`'s runs by what they are rather than by a label: they carry none, since a label is
+    part of a run's identity and the comparison's tgr seeds are `make train`'s runs."""
+    groups: dict[str, list] = {}
+    for i, r in runs.iterrows():
+        recipe = recipe_of(read_config(r["path"]))
+        arch = r.get("arch") if isinstance(r.get("arch"), str) else recipe.get("arch.name")
+        recipe.pop("arch.name", None)
+        groups.setdefault(repr(sorted(recipe.items())), []).append((i, arch))
+    best = max(groups.values(), key=lambda g: (len({a for _, a in g}), len(g)), default=[])
+    if len({a for _, a in best}) < 2:
+        return runs.iloc[:0]
+    return runs.loc[[i for i, _ in best]]

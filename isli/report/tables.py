@@ -15,6 +15,8 @@ Reads the run index (never wandb) like `isli.report.figures`, and writes into --
   and the paper's accuracy where the paper gives one.
 * ``accuracy_by_point.csv``: the same per (N, v_max) point, pooled over trained seeds.
 * ``generalization_surface.csv``: the learned prober's surface, mean and s.d. over trained seeds.
+* ``generalization_bound.csv`` and ``generalization_rows.csv``: that surface beside its oracle bound, per point and
+  per v_max row (isli.report.surface).
 * ``identification_seeds.csv``: per condition of a learned prober, each trained seed's accuracy and their
   spread (mean, s.d., Student-t 95% interval over seeds; `isli.report.seeds`).
 * ``RESULTS.md``: those tables in markdown, with the machine and preset that made them.
@@ -40,6 +42,7 @@ from isli.train.job import FINAL_FRACTION, final_window
 from isli.report.frames import learned_isli
 from isli.report.markdown import headline_markdown, numbers_markdown, seed_spread_markdown
 from isli.report.seeds import per_seed_rows, seed_spread
+from isli.report.surface import surface_rows, surface_with_bound
 from isli.runs.cli import OneLineParser
 
 EXPERIMENTS = EVAL_EXPERIMENTS
@@ -70,8 +73,10 @@ def arch_table(metrics: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
     rows = []
     for (arch, recipe), g in per_seed.groupby(["arch", "recipe"], sort=False):
         lo, hi = t_interval(g["final_return"])
-        run = runs[runs["run_id"].isin(g["run_id"])].iloc[-1]
-        wall = float(run["wall_time_s"]) if pd.notna(run.get("wall_time_s")) else math.nan
+        # the recipe's seeds may be one vmapped run or one run each: its time is the sum over its runs
+        own = runs[runs["run_id"].isin(g["run_id"])]
+        walls = pd.to_numeric(own["wall_time_s"], errors="coerce") if "wall_time_s" in own else pd.Series([math.nan])
+        wall = float(walls.sum()) if walls.notna().all() else math.nan
         steps = int(g["env_steps"].max())
         rows.append({"arch": arch, "recipe": recipe, "seeds": len(g), "env_steps_per_seed": steps,
                      "start_return_mean": g["start_return"].mean(), "final_return_mean": g["final_return"].mean(),
@@ -79,8 +84,8 @@ def arch_table(metrics: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
                      "final_return_ci_low": lo, "final_return_ci_high": hi,
                      "final_return_min": g["final_return"].min(), "final_return_max": g["final_return"].max(),
                      "final_leader_share": g["final_leader_share"].mean(), "final_leader_distance_m": g["final_r_ld"].mean(),
-                     "wall_time_s": wall, "env_steps_per_s_all_seeds": len(g) * steps / wall if wall > 0 else math.nan,
-                     "run_id": run["run_id"]})
+                     "wall_time_s": wall, "env_steps_per_s_all_seeds": g["env_steps"].sum() / wall if wall > 0 else math.nan,
+                     "run_id": " ".join(own["run_id"].astype(str))})
     return pd.DataFrame(rows).sort_values("final_return_mean", ascending=False, ignore_index=True)
 
 
@@ -206,6 +211,14 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
         lines += ["## Generalization surface of the learned prober (accuracy, mean over trained seeds)", "",
                   numbers_markdown(surface.pivot(index="num_agents", columns="v_max", values="accuracy")
                             .rename(columns=lambda v: f"v={v:g}").reset_index(), 3), ""]
+    bound = surface_with_bound(point[point["experiment"] == "generalization"]) if len(point) else pd.DataFrame()
+    if len(bound):
+        bound.to_csv(out / "generalization_bound.csv", index=False)
+        rows = surface_rows(bound)
+        rows.to_csv(out / "generalization_rows.csv", index=False)
+        written += [out / "generalization_bound.csv", out / "generalization_rows.csv"]
+        lines += ["## The surface beside its oracle bound (set C, 20 Hz; per v_max row, means over the row's N)", "",
+                  numbers_markdown(rows, 3), ""]
     for line in skipped:
         lines.append(f"- skipped {line}")
         log(f"[report] skipped {line}")

@@ -13,7 +13,6 @@ import contextlib
 import hashlib
 import json
 import os
-import platform
 import socket
 import sys
 import time
@@ -74,19 +73,6 @@ def run_id_for(container: dict, prefix: str | None = None) -> str:
     """`<arch>-<10 hex of the config hash>`, readable in listings and unique per config."""
     arch = prefix or (container.get("arch") or {}).get("name", "run")
     return f"{arch}-{config_hash(container)[:10]}"
-
-
-def machine_description() -> str:
-    """What ran this, in words, for every figure's footer."""
-    try:
-        import jax
-
-        device = jax.devices()[0]
-        kind = device.platform.upper() if device.platform != "gpu" else device.device_kind
-    except Exception:  # pragma: no cover - jax always imports in this project
-        kind = "CPU"
-    cores = os.cpu_count() or 0
-    return f"{kind} · {cores}-core {platform.machine()} host"
 
 
 def _atomic_write(path: Path, write) -> None:

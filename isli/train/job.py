@@ -22,7 +22,8 @@ from isli.runs.exit_codes import ExitCode
 from isli.runs.lifecycle import Lifecycle, run_lifecycle
 from isli.runs.progress import Progress
 from isli.runs.paths import portable_path
-from isli.runs.record import RunRecord, machine_description, run_id_for
+from isli.runs.machine import machine_description
+from isli.runs.record import RunRecord, run_id_for
 from isli.runs.stops import raise_if_stopped
 from isli.train.checks import CheckedConfig, checked
 from isli.train.heldout import probe_due

@@ -69,10 +69,11 @@ def fig_generalization_surface(mean_return: pd.DataFrame, accuracy: pd.DataFrame
 
 def fig_confidence_histograms(episodes: pd.DataFrame, experiment: str, out_dir: Path | str, *, accuracy: float,
                               correct: int, chance: float, posterior: str, ece: float,
-                              paper_accuracy: float | None = None, footer: str | None = None, dpi: int = 150,
-                              bins: int = 20) -> Written:
-    """Confidence of wrong (red, left) and correct (blue, right) predictions; the accuracy, the posterior that
-    gave the confidence and its ECE in the title.
+                              paper_accuracy: float | None = None, references: dict | None = None,
+                              footer: str | None = None, dpi: int = 150, bins: int = 20) -> Written:
+    """Confidence of wrong (red, left) and correct (blue, right) predictions; the accuracy beside the record's
+    references ({"oracle bound": 0.988, "passive classifier": 1.0}) and the paper, the posterior that gave the
+    confidence and its ECE in the title.
 
     episodes, accuracy, correct, chance, posterior, ece: isli.report.figure_tables.confidence_split (the learned
     prober's scored episodes). Paper Figs. confidence_test / confidence_test_speed.
@@ -96,10 +97,11 @@ def fig_confidence_histograms(episodes: pd.DataFrame, experiment: str, out_dir: 
                    title=f"{what} predictions (n={len(part)})")
         ax_w.set_ylabel("episodes")
         ax_c.legend(loc="upper left", fontsize=7)
-        paper = f" · paper: {paper_accuracy:.1%}" if paper_accuracy is not None else ""
+        beside = [f"{name} {value:.1%}" for name, value in (references or {}).items()] + [f"chance {chance:.1%}"]
+        beside += [f"paper {paper_accuracy:.1%}"] if paper_accuracy is not None else []
         fig.suptitle(f"{experiment}: N={'/'.join(map(str, n_agents))}, "
                      f"$v_{{max}}$={'/'.join(f'{v:g}' for v in speeds)} m/s · "
-                     f"accuracy {accuracy:.1%} ({correct}/{len(e)}){paper}\n"
+                     f"accuracy {accuracy:.1%} ({correct}/{len(e)})\n{' · '.join(beside)}\n"
                      f"confidence: the posterior {posterior}; ECE {ece:.3f}", fontsize=9)
     return save_figure(fig, out_dir, experiment, dpi)
 

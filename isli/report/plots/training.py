@@ -37,7 +37,7 @@ def fig_return_curves(bands: pd.DataFrame, out_dir: Path | str, *, footer: str |
         legend_below(legend_ax, ax)
         counts = sorted(set(seeds.values()))
         band = "band: 95% bootstrap CI of the mean over seeds" if max(counts) > 1 else "single seeds: no band"
-        what = "per encoder" if source.startswith("sweep") else f"per recipe, {', '.join(archs)} · {source}"
+        what = "per encoder" if source.startswith(("sweep", "encoder")) else f"per recipe, {', '.join(archs)} · {source}"
         ax.set_title(textwrap.fill(f"Mean return {what} · n: seeds · {band}", 100), fontsize=8)
     return save_figure(fig, out_dir, "return_curves", dpi)
 

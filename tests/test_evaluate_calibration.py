@@ -1,0 +1,36 @@
+"""The calibration fits of an evaluation (isli.evaluate.calibration) on synthetic rollouts."""
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import numpy as np
+
+from isli.evaluate.calibration import FitGrid, fit_likelihoods
+from isli.evaluate.schema import EstimatorConfig
+
+N, K, E = 5, 40, 16
+
+
+def _rollouts(kind, setting, n, vs, episodes, split, action_repeat, hide=False, observed=None):
+    """One seed, one speed: the leader (agent e % N) takes half of the interactions, each follower an eighth."""
+    leaders = np.arange(episodes) % n
+    share = np.full((episodes, K, n), 0.5 / (n - 1))
+    share[np.arange(episodes), :, leaders] = 0.5
+    ro = SimpleNamespace(length=np.full((1, 1, episodes), K), proportions=share[None, None],
+                         counts=np.zeros((1, 1, episodes, K, n)), visible=np.ones((1, 1, episodes, K, n), bool),
+                         leader=leaders[None, None], v_max=np.asarray(vs), episode=np.arange(episodes))
+    return ro, None, None, None
+
+
+def test_a_fitted_temperature_is_written_into_the_records_notes(tmp_path):
+    est = EstimatorConfig(fit_temperature=True, fit_episodes=E, step_stride=1)
+    grid = FitGrid(fit_ns=(N,), fit_vs=(0.3,), ns=(N,), vs=(0.3,), max_steps=K, dt=0.05)
+    logged = []
+    fits, notes = fit_likelihoods(_rollouts, est, grid, "learned", "isli", 1, num_seeds=1, seed_label=lambda s: 7,
+                                  save_dir=tmp_path, log=logged.append)
+    (_lik, temperature, how), = fits
+    assert how == "kde" and np.isfinite(temperature) and temperature > 0
+    assert notes == [f"learned/isli/seed 7: evidence temperature {temperature:.4g}, fitted (snapshot) on {E // 2} "
+                     "calibration episodes"]
+    assert any(notes[0] in line for line in logged)
+    assert (tmp_path / "likelihood-learned-isli-ar1-seed7.npz").is_file()
