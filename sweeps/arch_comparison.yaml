@@ -12,7 +12,8 @@ defaults:
 output_root: trained/long_budget
 train:
   heldout_every_updates: 500  # chosen: the held-out probe (200 greedy episodes, N = 19) at every kept checkpoint;
-                              # every 100th costs gat_ds_rn and tgr about a tenth of their time (bench/RESULTS.md)
+                              # every 100th took 10.8% of tgr seeds 0 and 1's wall time (59 probes of 9-13 s,
+                              # metrics.parquet heldout_s), every 500th 5.7% of ds seed 0's
 hydra:
   sweeper:
     params:

@@ -170,7 +170,7 @@ def test_a_fresh_clone_draws_every_gallery_figure_from_the_shipped_records(tmp_p
     drawn = {p.name for p in (tmp_path / "figs").iterdir()}
     assert len(gallery) >= 11 and gallery <= drawn, sorted(gallery - drawn)
     assert "skipped 1: grid_search_table" in out, out
-    shipped = len(list((ROOT / "trained" / "evals").glob("*/summary.json")))
+    shipped = len(list((ROOT / "trained").glob("**/evals/*/summary.json")))  # trained/evals/ and a run folder's
     assert f"using the prober and the {shipped} evaluation record(s) shipped in trained/" in out, out
     rows = {line.split(" | ")[1]: line for line in (tmp_path / "figs" / "INDEX.md").read_text().splitlines()
             if line.startswith("| [")}

@@ -15,7 +15,7 @@ from isli.evaluate.tables import accuracy_table, conditions_summary, headline, s
 from isli.runs.record import RunRecord
 
 
-def _train_run(root, arch, returns_per_seed, name="x", sweep="arch_comparison", config=None):
+def _train_run(root, arch, returns_per_seed, name="x", sweep="arch_comparison", config=None, status="completed"):
     """A completed train run (of `sweep`) whose seed s logs returns_per_seed[s] at updates 0..U-1."""
     rows = [{"update": u, "seed": s, "env_steps": (u + 1) * 100, "episode_return": float(r),
              "leader_share": 0.1 * s, "r_ld": 2.0}
@@ -24,7 +24,7 @@ def _train_run(root, arch, returns_per_seed, name="x", sweep="arch_comparison", 
     if config is not None:
         rec.write_config(config)
     rec.write_table("metrics.parquet", pd.DataFrame(rows))
-    rec.update_summary(run_id=f"{arch}-{name}", job_type="train", sweep=sweep, arch=arch, status="completed",
+    rec.update_summary(run_id=f"{arch}-{name}", job_type="train", sweep=sweep, arch=arch, status=status,
                        preset="cpu", wall_time_s=10.0, created=1.0, machine="2-core CPU")
 
 
@@ -261,3 +261,30 @@ def test_a_recipe_trained_as_one_run_per_seed_sums_its_runs_wall_time(tmp_path):
     assert row["seeds"] == 2 and row["final_return_mean"] == pytest.approx(0.5)
     assert row["wall_time_s"] == pytest.approx(20.0) and row["env_steps_per_s_all_seeds"] == pytest.approx(100.0)
     assert set(row["run_id"].split()) == {"ds-s0", "ds-s1"}
+
+
+def test_a_run_that_has_not_completed_is_left_out_of_the_comparison_and_named(tmp_path):
+    """Its last tenth is not a final return yet: the ds row is its completed seed alone, and the page names the other."""
+    root, out = tmp_path / "outputs", tmp_path / "results"
+    _train_run(root, "ds", [[4.0] * 10], name="s0", sweep=None, config={"seed": 0})
+    _train_run(root, "ds", [[-50.0] * 10], name="s1", sweep=None, config={"seed": 1}, status="interrupted")
+    _train_run(root, "tgr", [[1.0] * 10], name="s0", sweep=None, config={"seed": 0, "arch": {"name": "tgr"}})
+    report.build(root, out, log=lambda *_: None)
+    arch = pd.read_csv(out / "arch_comparison.csv").set_index("arch")
+    assert arch.loc["ds", "seeds"] == 1 and arch.loc["ds", "final_return_mean"] == pytest.approx(4.0)
+    assert "Left out, not completed: ds-s1." in (out / "RESULTS.md").read_text()
+
+
+def test_the_probe_table_averages_seeds_at_the_updates_every_recipe_probed():
+    from isli.report.probe import probe_over_training
+
+    rows = [{"recipe": "TGR", "run_id": "t0", "seed": 0, "update": u, "env_steps": 4096 * (u + 1),
+             "heldout_argmax_q": q} for u, q in ((99, 0.1), (499, 0.4))]
+    rows += [{"recipe": "TGR", "run_id": "t1", "seed": 0, "update": 499, "env_steps": 4096 * 500, "heldout_argmax_q": 0.6}]
+    rows += [{"recipe": "DS", "run_id": "d0", "seed": 0, "update": u, "env_steps": 4096 * (u + 1),
+              "heldout_argmax_q": q} for u, q in ((499, 0.3), (500, None))]
+    table = probe_over_training(pd.DataFrame(rows)).set_index("recipe")
+    assert list(table.columns) == ["2.0M", "seeds"]  # update 99 was probed by TGR alone
+    assert table.loc["TGR", "2.0M"] == pytest.approx(0.5) and table.loc["TGR", "seeds"] == 2
+    assert table.loc["DS", "2.0M"] == pytest.approx(0.3) and table.loc["DS", "seeds"] == 1
+    assert probe_over_training(pd.DataFrame({"recipe": ["a"], "update": [1]})).empty

@@ -41,6 +41,7 @@ from isli.runs.record import RunRecord, read_parquet_file, run_index
 from isli.train.job import FINAL_FRACTION, final_window
 from isli.report.frames import learned_isli
 from isli.report.markdown import headline_markdown, numbers_markdown, seed_spread_markdown
+from isli.report.probe import probe_over_training
 from isli.report.seeds import per_seed_rows, seed_spread
 from isli.report.surface import surface_rows, surface_with_bound
 from isli.runs.cli import OneLineParser
@@ -185,14 +186,26 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
               f"Preset(s): {', '.join(presets) or '?'}. Machine(s): {'; '.join(machines) or '?'}.", ""]
     try:
         loaded, runs = load_return_curves(index)
-        arch = arch_table(loaded["metrics"], runs)
+        # a final return is a run's last tenth: a run still training (or stopped to resume) has none yet
+        done = runs[runs["status"] == "completed"] if "status" in runs else runs
+        unfinished = sorted(set(runs["run_id"]) - set(done["run_id"]))
+        if done.empty:
+            raise MissingInputs(f"no completed train run yet ({', '.join(unfinished)} still to finish)")
+        arch = arch_table(loaded["metrics"][loaded["metrics"]["run_id"].isin(done["run_id"])], done)
         arch.to_csv(out / "arch_comparison.csv", index=False)
         written.append(out / "arch_comparison.csv")
         lines += [f"## Architecture comparison ({loaded['source']})", "",
                   f"Final return = a seed's mean episode return over its last {FINAL_FRACTION:.0%} of updates "
                   "(as in each run's summary.json); "
-                  "CI = Student-t 95% interval of the mean across seeds.", "",
+                  "CI = Student-t 95% interval of the mean across seeds."
+                  + (f" Left out, not completed: {', '.join(unfinished)}." if unfinished else ""), "",
                   numbers_markdown(arch.drop(columns=["run_id"])), ""]
+        probe = probe_over_training(loaded["metrics"])
+        if len(probe):
+            probe.to_csv(out / "heldout_probe.csv", index=False)
+            written.append(out / "heldout_probe.csv")
+            lines += ["### The held-out probe over training (argmax q, 200 greedy episodes at N = 19, v 0.3; mean over "
+                      "seeds; runs still training included)", "", numbers_markdown(probe, 3), ""]
     except MissingInputs as err:
         lines += ["## Architecture comparison", "", f"Skipped: {err}", ""]
         log(f"[report] skipped arch_comparison: {err}")

@@ -1,0 +1,24 @@
+"""The held-out probe over training, per recipe: argmax q at N = 19 (isli/train/heldout.py) against env steps, the
+mean over the recipe's seeds, at the updates where every recipe compared logged a probe."""
+from __future__ import annotations
+
+import pandas as pd
+
+
+def probe_over_training(metrics: pd.DataFrame) -> pd.DataFrame:
+    """One row per recipe, one column per update that every recipe probed (its env steps in the name, e.g.
+    "2.0M"), each cell the mean heldout_argmax_q over that recipe's seeds; plus "seeds". metrics: rows of update,
+    env_steps, heldout_argmax_q, run_id, seed and recipe (isli.report.loaders.load_return_curves). Empty where no
+    run logged the probe."""
+    if "heldout_argmax_q" not in metrics:
+        return pd.DataFrame()
+    probes = metrics.dropna(subset=["heldout_argmax_q"])
+    if probes.empty:
+        return pd.DataFrame()
+    shared = set.intersection(*(set(g["update"]) for _, g in probes.groupby("recipe")))
+    probes = probes[probes["update"].isin(shared)]
+    table = probes.pivot_table(index="recipe", columns="update", values="heldout_argmax_q", aggfunc="mean")
+    steps = probes.groupby("update")["env_steps"].max()
+    table.columns = [f"{steps[u] / 1e6:.1f}M" for u in table.columns]
+    seeds = metrics[["recipe", "run_id", "seed"]].drop_duplicates().groupby("recipe").size()
+    return table.assign(seeds=seeds).reset_index()
