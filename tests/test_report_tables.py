@@ -288,3 +288,19 @@ def test_the_probe_table_averages_seeds_at_the_updates_every_recipe_probed():
     assert table.loc["TGR", "2.0M"] == pytest.approx(0.5) and table.loc["TGR", "seeds"] == 2
     assert table.loc["DS", "2.0M"] == pytest.approx(0.3) and table.loc["DS", "seeds"] == 1
     assert probe_over_training(pd.DataFrame({"recipe": ["a"], "update": [1]})).empty
+
+
+def test_a_shipped_record_finds_its_source_runs_recipe_from_a_path_relative_to_its_root(tmp_path, monkeypatch):
+    """isli.runs.ship stores the evaluated run relative to the record's root: the seed table groups by that run's
+    recipe hash from any working directory, and names the run id where its folder is not there."""
+    from isli.report.seeds import _recipe
+    from isli.runs.record import recipe_hash
+
+    root = tmp_path / "trained" / "long_budget"
+    RunRecord(root / "runs" / "tgr-a").write_config({"seed": 2, "ppo": {"lr": 0.001}})
+    record = root / "evals" / "confidence_n19-x"
+    monkeypatch.chdir(tmp_path.parent)  # not the repository root, not the record's root
+    summary = {"source_path": "runs/tgr-a", "source_run": "tgr-a"}
+    (root / "runs" / "tgr-a" / "summary.json").write_text("{}")
+    assert _recipe(record, summary) == recipe_hash({"seed": 2, "ppo": {"lr": 0.001}})[:10]
+    assert _recipe(record, {"source_path": "runs/tgr-gone", "source_run": "tgr-gone"}) == "run tgr-gone"
