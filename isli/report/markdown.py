@@ -42,6 +42,8 @@ def headline_markdown(head: pd.DataFrame) -> str:
         return "(none)"
     view = pd.DataFrame({
         "experiment": head["experiment"], "variant": head["variant"], "posterior": head["estimator_mode"],
+        # records of several trained runs (seeds, encoders) in one table: the row names the run it evaluated
+        "run": head["source_run"] if "source_run" in head else "–",
         "prober": head["prober"], "setting": head["env_setting"],
         "Hz": head["control_hz"].map(lambda h: f"{h:g}"), "episodes": head["episodes"],
         "accuracy [95% CI]": [f"{_pct(a)} [{_pct(lo)}, {_pct(hi)}]"

@@ -200,12 +200,12 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
                   "CI = Student-t 95% interval of the mean across seeds."
                   + (f" Left out, not completed: {', '.join(unfinished)}." if unfinished else ""), "",
                   numbers_markdown(arch.drop(columns=["run_id"])), ""]
-        probe = probe_over_training(loaded["metrics"])
+        probe = probe_over_training(loaded["metrics"][loaded["metrics"]["run_id"].isin(done["run_id"])])
         if len(probe):
             probe.to_csv(out / "heldout_probe.csv", index=False)
             written.append(out / "heldout_probe.csv")
             lines += ["### The held-out probe over training (argmax q, 200 greedy episodes at N = 19, v 0.3; mean over "
-                      "seeds; runs still training included)", "", numbers_markdown(probe, 3), ""]
+                      "the completed seeds)", "", numbers_markdown(probe, 3), ""]
     except MissingInputs as err:
         lines += ["## Architecture comparison", "", f"Skipped: {err}", ""]
         log(f"[report] skipped arch_comparison: {err}")
