@@ -12,6 +12,7 @@ import pytest
 
 from isli.report import figure_tables as tables
 from isli.report import figures, loaders
+from isli.report.provenance import provenance
 from report_fixtures import DPI, make_episodes, make_metrics, run_folder, runs_root  # noqa: F401 (runs_root: a pytest fixture)
 
 
@@ -67,8 +68,8 @@ def test_build_all_writes_files_and_index(runs_root, tmp_path):
 def test_footer_names_preset_machine_and_run(runs_root):
     _, index = runs_root
     kwargs, runs = loaders.load_confidence(index, "confidence_n19")
-    assert loaders.provenance(runs) == "cpu preset · 2-core CPU · run e-c19"
-    assert loaders.provenance(pd.DataFrame()) == "preset ?"
+    assert provenance(runs) == "cpu preset · 2-core CPU · run e-c19"
+    assert provenance(pd.DataFrame()) == "preset ?"
     assert set(kwargs["episodes"]["prober"]) == {"learned"} and kwargs["paper_accuracy"] == 0.758
     assert kwargs["posterior"] == "recursive"  # the mode the record was scored with, from its config.yaml
 

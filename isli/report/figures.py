@@ -23,7 +23,8 @@ import pandas as pd
 from isli.report.loaders import (CONFIDENCE_EXPERIMENTS, SWEEP_COMMANDS, TRAIN_COMMAND, Loaded, MissingInputs,
                                  eval_command, load_baselines, load_confidence, load_disconnection,
                                  load_generalization, load_grid_search, load_posterior_timeline, load_reliability,
-                                 load_return_curves, load_targeting_curves, load_trajectory, provenance)
+                                 load_return_curves, load_targeting_curves, load_trajectory)
+from isli.report.provenance import provenance
 from isli.report import figure_tables as tables
 from isli.report.plots.common import Written
 from isli.report.plots.episode import (fig_disconnection_timeline, fig_episode_gif, fig_episode_snapshots,

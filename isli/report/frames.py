@@ -12,7 +12,7 @@ import pandas as pd
 
 from isli.estimator.metrics import wilson_interval
 from isli.estimator.posterior import TIE_RTOL
-from isli.probers.names import ORACLES
+from isli.evaluate.config import REFERENCES
 
 TRAJECTORY_KEYS = ("positions", "prober", "goal", "leader", "r_p", "dt")
 
@@ -25,16 +25,18 @@ def final_returns(metrics: pd.DataFrame) -> pd.DataFrame:
         ["run_id", "seed", "final_return", "env_steps"]].reset_index(drop=True)
 
 
-def condition_references(conditions: list, setting: str = "isli", action_repeat: int = 1) -> dict:
-    """{"oracle bound": the best oracle's accuracy, "passive classifier": the motion classifier's} among one eval
-    summary's `conditions` at one env setting and control rate; a reference the record lacks is left out."""
-    here = {c.get("prober"): c.get("accuracy") for c in conditions
-            if c.get("env_setting") == setting and int(c.get("action_repeat", 1)) == action_repeat}
-    oracles = [here[k] for k in ORACLES if here.get(k) is not None]
-    refs = {"oracle bound": max(oracles)} if oracles else {}
-    if here.get("motion_classifier") is not None:
-        refs["passive classifier"] = here["motion_classifier"]
-    return refs
+def condition_references(conditions: list, setting: str = "isli", action_repeat: int = 1,
+                         shown: tuple = ("oracle bound", "passive classifier")) -> dict:
+    """{"oracle bound": the best oracle's accuracy, "passive classifier": the motion classifier's}: the references
+    `shown` (isli.evaluate.config.REFERENCES names each reference prober's kind) among one eval summary's
+    `conditions` at one env setting and control rate, the best of each kind; one the record lacks is left out."""
+    best: dict = {}
+    for c in conditions:
+        kind = REFERENCES.get(c.get("prober"))
+        if kind in shown and c.get("env_setting") == setting and int(c.get("action_repeat", 1)) == action_repeat \
+                and c.get("accuracy") is not None:
+            best[kind] = max(best.get(kind, c["accuracy"]), c["accuracy"])
+    return {kind: best[kind] for kind in shown if kind in best}
 
 
 def learned_isli(episodes: pd.DataFrame) -> pd.DataFrame:

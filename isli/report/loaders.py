@@ -101,29 +101,6 @@ def latest_eval_run(index: pd.DataFrame, experiment: str, *files: str) -> pd.Ser
                         f" — run `{eval_command(experiment, source_folder(latest['path'], latest))}`")
 
 
-def machine_of(path) -> str | None:
-    """The `machine` key of a run folder's summary.json, if there is one."""
-    try:
-        value = json.loads((Path(str(path)) / "summary.json").read_text()).get("machine")
-    except (OSError, ValueError, AttributeError):
-        return None
-    return str(value) if value else None
-
-
-def provenance(runs: pd.DataFrame) -> str:
-    """The footer every figure carries: '<preset> preset · <machine> · runs ...' (or 'preset ?')."""
-    presets = sorted({str(p) for p in runs.get("preset", pd.Series(dtype=object)).dropna()})
-    parts = [f"{', '.join(presets)} preset" if presets else "preset ?"]
-    machines = sorted({m for m in map(machine_of, runs.get("path", [])) if m})
-    if machines:
-        parts.append(", ".join(machines))
-    ids = [str(r) for r in runs.get("run_id", [])]
-    if ids:
-        parts.append(("run " if len(ids) == 1 else f"{len(ids)} runs: ") + ", ".join(ids[:4])
-                     + (" …" if len(ids) > 4 else ""))
-    return " · ".join(parts)
-
-
 def _read_parquet(row, name: str, **assign) -> pd.DataFrame:
     return read_parquet_file(Path(str(row["path"])) / name).assign(**assign)
 

@@ -34,8 +34,8 @@ import pandas as pd
 from isli.estimator.metrics import t_interval
 from isli.estimator.names import MODES as POSTERIOR_MODES
 from isli.evaluate.config import EVAL_EXPERIMENTS
-from isli.report.loaders import (EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves,
-                                 machine_of)
+from isli.report.loaders import EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves
+from isli.report.provenance import machine_of
 
 from isli.runs.record import RunRecord, read_parquet_file, run_index
 from isli.train.job import FINAL_FRACTION, final_window
@@ -191,7 +191,8 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
         unfinished = sorted(set(runs["run_id"]) - set(done["run_id"]))
         if done.empty:
             raise MissingInputs(f"no completed train run yet ({', '.join(unfinished)} still to finish)")
-        arch = arch_table(loaded["metrics"][loaded["metrics"]["run_id"].isin(done["run_id"])], done)
+        finished = loaded["metrics"][loaded["metrics"]["run_id"].isin(done["run_id"])]
+        arch = arch_table(finished, done)
         arch.to_csv(out / "arch_comparison.csv", index=False)
         written.append(out / "arch_comparison.csv")
         lines += [f"## Architecture comparison ({loaded['source']})", "",
@@ -200,7 +201,7 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
                   "CI = Student-t 95% interval of the mean across seeds."
                   + (f" Left out, not completed: {', '.join(unfinished)}." if unfinished else ""), "",
                   numbers_markdown(arch.drop(columns=["run_id"])), ""]
-        probe = probe_over_training(loaded["metrics"][loaded["metrics"]["run_id"].isin(done["run_id"])])
+        probe = probe_over_training(finished)
         if len(probe):
             probe.to_csv(out / "heldout_probe.csv", index=False)
             written.append(out / "heldout_probe.csv")
