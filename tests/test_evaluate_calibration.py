@@ -34,3 +34,20 @@ def test_a_fitted_temperature_is_written_into_the_records_notes(tmp_path):
                      "calibration episodes"]
     assert any(notes[0] in line for line in logged)
     assert (tmp_path / "likelihood-learned-isli-ar1-seed7.npz").is_file()
+
+
+def test_the_conditional_logit_evidence_is_fitted_when_asked_and_names_its_smoothness(tmp_path):
+    from isli.estimator.logit import PENALTIES
+    from isli.estimator.posterior import posterior
+
+    est = EstimatorConfig(evidence="conditional_logit", fit_episodes=E, step_stride=4, time_bins=4, grid_size=8)
+    grid = FitGrid(fit_ns=(N,), fit_vs=(0.3,), ns=(N,), vs=(0.3,), max_steps=K, dt=0.05)
+    fits, notes = fit_likelihoods(_rollouts, est, grid, "learned", "isli", 1, num_seeds=1, seed_label=lambda s: 0,
+                                  save_dir=tmp_path, log=lambda line: None)
+    (lik, temperature, how), = fits
+    assert how == "kde" and temperature == 1.0  # "kde": fitted, not the flat fallback
+    assert len(notes) == 1 and notes[0].startswith("learned/isli/seed 0: conditional logit, smoothness ")
+    assert float(notes[0].split("smoothness ")[1].split()[0]) in PENALTIES
+    share = np.full((K, N), 0.5 / (N - 1))
+    share[:, 2] = 0.5  # the calibration episodes' pattern: agent 2 leads, and the fitted posterior says so
+    assert posterior(lik, share, mode="snapshot")[-1].argmax() == 2

@@ -188,6 +188,7 @@ def test_every_eval_experiment_composes_with_its_name():
     ("eval.estimator.epsilon=1.5", "eval.estimator.epsilon = 1.5 must be in (0, 1)"),
     ("eval.estimator.feature=nope", "eval.estimator.feature = 'nope'; allowed: scaled, raw"),
     ("eval.estimator.time_scale=nope", "eval.estimator.time_scale = 'nope'; allowed:"),
+    ("eval.estimator.evidence=nope", "eval.estimator.evidence = 'nope'; allowed: kde, conditional_logit"),
     ("eval.estimator.bandwidth=-1", "eval.estimator.bandwidth = -1.0 must be a finite number > 0, or null"),
     ("eval.estimator.temperature=nan", "eval.estimator.temperature = nan must be a finite number >= 0"),
     ("eval.estimator.fit_v_max=[-1]", "eval.estimator.fit_v_max = [-1.0]: speeds must be > 0 m/s"),

@@ -85,3 +85,40 @@ def test_rerunning_an_interrupted_sweep_resumes_it(tmp_path):
     assert len(index) == 2 and set(index["status"]) == {"completed"}
     job_logs = "".join(p.read_text() for p in (tmp_path / "outputs" / "hydra").rglob("*.log"))
     assert "resuming" in result.stdout + job_logs
+
+
+_SAVING_JOB = '''
+import pathlib, signal, sys, time
+here = pathlib.Path.cwd()
+def save_then_leave(signum, frame):
+    time.sleep(1.5)  # longer than subprocess.run's 0.25 s grace before it kills the child
+    (here / "saved").write_text("checkpoint")
+    sys.exit(143)
+signal.signal(signal.SIGTERM, save_then_leave)
+(here / "started").write_text("")
+time.sleep(60)
+'''
+
+_SWEEP_PARENT = ("import sys; from pathlib import Path; from isli.runs.cli import outcome; from isli.runs import launch; "
+                 "launch.parallel_jobs = lambda: 1; "  # outside Hydra: the launcher's n_jobs
+                 "sys.exit(int(outcome(lambda: launch.run_in_fresh_process({}, 'saving_job', '', Path('job.yaml'), "
+                 "'job'))))")
+
+
+def test_a_sigterm_to_a_sweep_waits_for_its_job_to_save_and_ends_in_one_line(tmp_path):
+    from conftest import cli_env
+
+    (tmp_path / "saving_job.py").write_text(_SAVING_JOB)
+    parent = subprocess.Popen([sys.executable, "-c", _SWEEP_PARENT], cwd=tmp_path, env=cli_env(),
+                              stderr=subprocess.PIPE, text=True, start_new_session=True)
+    try:
+        wait_for(lambda: (tmp_path / "started").exists(), 60)
+        os.killpg(parent.pid, signal.SIGTERM)  # what a scheduler does: the whole process group
+        _, err = parent.communicate(timeout=60)
+    finally:
+        if parent.poll() is None:
+            os.killpg(parent.pid, signal.SIGKILL)
+            parent.wait(30)
+    assert (tmp_path / "saved").read_text() == "checkpoint", err  # the job was not killed while it saved
+    lines = [text for text in err.splitlines() if text.strip()]
+    assert parent.returncode == 143 and len(lines) == 1 and lines[0].startswith("error: terminated (SIGTERM)"), err

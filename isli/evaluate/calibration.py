@@ -61,13 +61,30 @@ def _flat_likelihood(est, max_steps: int):
                                     feature_name=est.feature, time_scale=est.time_scale)
 
 
+def _fit_kde(ds, est, seed: int):
+    from isli.estimator.kde import fit_likelihood
+
+    return fit_likelihood(ds, time_bins=est.time_bins, grid_size=est.grid_size, max_points=est.max_points,
+                          bandwidth=est.bandwidth, seed=seed, epsilon=est.epsilon), None
+
+
+def _fit_conditional_logit(ds, est, seed: int):
+    from isli.estimator.logit import fit_conditional_logit
+
+    lik, strength = fit_conditional_logit(ds, time_bins=est.time_bins, grid_size=est.grid_size, seed=seed)
+    return lik, f"conditional logit, smoothness {strength:g} chosen on half of the episodes"
+
+
+EVIDENCE_FITS = {"kde": _fit_kde, "conditional_logit": _fit_conditional_logit}
+"""eval.estimator.evidence -> fit(dataset, est, seed) -> (the evidence table as a KDELikelihood, a note or None)."""
+
+
 def fit_likelihoods(rollouts: Rollouts, est, grid: FitGrid, kind: str, setting: str, action_repeat: int, *,
                     num_seeds: int, seed_label: Callable[[int], int], save_dir: Path, log=print) -> tuple[list, list]:
     """([(likelihood, temperature, note)] per seed, notes): one KDE likelihood per trained seed (1 for a scripted
     prober), fitted on SPLIT_FIT episodes at grid.fit_ns x grid.fit_vs, with its temperature fitted on every other
     episode when est.fit_temperature; each saved as likelihood-<kind>-<setting>-ar<k>-seed<s>.npz in save_dir."""
     from isli.estimator.features import dataset_from_episodes
-    from isli.estimator.kde import fit_likelihood
     from isli.estimator.posterior import fit_temperature
 
     fit_ar = fit_action_repeat(est, action_repeat)
@@ -92,8 +109,10 @@ def fit_likelihoods(rollouts: Rollouts, est, grid: FitGrid, kind: str, setting: 
                                        masks=[masks[i] for i in fit_idx], horizon=grid.max_steps,
                                        feature=est.feature, step_stride=est.step_stride,
                                        time_scale=est.time_scale)
-            lik = fit_likelihood(ds, time_bins=est.time_bins, grid_size=est.grid_size, max_points=est.max_points,
-                                 bandwidth=est.bandwidth, seed=s, epsilon=est.epsilon)
+            lik, fit_note = EVIDENCE_FITS[est.evidence](ds, est, s)
+            if fit_note:
+                notes.append(f"{kind}/{setting}/seed {seed_label(s)}: {fit_note}")
+                log(f"[eval] {notes[-1]}")
         except ValueError as err:  # e.g. no interaction at all in the calibration episodes
             lik = _flat_likelihood(est, grid.max_steps)
             note = f"flat: {err}"

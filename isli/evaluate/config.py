@@ -18,7 +18,7 @@ from hydra.core.config_store import ConfigStore
 from omegaconf import OmegaConf
 
 from isli.evaluate.schema import EvaluateConfig
-from isli.estimator.names import FEATURES, TIME_SCALES
+from isli.estimator.names import EVIDENCE_FITS, FEATURES, TIME_SCALES
 from isli.estimator.names import MODES as POSTERIOR_MODES
 from isli.probers.names import PROBERS, WATCHES  # the names eval.probers may hold
 REFERENCES = {"oracle_station": "oracle bound", "oracle_pursuit": "oracle bound", "oracle_intercept": "oracle bound",
@@ -132,7 +132,7 @@ def _check_estimator_fit(est) -> None:
     calibration rollouts."""
     if est.fit_v_max is not None and any(v <= 0 for v in _float_list(est.fit_v_max, "eval.estimator.fit_v_max")):
         raise EvalConfigError(f"eval.estimator.fit_v_max = {list(est.fit_v_max)}: speeds must be > 0 m/s, or null")
-    for name, allowed in (("feature", FEATURES), ("time_scale", TIME_SCALES)):
+    for name, allowed in (("feature", FEATURES), ("time_scale", TIME_SCALES), ("evidence", EVIDENCE_FITS)):
         if getattr(est, name) not in allowed:
             raise EvalConfigError(f"eval.estimator.{name} = {getattr(est, name)!r}; allowed: {', '.join(allowed)}")
     for name, minimum in (("time_bins", 1), ("grid_size", 2), ("max_points", 2), ("calibration_bins", 1)):
@@ -235,13 +235,24 @@ def validate_eval(ev) -> None:
         raise EvalConfigError(f"eval.record.posterior_episodes = {ev.record.posterior_episodes} must be >= 0")
 
 
-IDENTITY_DEFAULTS = {"checkpoint": "last"}
-"""Keys added after eval records existed: left out of the identity at these values, so older records keep their ids."""
+IDENTITY_DEFAULTS = {"checkpoint": "last", "estimator.evidence": "kde"}
+"""Keys (dotted into nested configs) added after eval records existed: left out of the identity at these values,
+so older records keep their ids."""
+
+
+def _without_identity_defaults(body: dict, prefix: str = "") -> dict:
+    out = {}
+    for k, v in body.items():
+        path = prefix + k
+        if isinstance(v, dict):
+            out[k] = _without_identity_defaults(v, path + ".")
+        elif not (path in IDENTITY_DEFAULTS and v == IDENTITY_DEFAULTS[path]):
+            out[k] = v
+    return out
 
 
 def eval_identity(source_run: str, ev, drop=()) -> str:
     """10 hex of sha256(source run id + the EvalConfig as plain data, less `drop` keys and IDENTITY_DEFAULTS)."""
-    body = {k: v for k, v in dataclasses.asdict(ev).items()
-            if k not in drop and not (k in IDENTITY_DEFAULTS and v == IDENTITY_DEFAULTS[k])}
+    body = _without_identity_defaults({k: v for k, v in dataclasses.asdict(ev).items() if k not in drop})
     text = json.dumps({"source_run": source_run, "eval": body}, sort_keys=True, default=str)
     return hashlib.sha256(text.encode()).hexdigest()[:10]

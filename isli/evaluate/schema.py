@@ -46,6 +46,9 @@ class EstimatorConfig:
     fit_episodes: int = 32  # calibration episodes per (N, v_max) and trained seed (chosen: CPU-sized)
     # the likelihood is fitted at the 20 Hz training rate (zero-shot at other rates); None: the tested rate
     fit_action_repeat: Optional[int] = 1
+    # the per-agent evidence g(t, x) of the posterior: "kde" = log f_L - log f_F of two KDEs (paper);
+    # "conditional_logit" = g fitted to maximise the true leader's posterior (isli.estimator.logit)
+    evidence: str = "kde"
     feature: str = "scaled"  # isli.estimator.features: N_vis x interaction share (one likelihood for every N)
     time_scale: str = "sqrt"  # isli.estimator.features: the time axis of the likelihood
     time_bins: int = 24  # isli.estimator.kde.fit_likelihood's time bins

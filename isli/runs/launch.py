@@ -85,11 +85,29 @@ def run_in_fresh_process(container: dict, module: str, overrides: str, config_pa
     """Write the composed config to `config_path` and run `python -m <module> --job <config_path> <overrides>`.
 
     A failed job is reported on stderr, not raised: the other jobs go on, and the sweep summary reports
-    this one and sets the exit code. Returns the child's exit code.
+    this one and sets the exit code. Returns the child's exit code. A stop (Ctrl-C, SIGTERM) reaches the whole
+    process group, so the child is stopping too: this waits for it to save its checkpoint and end its record,
+    then raises the stop, and no later job starts. subprocess.run would kill the child 0.25 s after a Ctrl-C,
+    in the middle of its checkpoint, and the child is not signalled again for the same reason.
     """
     config_path.write_text(OmegaConf.to_yaml(OmegaConf.create(container)))
     cmd = [sys.executable, "-m", module, JOB_FLAG, str(config_path), overrides]
-    result = subprocess.run(cmd, env=job_environment(parallel_jobs()), cwd=os.getcwd())
-    if result.returncode != 0:
-        print(f"[{tag}] job failed (exit {result.returncode}) with overrides: {overrides}", file=sys.stderr)
-    return result.returncode
+    with subprocess.Popen(cmd, env=job_environment(parallel_jobs()), cwd=os.getcwd()) as child:
+        try:
+            returncode = child.wait()
+        except KeyboardInterrupt:
+            _wait_through_stops(child)
+            raise
+    if returncode != 0:
+        print(f"[{tag}] job failed (exit {returncode}) with overrides: {overrides}", file=sys.stderr)
+    return returncode
+
+
+def _wait_through_stops(child: subprocess.Popen) -> None:
+    """Wait for the child however many more stop signals arrive meanwhile."""
+    while True:
+        try:
+            child.wait()
+            return
+        except KeyboardInterrupt:
+            continue

@@ -62,7 +62,10 @@ def main(cfg: DictConfig) -> None:
     overrides = task_overrides()
     job_dir = point_to_run(run_dir_for(cfg), overrides)
     if HydraConfig.get().mode == RunMode.MULTIRUN:
-        run_in_fresh_process(to_container(cfg), "isli.train", overrides, job_dir / "job_config.yaml", "isli")
+        code = outcome(lambda: run_in_fresh_process(to_container(cfg), "isli.train", overrides,
+                                                    job_dir / "job_config.yaml", "isli"))
+        if code:  # a stop: the job saved its checkpoint, and no later job starts
+            leave(code)
         return
     from isli.train.job import run_training
 
