@@ -80,6 +80,15 @@ def test_return_curves_fall_back_to_all_train_runs(runs_root):
     assert kwargs["source"] == "every train run under the root" and list(runs["run_id"]) == ["g0"]
 
 
+def test_return_curves_leave_out_a_run_still_training(runs_root):
+    _, index = runs_root
+    train_only = index[index["sweep"] != "arch_comparison"]  # g0 completed and g1 failed: the curves are g0's
+    assert list(loaders.load_return_curves(train_only)[1]["run_id"]) == ["g0"]
+    still = train_only.assign(status=train_only["status"].where(train_only["run_id"] != "g0", "running"))
+    with pytest.raises(figures.MissingInputs, match="no runs of sweep arch_comparison"):
+        loaders.load_return_curves(still)
+
+
 def test_latest_eval_run_by_folder_mtime_and_file(runs_root):
     root, index = runs_root
     extra = run_folder(root, "e-c19-new", {"episodes.parquet": make_episodes("confidence_n19")},

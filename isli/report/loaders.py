@@ -114,11 +114,12 @@ Loaded = tuple[dict, pd.DataFrame]
 
 def load_return_curves(index: pd.DataFrame) -> Loaded:
     """Train runs labelled sweep arch_comparison, else the runs of one recipe trained with several encoders (today's
-    sweep, which carries no label: isli.report.recipes.encoder_comparison), else every train run; not failed ones,
-    metrics concatenated, each row with its recipe's label (isli.report.recipes: seeds of one recipe share it)."""
+    sweep, which carries no label: isli.report.recipes.encoder_comparison), else every train run; completed ones
+    only, as in the arch table (a run still training would count as a seed over the steps it has reached), metrics
+    concatenated, each row with its recipe's label (isli.report.recipes: seeds of one recipe share it)."""
     train = _select(index, job_type="train")
     if "status" in train:
-        train = train[train["status"] != "failed"]
+        train = train[train["status"] == "completed"]
     runs, source = _select(train, sweep="arch_comparison"), "sweep arch_comparison"
     if runs.empty:
         runs, source = encoder_comparison(train), "encoder comparison at one recipe"
@@ -138,8 +139,11 @@ def load_return_curves(index: pd.DataFrame) -> Loaded:
 
 
 def load_targeting_curves(index: pd.DataFrame) -> Loaded:
-    """Train runs whose metrics log the leader share and the argmax-q accuracy, each row with its recipe's label."""
+    """Completed train runs whose metrics log the leader share and the argmax-q accuracy, each row with its recipe's
+    label."""
     train = _select(index, job_type="train")
+    if "status" in train:
+        train = train[train["status"] == "completed"]
     runs = train[[not _has(r, "metrics.parquet") for _, r in train.iterrows()]] if len(train) else train
     frames = []
     for _, r in runs.iterrows():
