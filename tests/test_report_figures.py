@@ -83,9 +83,10 @@ def test_return_curves_fall_back_to_all_train_runs(runs_root):
 def test_return_curves_leave_out_a_run_still_training(runs_root):
     _, index = runs_root
     train_only = index[index["sweep"] != "arch_comparison"]  # g0 completed and g1 failed: the curves are g0's
-    assert list(loaders.load_return_curves(train_only)[1]["run_id"]) == ["g0"]
+    kwargs, runs = loaders.load_return_curves(train_only)
+    assert list(runs["run_id"]) == ["g0"] and kwargs["unfinished"] == []
     still = train_only.assign(status=train_only["status"].where(train_only["run_id"] != "g0", "running"))
-    with pytest.raises(figures.MissingInputs, match="no runs of sweep arch_comparison"):
+    with pytest.raises(figures.MissingInputs, match=r"no completed train run yet \(g0 still to finish\)"):
         loaders.load_return_curves(still)
 
 

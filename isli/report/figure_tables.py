@@ -20,14 +20,15 @@ HPARAMS = {"ppo.clip_eps": "clip", "ppo.ent_coef": "entropy", "model.d_model": "
 """The columns of the paper's Table I grid search, and their names in the table."""
 
 
-def return_bands(metrics: pd.DataFrame, source: str, window: int = 20, n_boot: int = 1000) -> dict:
+def return_bands(metrics: pd.DataFrame, source: str, window: int = 20, n_boot: int = 1000, unfinished=()) -> dict:
     """Mean episode return per (recipe, update) over that recipe's seeds, each seed's return first averaged over
     `window` updates, with a 95% bootstrap band where there are several seeds.
 
     metrics: one row per (run, seed, update) with arch, seed, update, env_steps, episode_return, and optionally
     run_id and recipe (isli.report.recipes; without it each encoder is one recipe, named as the paper does).
     Curves are aligned on `update`; env_steps is the mean at that update. Returns {"bands": recipe, arch, update,
-    env_steps, mean, lo, hi, seeds; "source": source; "window": window}.
+    env_steps, mean, lo, hi, seeds; "source": source; "window": window; "left_out": the runs not drawn because
+    they have not completed (`unfinished`)}.
     """
     run = metrics["run_id"].astype(str) if "run_id" in metrics else ""
     df = metrics.dropna(subset=["episode_return"]).assign(unit=run + "/" + metrics["seed"].astype(str))
@@ -42,7 +43,8 @@ def return_bands(metrics: pd.DataFrame, source: str, window: int = 20, n_boot: i
         frames.append(pd.DataFrame({"recipe": recipe, "arch": arch, "update": wide.index,
                                     "env_steps": d.groupby("update")["env_steps"].mean().reindex(wide.index).to_numpy(),
                                     "mean": wide.mean(axis=1).to_numpy(), "lo": lo, "hi": hi, "seeds": seeds}))
-    return {"bands": pd.concat(frames, ignore_index=True), "source": source, "window": window}
+    return {"bands": pd.concat(frames, ignore_index=True), "source": source, "window": window,
+            "left_out": tuple(unfinished)}
 
 
 def targeting_curves(metrics: pd.DataFrame, window: int = 20) -> dict:

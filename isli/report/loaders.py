@@ -114,17 +114,22 @@ Loaded = tuple[dict, pd.DataFrame]
 
 def load_return_curves(index: pd.DataFrame) -> Loaded:
     """Train runs labelled sweep arch_comparison, else the runs of one recipe trained with several encoders (today's
-    sweep, which carries no label: isli.report.recipes.encoder_comparison), else every train run; completed ones
-    only, as in the arch table (a run still training would count as a seed over the steps it has reached), metrics
-    concatenated, each row with its recipe's label (isli.report.recipes: seeds of one recipe share it)."""
+    sweep, which carries no label: isli.report.recipes.encoder_comparison), else every train run; not failed ones,
+    metrics concatenated, each row with its recipe's label (isli.report.recipes: seeds of one recipe share it).
+    Only completed runs are drawn (a run still training would count as a seed over the steps it has reached); the
+    others are named in "unfinished"."""
     train = _select(index, job_type="train")
     if "status" in train:
-        train = train[train["status"] == "completed"]
+        train = train[train["status"] != "failed"]
     runs, source = _select(train, sweep="arch_comparison"), "sweep arch_comparison"
     if runs.empty:
         runs, source = encoder_comparison(train), "encoder comparison at one recipe"
     if runs.empty:
         runs, source = train, "every train run under the root"
+    unfinished = sorted(runs.loc[runs["status"] != "completed", "run_id"]) if "status" in runs else []
+    runs = runs[runs["status"] == "completed"] if "status" in runs else runs
+    if runs.empty and unfinished:
+        raise MissingInputs(f"no completed train run yet ({', '.join(unfinished)} still to finish)")
     if runs.empty:
         raise MissingInputs(f"no runs of sweep arch_comparison (nor other train runs that did not fail) — run `{SWEEP_COMMANDS['arch_comparison']}`")
     runs = runs[[not _has(r, "metrics.parquet") for _, r in runs.iterrows()]]
@@ -135,7 +140,7 @@ def load_return_curves(index: pd.DataFrame) -> Loaded:
                                        recipe=recipes[r["run_id"]]) for _, r in runs.iterrows()], ignore_index=True)
     if metrics["episode_return"].isna().all():
         raise MissingInputs(f"the train runs ({source}) logged no episode_return yet — run `{SWEEP_COMMANDS['arch_comparison']}`")
-    return {"metrics": metrics, "source": source}, runs
+    return {"metrics": metrics, "source": source, "unfinished": unfinished}, runs
 
 
 def load_targeting_curves(index: pd.DataFrame) -> Loaded:

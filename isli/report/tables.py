@@ -185,13 +185,11 @@ def build(root: str | Path, out: str | Path, log=print, evals=None) -> list[Path
               f"{' --evals ' + ' '.join(evals) if evals else ''}` from the run index under `{root}/`.",
               f"Preset(s): {', '.join(presets) or '?'}. Machine(s): {'; '.join(machines) or '?'}.", ""]
     try:
-        loaded, runs = load_return_curves(index)
-        # a final return is a run's last tenth: a run still training (or stopped to resume) has none yet
-        done = runs[runs["status"] == "completed"] if "status" in runs else runs
-        unfinished = sorted(set(runs["run_id"]) - set(done["run_id"]))
-        if done.empty:
-            raise MissingInputs(f"no completed train run yet ({', '.join(unfinished)} still to finish)")
-        finished = loaded["metrics"][loaded["metrics"]["run_id"].isin(done["run_id"])]
+        # a final return is a run's last tenth: a run still training (or stopped to resume) has none yet, and
+        # load_return_curves keeps completed runs only
+        loaded, done = load_return_curves(index)
+        unfinished = loaded["unfinished"]
+        finished = loaded["metrics"]
         arch = arch_table(finished, done)
         arch.to_csv(out / "arch_comparison.csv", index=False)
         written.append(out / "arch_comparison.csv")

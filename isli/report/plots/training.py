@@ -13,11 +13,12 @@ from isli.report.recipes import ARCH_LABELS
 
 
 def fig_return_curves(bands: pd.DataFrame, out_dir: Path | str, *, footer: str | None = None,
-                      source: str = "sweep arch_comparison", window: int = 1, dpi: int = 150) -> Written:
+                      source: str = "sweep arch_comparison", window: int = 1, left_out=(), dpi: int = 150) -> Written:
     """Mean episode return vs env steps, one curve per recipe (in a sweep of encoders: per encoder), with a 95%
     bootstrap CI band across its seeds.
 
-    bands: isli.report.figure_tables.return_bands (recipe, arch, env_steps, mean, lo, hi, seeds).
+    bands: isli.report.figure_tables.return_bands (recipe, arch, env_steps, mean, lo, hi, seeds); left_out: the runs
+    not drawn because they have not completed, named in the title.
     """
     recipes = sorted(bands["recipe"].unique(), key=lambda r: (str(r).startswith("TGR"), str(r)))  # ours last, on top
     colors = dict(zip(recipes, palette(len(recipes))))
@@ -38,7 +39,8 @@ def fig_return_curves(bands: pd.DataFrame, out_dir: Path | str, *, footer: str |
         counts = sorted(set(seeds.values()))
         band = "band: 95% bootstrap CI of the mean over seeds" if max(counts) > 1 else "single seeds: no band"
         what = "per encoder" if source.startswith(("sweep", "encoder")) else f"per recipe, {', '.join(archs)} · {source}"
-        ax.set_title(textwrap.fill(f"Mean return {what} · n: seeds · {band}", 100), fontsize=8)
+        omitted = f" · not completed, left out: {', '.join(left_out)}" if left_out else ""
+        ax.set_title(textwrap.fill(f"Mean return {what} · n: seeds · {band}{omitted}", 100), fontsize=8)
     return save_figure(fig, out_dir, "return_curves", dpi)
 
 
