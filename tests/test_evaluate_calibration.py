@@ -38,6 +38,10 @@ def test_a_fitted_temperature_is_written_into_the_records_notes(tmp_path):
 
 def test_the_conditional_logit_evidence_is_fitted_when_asked_and_names_its_smoothness(tmp_path):
     from isli.estimator.logit import PENALTIES
+    from isli.estimator.names import EVIDENCE_FITS
+    from isli.evaluate.calibration import EVIDENCE_FITTERS
+
+    assert tuple(EVIDENCE_FITTERS) == EVIDENCE_FITS  # every name the config check allows has its fit
     from isli.estimator.posterior import posterior
 
     est = EstimatorConfig(evidence="conditional_logit", fit_episodes=E, step_stride=4, time_bins=4, grid_size=8)

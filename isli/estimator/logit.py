@@ -16,8 +16,8 @@ per agent. ``fit_conditional_logit`` fits g directly, by maximising the mean log
 the calibration steps (McFadden's conditional logit, with g tabulated on the KDE's own (time, feature) grid and
 read by the same bilinear interpolation), so the result is a ``KDELikelihood`` that the posterior reads unchanged.
 
-Measured on `make train`'s seed 0 (tgr-24aeb92581, midway checkpoint) at N = 19, v 0.3, the same 1000 test
-episodes: results/README.md, "Calibration".
+Measured against the KDE on eight trained seeds of three encoders at N = 19, v 0.3: results/README.md,
+"Calibration".
 """
 from __future__ import annotations
 
@@ -28,7 +28,7 @@ from scipy import sparse
 from scipy.optimize import minimize
 
 from isli.estimator.features import InteractionDataset
-from isli.estimator.kde import KDELikelihood
+from isli.estimator.kde import KDELikelihood, _axis_weights
 
 # chosen: the smoothness strengths the held-out half chooses from, a decade apart, from a table that follows the
 # data cell by cell to one that is nearly linear; on make train's seed 0 (N 6..19, 128 episodes) a grid ending at
@@ -61,16 +61,8 @@ def leader_steps(dataset: InteractionDataset):
 def bilinear_design(time_grid: np.ndarray, feature_grid: np.ndarray, t: np.ndarray, x: np.ndarray):
     """The sparse (M, T X) matrix B with (B theta)[m] = the bilinear interpolation of the table theta (row-major
     (T, X)) at (t[m], x[m]), clamped to the grid: KDELikelihood.log_ratio as a linear map of its table."""
-    def axis(grid, v):
-        if grid.size == 1:
-            zero = np.zeros(v.shape, np.intp)
-            return zero, zero, np.zeros(v.shape)
-        u = np.clip((v - grid[0]) / (grid[1] - grid[0]), 0.0, grid.size - 1)
-        i0 = np.minimum(u.astype(np.intp), grid.size - 2)
-        return i0, i0 + 1, u - i0
-
-    t0, t1, wt = axis(time_grid, t)
-    x0, x1, wx = axis(feature_grid, x)
+    t0, t1, wt = _axis_weights(time_grid, t)
+    x0, x1, wx = _axis_weights(feature_grid, x)
     X = feature_grid.size
     cols = np.concatenate([t0 * X + x0, t0 * X + x1, t1 * X + x0, t1 * X + x1])
     vals = np.concatenate([(1 - wt) * (1 - wx), (1 - wt) * wx, wt * (1 - wx), wt * wx])
@@ -118,8 +110,8 @@ def _fit_table(B, starts, leader_rows, penalty_matrix, strength: float, start: n
 def _subset(order, starts, leader_rows, groups):
     """The rows (into order) and the starts / leader rows of the chosen steps, renumbered."""
     sizes = np.diff(np.append(starts, order.size))[groups]
-    rows = np.concatenate([np.arange(starts[s], starts[s] + n) for s, n in zip(groups, sizes)])
     new_starts = (np.cumsum(sizes) - sizes).astype(np.intp)
+    rows = np.arange(sizes.sum()) + np.repeat(starts[groups] - new_starts, sizes)
     return rows, new_starts, leader_rows[groups] - starts[groups] + new_starts
 
 
@@ -151,8 +143,8 @@ def fit_conditional_logit(dataset: InteractionDataset, time_bins: int = 24, grid
     P = smoothness_penalty(tg.size, xg.size)
     theta0 = np.zeros(B.shape[1])
     episodes = np.unique(dataset.episode)
-    half = set(np.random.default_rng(seed).permutation(episodes)[: episodes.size // 2].tolist())
-    in_half = np.array([e in half for e in dataset.episode[order][starts]])
+    half = np.random.default_rng(seed).permutation(episodes)[: episodes.size // 2]
+    in_half = np.isin(dataset.episode[order][starts], half)
     strength = float(penalties[0])
     if len(penalties) > 1 and in_half.any() and (~in_half).any():
         fit_rows, fit_starts, fit_lead = _subset(order, starts, leader_rows, np.flatnonzero(in_half))

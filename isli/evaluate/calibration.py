@@ -75,7 +75,7 @@ def _fit_conditional_logit(ds, est, seed: int):
     return lik, f"conditional logit, smoothness {strength:g} chosen on half of the episodes"
 
 
-EVIDENCE_FITS = {"kde": _fit_kde, "conditional_logit": _fit_conditional_logit}
+EVIDENCE_FITTERS = {"kde": _fit_kde, "conditional_logit": _fit_conditional_logit}
 """eval.estimator.evidence -> fit(dataset, est, seed) -> (the evidence table as a KDELikelihood, a note or None)."""
 
 
@@ -109,7 +109,7 @@ def fit_likelihoods(rollouts: Rollouts, est, grid: FitGrid, kind: str, setting: 
                                        masks=[masks[i] for i in fit_idx], horizon=grid.max_steps,
                                        feature=est.feature, step_stride=est.step_stride,
                                        time_scale=est.time_scale)
-            lik, fit_note = EVIDENCE_FITS[est.evidence](ds, est, s)
+            lik, fit_note = EVIDENCE_FITTERS[est.evidence](ds, est, s)
             if fit_note:
                 notes.append(f"{kind}/{setting}/seed {seed_label(s)}: {fit_note}")
                 log(f"[eval] {notes[-1]}")
