@@ -55,3 +55,24 @@ def test_the_conditional_logit_evidence_is_fitted_when_asked_and_names_its_smoot
     share = np.full((K, N), 0.5 / (N - 1))
     share[:, 2] = 0.5  # the calibration episodes' pattern: agent 2 leads, and the fitted posterior says so
     assert posterior(lik, share, mode="snapshot")[-1].argmax() == 2
+
+
+def test_a_fit_per_swarm_size_plays_its_calibration_episodes_at_that_size_alone(tmp_path):
+    asked = []
+
+    def rollouts(kind, setting, n, *args, **kwargs):
+        asked.append(n)
+        return _rollouts(kind, setting, n, *args, **kwargs)
+
+    est = EstimatorConfig(evidence="conditional_logit", fit_per_num_agents=True, fit_episodes=E, step_stride=4,
+                          time_bins=4, grid_size=8)
+    grid = FitGrid(fit_ns=(3, 7), fit_vs=(0.3,), ns=(N, 7), vs=(0.3,), max_steps=K, dt=0.05)
+    fits, notes = fit_likelihoods(rollouts, est, grid, "learned", "isli", 1, num_seeds=1, seed_label=lambda s: 4,
+                                  save_dir=tmp_path, log=lambda line: None, at_num_agents=N)
+    assert asked == [N]  # neither of grid.fit_ns: the tested size alone
+    assert len(notes) == 1 and notes[0].startswith(f"learned/isli/N = {N}/seed 4: conditional logit, smoothness ")
+    assert [p.name for p in tmp_path.iterdir()] == [f"likelihood-learned-isli-ar1-n{N}-seed4.npz"]
+    asked.clear()
+    fit_likelihoods(rollouts, est, grid, "learned", "isli", 1, num_seeds=1, seed_label=lambda s: 4,
+                    save_dir=tmp_path, log=lambda line: None)
+    assert asked == [3, 7]  # without at_num_agents: the pooled sizes, as before

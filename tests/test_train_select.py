@@ -187,12 +187,15 @@ def test_an_evaluation_of_the_last_checkpoint_keeps_its_id_and_a_selection_gets_
     ev = typed_eval(compose_eval(["run=x"]).eval)
     assert ev.checkpoint == "last"
     before = {k: v for k, v in dataclasses.asdict(ev).items() if k != "checkpoint"}  # a record made before the keys
-    before["estimator"] = {k: v for k, v in before["estimator"].items() if k != "evidence"}
+    before["estimator"] = {k: v for k, v in before["estimator"].items()
+                           if k not in ("evidence", "fit_per_num_agents")}
     text = json.dumps({"source_run": "tgr-x", "eval": before}, sort_keys=True, default=str)
     assert eval_identity("tgr-x", ev) == hashlib.sha256(text.encode()).hexdigest()[:10]
     assert eval_identity("tgr-x", dataclasses.replace(ev, checkpoint="validation")) != eval_identity("tgr-x", ev)
     logit = dataclasses.replace(ev, estimator=dataclasses.replace(ev.estimator, evidence="conditional_logit"))
     assert eval_identity("tgr-x", logit) != eval_identity("tgr-x", ev)
+    per_n = dataclasses.replace(ev, estimator=dataclasses.replace(ev.estimator, fit_per_num_agents=True))
+    assert eval_identity("tgr-x", per_n) != eval_identity("tgr-x", ev)
     assert compose_eval(["run=x", "eval.checkpoint=600"]).eval.checkpoint == "600"  # an update count, as text
 
 

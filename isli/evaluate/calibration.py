@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -80,14 +80,21 @@ EVIDENCE_FITTERS = {"kde": _fit_kde, "conditional_logit": _fit_conditional_logit
 
 
 def fit_likelihoods(rollouts: Rollouts, est, grid: FitGrid, kind: str, setting: str, action_repeat: int, *,
-                    num_seeds: int, seed_label: Callable[[int], int], save_dir: Path, log=print) -> tuple[list, list]:
+                    num_seeds: int, seed_label: Callable[[int], int], save_dir: Path, log=print,
+                    at_num_agents: int | None = None) -> tuple[list, list]:
     """([(likelihood, temperature, note)] per seed, notes): one KDE likelihood per trained seed (1 for a scripted
     prober), fitted on SPLIT_FIT episodes at grid.fit_ns x grid.fit_vs, with its temperature fitted on every other
-    episode when est.fit_temperature; each saved as likelihood-<kind>-<setting>-ar<k>-seed<s>.npz in save_dir."""
+    episode when est.fit_temperature; each saved as likelihood-<kind>-<setting>-ar<k>-seed<s>.npz in save_dir.
+    at_num_agents = n (est.fit_per_num_agents): fitted at N = n alone instead of grid.fit_ns, saved as
+    likelihood-<kind>-<setting>-ar<k>-n<n>-seed<s>.npz, its notes prefixed with N = n."""
     from isli.estimator.features import dataset_from_episodes
     from isli.estimator.posterior import fit_temperature
 
     fit_ar = fit_action_repeat(est, action_repeat)
+    if at_num_agents is not None:
+        grid = replace(grid, fit_ns=(int(at_num_agents),))
+    where = f"{kind}/{setting}" + (f"/N = {at_num_agents}" if at_num_agents is not None else "")
+    stem = f"likelihood-{kind}-{setting}-ar{fit_ar}" + (f"-n{at_num_agents}" if at_num_agents is not None else "")
     if KINDS[kind].ghost:  # no interaction by construction: the KDE has nothing to fit
         flat = (_flat_likelihood(est, grid.max_steps), 1.0, "flat: the passive prober never interacts")
         return [flat] * num_seeds, []
@@ -111,22 +118,22 @@ def fit_likelihoods(rollouts: Rollouts, est, grid: FitGrid, kind: str, setting: 
                                        time_scale=est.time_scale)
             lik, fit_note = EVIDENCE_FITTERS[est.evidence](ds, est, s)
             if fit_note:
-                notes.append(f"{kind}/{setting}/seed {seed_label(s)}: {fit_note}")
+                notes.append(f"{where}/seed {seed_label(s)}: {fit_note}")
                 log(f"[eval] {notes[-1]}")
         except ValueError as err:  # e.g. no interaction at all in the calibration episodes
             lik = _flat_likelihood(est, grid.max_steps)
             note = f"flat: {err}"
-            notes.append(f"{kind}/{setting}/seed {s}: likelihood is flat ({err})")
+            notes.append(f"{where}/seed {seed_label(s)}: likelihood is flat ({err})")
         temp = float(est.temperature)
         if est.fit_temperature and note == "kde":
             held = list(range(1, len(props), 2))
             temp = fit_temperature(lik, [props[i] for i in held], [leaders[i] for i in held],
                                    [masks[i] for i in held], mode=est.mode)
             # the record keeps the fitted value: a confidence is read only beside the temperature that made it
-            notes.append(f"{kind}/{setting}/seed {seed_label(s)}: evidence temperature {temp:.4g}, fitted "
+            notes.append(f"{where}/seed {seed_label(s)}: evidence temperature {temp:.4g}, fitted "
                          f"({est.mode}) on {len(held)} calibration episodes")
             log(f"[eval] {notes[-1]}")
-        lik.save(Path(save_dir) / f"likelihood-{kind}-{setting}-ar{fit_ar}-seed{seed_label(s)}.npz")
+        lik.save(Path(save_dir) / f"{stem}-seed{seed_label(s)}.npz")
         out.append((lik, temp, note))
     log(f"[eval] fitted the {kind} likelihood ({setting}, action repeat {fit_ar}) on "
         f"{len(per_seed[0][0])} episodes/seed at N = {list(grid.fit_ns)}, v_max = {list(grid.fit_vs)} "

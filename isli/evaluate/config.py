@@ -123,7 +123,8 @@ def planned_work(ev, episode_steps: int) -> int:
     test = len(kinds) * len(grid_v_max(ev)) * ev.episodes * sum(n + 1 for n in grid_num_agents(ev))
     est = ev.estimator
     fit_vs = len(est.fit_v_max) if est.fit_v_max is not None else 1
-    fit = len(fitted) * fit_vs * est.fit_episodes * sum(n + 1 for n in dict.fromkeys(int(n) for n in est.fit_num_agents))
+    fit_ns = grid_num_agents(ev) if est.fit_per_num_agents else dict.fromkeys(int(n) for n in est.fit_num_agents)
+    fit = len(fitted) * fit_vs * est.fit_episodes * sum(n + 1 for n in fit_ns)
     return int(conditions * (test + fit) * episode_steps)
 
 
@@ -235,7 +236,7 @@ def validate_eval(ev) -> None:
         raise EvalConfigError(f"eval.record.posterior_episodes = {ev.record.posterior_episodes} must be >= 0")
 
 
-IDENTITY_DEFAULTS = {"checkpoint": "last", "estimator.evidence": "kde"}
+IDENTITY_DEFAULTS = {"checkpoint": "last", "estimator.evidence": "kde", "estimator.fit_per_num_agents": False}
 """Keys (dotted into nested configs) added after eval records existed: left out of the identity at these values,
 so older records keep their ids."""
 

@@ -111,15 +111,18 @@ class Evaluation:
         return self.source.seeds[s] if KINDS[rollout_prober(kind)].seeded else 0
 
     # --- calibration (isli.evaluate.calibration): fitted on their own episodes, cached per condition
-    def likelihoods(self, kind: str, setting: str, action_repeat: int) -> list:
-        """One fitted KDE likelihood (and temperature) per trained seed (1 for a scripted prober)."""
+    def likelihoods(self, kind: str, setting: str, action_repeat: int, n: int) -> list:
+        """One fitted KDE likelihood (and temperature) per trained seed (1 for a scripted prober) for the test
+        episodes at N = n: the one pooled fit, or n's own when est.fit_per_num_agents."""
         est = self.ev.estimator
-        key = (kind, setting, calibration.fit_action_repeat(est, action_repeat))
+        at_n = int(n) if est.fit_per_num_agents else None
+        key = (kind, setting, calibration.fit_action_repeat(est, action_repeat), at_n)
         if key not in self._liks:
             num_seeds = len(self.source.seeds) if KINDS[kind].seeded else 1
             self._liks[key], notes = calibration.fit_likelihoods(
                 self.rollouts, est, self.fit_grid, kind, setting, action_repeat, num_seeds=num_seeds,
-                seed_label=lambda s: self.seed_label(kind, s), save_dir=self.record.path, log=self.log)
+                seed_label=lambda s: self.seed_label(kind, s), save_dir=self.record.path, log=self.log,
+                at_num_agents=at_n)
             self.notes += notes
         return self._liks[key]
 
@@ -204,7 +207,7 @@ class Evaluation:
         """Roll out `kind` on the test episodes at N = n in chunks and score them for every prober in `names`."""
         ev = self.ev
         watchers = [p for p in names if p in WATCHES]
-        liks = {p: self.likelihoods(kind, setting, ar) for p in names if p not in WATCHES}
+        liks = {p: self.likelihoods(kind, setting, ar, n) for p in names if p not in WATCHES}
         per_call = max(1, (2 * self.batch) // len(self.vs))
         frames = []
         for e0 in range(0, ev.episodes, per_call):
@@ -223,11 +226,11 @@ class Evaluation:
         conditions = list(self.conditions())
         total, done, start = len(conditions) * sum(n + 1 for n in self.ns), 0, time.perf_counter()
         for setting, ar, kind, names in conditions:
-            if any(name not in WATCHES for name in names):  # fitted first, on their own calibration episodes
-                self.likelihoods(kind, setting, ar)
             if any(name in WATCHES for name in names):
                 self.motion_classifier(setting, ar)
             for n in self.ns:
+                if any(name not in WATCHES for name in names):  # fitted first, on their own calibration episodes
+                    self.likelihoods(kind, setting, ar, n)
                 t0 = time.perf_counter()
                 new = self.run_condition(setting, ar, kind, names, n, primary)
                 raise_if_stopped()  # a Ctrl-C while its programs compiled

@@ -41,6 +41,9 @@ class EstimatorConfig:
 
     # paper: the KDE data come from "varying swarm sizes"; chosen sizes spanning 6..19
     fit_num_agents: List[int] = field(default_factory=lambda: [6, 10, 15, 19])
+    # True: one likelihood per tested N, fitted at that N alone (fit_num_agents unused). The conditional logit
+    # needs it: pooled over 6..19 it was under-confident at N = 19 (mean confidence 0.44 against 55.1% right)
+    fit_per_num_agents: bool = False
     # speeds of the calibration episodes; None: the trained run's v_max (paper: sizes vary, speed not stated)
     fit_v_max: Optional[List[float]] = None
     fit_episodes: int = 32  # calibration episodes per (N, v_max) and trained seed (chosen: CPU-sized)
