@@ -15,7 +15,7 @@ export JAX_PLATFORMS ?= cpu
 export WANDB_MODE ?= offline
 export WANDB_SILENT ?= true
 
-.PHONY: install test test-fast train select sweep-grid sweep-arch evaluate generalize figures report paper-cpu bench runs lock clean
+.PHONY: install test test-fast train select sweep-grid sweep-arch sweep-speed-mix evaluate generalize figures report paper-cpu bench runs lock clean
 
 install: $(STAMP)
 
@@ -52,6 +52,9 @@ sweep-grid: install  ## paper Table I: 16 TGR runs (clip x entropy x d_model x l
 
 sweep-arch: install  ## ds, gat_ds, gat_ds_rn, tgr x seeds 0-2 at make train's recipe; skips or resumes the runs in trained/long_budget
 	$(PY) -m isli.train -m +sweep=arch_comparison $(ARGS)
+
+sweep-speed-mix: install  ## make train's recipe with the flock speed spread over 0.23-0.5 m/s, seeds 0-2 (a measured aid for v 0.5); resumes the runs in trained/speed_mix
+	$(PY) -m isli.train -m +sweep=speed_mix $(ARGS)
 
 evaluate: install  ## every evaluation experiment on the best TGR run in the index
 	$(PY) -m isli.evaluate.every $(ARGS)

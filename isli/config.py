@@ -85,6 +85,9 @@ class CurriculumConfig:
     # start value of env.boid_arrive_share, the chance that an episode's leader is a boid_arrive leader (null: no aid;
     # env.leader_rule paper only): the paper's leader leads from the front, and a prober rarely touches anyone
     boid_arrive_share: Optional[float] = None
+    # [lo, hi] m/s, not a fade: the agents' v_max of each training env, spread evenly over [lo, hi] for the whole run
+    # (null: every env at env.v_max); isli.train.curriculum.speed_mixture
+    v_max_mix: Optional[List[float]] = None
 
 
 @dataclass

@@ -199,3 +199,14 @@ def test_a_run_carries_one_typed_config_whose_dict_is_the_composed_one():
     with pytest.raises(TypeError, match=r"make_setup takes the typed config \(isli.config.typed\(container\)\), "
                                         r"not DictConfig"):
         make_setup(composed)
+
+
+def test_the_speed_mix_sweep_is_make_trains_recipe_with_the_mixture_alone():
+    from omegaconf import OmegaConf
+
+    assert expand_sweep("speed_mix") == [["seed=0"], ["seed=1"], ["seed=2"]]
+    mixed = OmegaConf.to_container(compose_train(["+sweep=speed_mix", "seed=1"]), resolve=True)
+    plain = OmegaConf.to_container(compose_train(["+arch=tgr", "seed=1"]), resolve=True)
+    assert mixed["curriculum"].pop("v_max_mix") == [0.23, 0.5] and plain["curriculum"].pop("v_max_mix") is None
+    watched = ("sweep_name", "output_root", "train", "logger")  # where it lands and how it is watched
+    assert {k: v for k, v in mixed.items() if k not in watched} == {k: v for k, v in plain.items() if k not in watched}

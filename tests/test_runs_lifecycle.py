@@ -235,16 +235,17 @@ def test_a_key_added_at_its_neutral_value_keeps_the_earlier_runs_ids():
              "curriculum": {"r_p": 0.3, "boid_arrive_share": None}}
     assert set(NEUTRAL_ADDITIONS) == {("env", "boid_arrive_share"), ("curriculum", "boid_arrive_share"),
                                       ("ppo", "teacher_drive"), ("env", "nrp_scale"), ("env", "mli_mask"),
-                                      ("ppo", "imitation_fade")}
+                                      ("ppo", "imitation_fade"), ("curriculum", "v_max_mix")}
     assert config_hash(after) == config_hash(before)
     aided = {**after, "curriculum": {"r_p": 0.3, "boid_arrive_share": 1.0}}
     assert config_hash(aided) != config_hash(before)
     # the 2026-12-23 additions (ppo.teacher_drive, env.nrp_scale, env.mli_mask) and ppo.imitation_fade alike
     later = {**after, "ppo": {"lr": 1e-3, "teacher_drive": 0.0, "imitation_fade": None},
-             "env": {"v_max": 0.3, "boid_arrive_share": 0.0, "nrp_scale": 10.0, "mli_mask": "paper"}}
+             "env": {"v_max": 0.3, "boid_arrive_share": 0.0, "nrp_scale": 10.0, "mli_mask": "paper"},
+             "curriculum": {"r_p": 0.3, "boid_arrive_share": None, "v_max_mix": None}}
     assert config_hash(later) == config_hash({**before, "ppo": {"lr": 1e-3}})
     for section, key, value in (("ppo", "teacher_drive", 0.25), ("env", "nrp_scale", 1.0), ("env", "mli_mask", "gains"),
-                                ("ppo", "imitation_fade", 0.6)):
+                                ("ppo", "imitation_fade", 0.6), ("curriculum", "v_max_mix", [0.23, 0.5])):
         changed = {**later, section: {**later[section], key: value}}
         assert config_hash(changed) != config_hash(later), key
     assert after["env"] == {"v_max": 0.3, "boid_arrive_share": 0.0}  # the container itself is left as it was

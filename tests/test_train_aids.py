@@ -55,6 +55,43 @@ def test_a_bad_curriculum_is_rejected_in_one_line(bad, match):
         validate_curriculum({"boid_arrive_share": 1.0}, "boid")
 
 
+def test_the_speed_mixture_spreads_the_envs_over_its_range_by_the_golden_ratio():
+    from types import SimpleNamespace
+
+    from isli.train.curriculum import speed_mixture
+
+    # frac(i phi), phi = 0.6180340: 0, 0.6180, 0.2361, 0.8541 -> 0.3 + 0.2 x each
+    np.testing.assert_allclose(speed_mixture(SimpleNamespace(v_max_mix=[0.3, 0.5]), 4),
+                               [0.3, 0.42360680, 0.34721360, 0.47082039], rtol=1e-6)
+    spread = speed_mixture(SimpleNamespace(v_max_mix=[0.23, 0.5]), 64)
+    assert spread.dtype == np.float32 and 0.23 <= spread.min() and spread.max() < 0.5
+    assert abs(float(np.median(spread[:16])) - 0.365) < 0.03  # any block of envs spans the range
+    assert speed_mixture(SimpleNamespace(v_max_mix=None), 4) is None
+    assert make_setup(compose_typed(["+arch=ds", "preset=smoke"])).speeds is None  # the default: no mixture
+
+
+@pytest.mark.parametrize("mix", ["[0.5,0.3]", "[0.3]", "[0,0.5]"])
+def test_a_bad_speed_mixture_is_one_line(mix):
+    with pytest.raises(ValueError, match=r"curriculum.v_max_mix=.* must be \[lo, hi\] m/s with 0 < lo <= hi"):
+        make_setup(compose_typed(["+arch=ds", "preset=smoke", f"curriculum.v_max_mix={mix}"]))
+
+
+def test_each_training_env_steps_at_its_own_speed():
+    from isli.train.ppo import env_step, init_runner
+
+    setup = make_setup(compose_typed(["+arch=ds", "preset=smoke", "curriculum.v_max_mix=[0.2,0.6]"]))
+    runner = init_runner(setup, jax.random.PRNGKey(0))
+    stepped, transition = env_step(setup, setup.env_params, runner, None)
+    _, _, k_env = jax.random.split(runner.key, 3)  # env_step's own split: the same key per env
+    keys = jax.random.split(k_env, setup.ppo.num_envs)
+    for i in (1, 2):  # env i of the batch is one env stepped alone at v_max = speeds[i], and not at env.v_max
+        state = jax.tree_util.tree_map(lambda x: x[i], runner.env_state)
+        alone = [isli_env.step(keys[i], state, transition.action[i], setup.env_params.replace(v_max=v))[1].p
+                 for v in (float(setup.speeds[i]), float(setup.env_params.v_max))]
+        np.testing.assert_allclose(stepped.env_state.p[i], alone[0], rtol=1e-5, atol=1e-6)
+        assert np.abs(np.asarray(alone[1]) - np.asarray(alone[0])).max() > 1e-4
+
+
 def test_the_default_preset_trains_at_the_papers_point_with_the_contact_curriculum():
     cfg = compose_train(["+arch=tgr"])
     assert (cfg.env.num_agents, cfg.env.v_max, cfg.env.r_p, cfg.env.push_cap) == (15, 0.3, 0.15, 0.5)

@@ -45,6 +45,8 @@ from isli.train.job import run_training
     ("ppo.imitation_fade=1.5", "ppo.imitation_fade=1.5 must lie in (0, 1]"),
     ("ppo.imitation_fade=nan", "ppo.imitation_fade=nan must lie in (0, 1]"),
     ("ppo.imitation_fade=0.5", "ppo.imitation_fade=0.5 needs ppo.imitation_coef > 0"),
+    ("curriculum.v_max_mix=[0.5,0.23]", "curriculum.v_max_mix=[0.5, 0.23] must be [lo, hi] m/s with 0 < lo <= hi"),
+    ("curriculum.v_max_mix=[0.3]", "curriculum.v_max_mix=[0.3] must be [lo, hi] m/s with 0 < lo <= hi"),
     ("model.d_model=0", "model.d_model must be >= 1, got 0"),
     ("model.ssm_size=7", "model.ssm_size must be even"),
     ("train.keep_checkpoints=0", "train.keep_checkpoints=0 must be >= 1"),

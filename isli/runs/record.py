@@ -43,10 +43,11 @@ STALE_AFTER_S = 900.0  # a run held on another host whose heartbeat is older tha
 # keys added after runs were recorded, at the value that reproduces what those runs computed: left out of the
 # identity at that value, so the earlier runs keep their ids and resume (the boid_arrive_share aid, 2026-12-18;
 # ppo.teacher_drive, env.nrp_scale and env.mli_mask, 2026-12-23: every earlier run divided NRP by its term_dist of
-# 10 m and masked r_MLI of either sign; ppo.imitation_fade, 2026-12-24: a constant imitation weight)
+# 10 m and masked r_MLI of either sign; ppo.imitation_fade, 2026-12-24: a constant imitation weight;
+# curriculum.v_max_mix, 2026-12-24: every env at env.v_max)
 NEUTRAL_ADDITIONS = {("env", "boid_arrive_share"): 0.0, ("curriculum", "boid_arrive_share"): None,
                      ("ppo", "teacher_drive"): 0.0, ("env", "nrp_scale"): 10.0, ("env", "mli_mask"): "paper",
-                     ("ppo", "imitation_fade"): None}
+                     ("ppo", "imitation_fade"): None, ("curriculum", "v_max_mix"): None}
 
 
 def config_hash(container: dict) -> str:

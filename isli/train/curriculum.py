@@ -16,6 +16,7 @@ def validate_curriculum(curriculum, leader_rule="paper"):
     if curriculum is None:
         return None
     items = dataclasses.asdict(curriculum) if dataclasses.is_dataclass(curriculum) else dict(curriculum)
+    _check_speed_mixture(items.pop("v_max_mix", None))  # not a fade: speed_mixture reads it
     fade = float(items.pop("fade_fraction", 0.5))
     if not 0.0 < fade <= 1.0:
         raise ValueError(f"curriculum.fade_fraction={fade!r} must lie in (0, 1]")
@@ -35,6 +36,45 @@ def validate_curriculum(curriculum, leader_rule="paper"):
                              "(or null for no aid)")
         starts.append((name, float(start)))
     return (fade, tuple(starts)) if starts else None
+
+
+def _check_speed_mixture(mix) -> None:
+    if mix is None:
+        return
+    bounds = list(mix)
+    if len(bounds) != 2 or not 0.0 < float(bounds[0]) <= float(bounds[1]):
+        raise ValueError(f"curriculum.v_max_mix={bounds!r} must be [lo, hi] m/s with 0 < lo <= hi (or null for no "
+                         "aid)")
+
+
+def speed_mixture(curriculum, num_envs: int):
+    """The agents' speed v_max of each of the B = num_envs training envs, a (B,) float32 array, or None (every env at
+    env.v_max): curriculum.v_max_mix = [lo, hi] gives env i lo + (hi - lo) frac(i phi), phi = (sqrt 5 - 1) / 2,
+    for the whole run. The golden-ratio sequence spreads the speeds evenly over [lo, hi) and interleaves them,
+    so that any block of envs (the teacher's, ppo.teacher_drive) spans the range as the whole batch does.
+
+    E.g. [0.3, 0.5] over 3 envs: 0.3, 0.3 + 0.2 x 0.618 = 0.4236, 0.3 + 0.2 x 0.236 = 0.3472.
+    """
+    import numpy as np
+
+    mix = None if curriculum is None else getattr(curriculum, "v_max_mix", None)
+    if mix is None:
+        return None
+    _check_speed_mixture(mix)
+    lo, hi = (float(v) for v in mix)
+    phi = (np.sqrt(5.0) - 1.0) / 2.0
+    return (lo + (hi - lo) * np.mod(np.arange(num_envs) * phi, 1.0)).astype(np.float32)
+
+
+def env_batch(env_params, speeds):
+    """(params, vmap axis) of B envs: env_params shared by all (axis None) when speeds is None, else one copy per env
+    with v_max = speeds[i] (axis 0), as the evaluation's rollouts batch their speeds (isli.probers.program)."""
+    if speeds is None:
+        return env_params, None
+    import jax
+    import jax.numpy as jnp
+
+    return jax.vmap(lambda v: env_params.replace(v_max=v))(jnp.asarray(speeds, jnp.float32)), 0
 
 
 def aided_fields(curriculum) -> tuple:

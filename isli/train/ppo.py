@@ -16,7 +16,7 @@ import optax
 from flax.training.train_state import TrainState
 
 from isli import env as isli_env
-from isli.train.curriculum import aided_fields, curriculum_params, imitation_weight
+from isli.train.curriculum import aided_fields, curriculum_params, env_batch, imitation_weight
 from isli.train.policy import entropy_of, log_prob_of, policy_step, value_of
 from isli.train.privileged import leader_loss, leader_offset, teacher_action
 from isli.train.setup import (EPISODE_METRICS, LOSS_METRICS, STEP_METRICS, RunnerState, Setup, Transition, make_setup,
@@ -54,8 +54,9 @@ def env_step(setup: Setup, env_params, runner: RunnerState, _):
     if setup.driven_envs:  # the teacher acts there (ppo.teacher_drive); the policy's log-prob is kept, unused
         action = jnp.where(driven[:, None], teacher, action)
     env_keys = jax.random.split(k_env, setup.ppo.num_envs)
-    step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, None))
-    obs, env_state, reward, done, info = step(env_keys, runner.env_state, action, env_params)
+    params_b, axis = env_batch(env_params, setup.speeds)
+    step = jax.vmap(isli_env.step, in_axes=(0, 0, 0, axis))
+    obs, env_state, reward, done, info = step(env_keys, runner.env_state, action, params_b)
     reward = reward * setup.ppo.reward_scale  # the learner's units; logged returns stay the env's
     cut = bootstrap_mask(setup, info)
     if cut is not None:
@@ -229,8 +230,9 @@ def staggered_steps(key, num_envs: int, max_steps: int):
 def init_runner(setup: Setup, key) -> RunnerState:
     """Fresh envs, network parameters and optimizer state for one seed."""
     key, k_net, k_env = jax.random.split(key, 3)
-    reset = jax.vmap(isli_env.reset, in_axes=(0, None))
-    obs, env_state = reset(jax.random.split(k_env, setup.ppo.num_envs), setup.env_params)
+    params_b, axis = env_batch(setup.env_params, setup.speeds)
+    reset = jax.vmap(isli_env.reset, in_axes=(0, axis))
+    obs, env_state = reset(jax.random.split(k_env, setup.ppo.num_envs), params_b)
     if setup.ppo.stagger_starts:
         key, k_start = jax.random.split(key)
         env_state = env_state.replace(k=staggered_steps(k_start, setup.ppo.num_envs, setup.env_params.max_steps))

@@ -25,7 +25,7 @@ from isli import env as isli_env
 from isli.config import IsliConfig, PPOConfig, check_leader_head, driven_envs, validate_ppo
 from isli.env.types import Graph
 from isli.models import make_actor_critic
-from isli.train.curriculum import validate_curriculum
+from isli.train.curriculum import speed_mixture, validate_curriculum
 
 # per-step quantities averaged over the episodes that end inside an update
 EPISODE_METRICS = ("episode_return", "episode_length", "leader_share", "argmax_correct")
@@ -75,6 +75,7 @@ class Setup:
     tx: optax.GradientTransformation  # the optimiser with this config's numbers (isli.train.setup.optimiser)
     num_updates: int
     curriculum: Any = None  # isli.config.CurriculumConfig or None: training aids that fade into env_params
+    speeds: Any = None  # (B,) v_max of each training env (curriculum.v_max_mix), or None: env_params.v_max in all
 
     @property
     def minibatch_envs(self) -> int:
@@ -103,7 +104,7 @@ def make_setup(cfg: IsliConfig) -> Setup:
     check_leader_head(ppo, net)
     curriculum = validate_curriculum(cfg.curriculum, str(cfg.env.leader_rule))
     return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates,
-                 curriculum=curriculum)
+                 curriculum=curriculum, speeds=speed_mixture(cfg.curriculum, ppo.num_envs))
 
 
 def optimiser(ppo: PPOConfig, num_updates) -> optax.GradientTransformation:
