@@ -16,6 +16,8 @@ curriculum:
   v_max_mix: [0.23, 0.5]  # the surface's speeds (eval generalization), the paper's training speed 0.3 among them
 train:
   heldout_every_updates: 500  # as the arch sweep's: a probe at every kept checkpoint
+  heldout_v_max: 0.5          # chosen: the probe watches the speed the aid is for (N = 19, v 0.5); the checkpoint
+                              # selection (midway, N = 17) stays at the training v 0.3, so no test point is read
 hydra:
   sweeper:
     params:
