@@ -74,8 +74,8 @@ class PPOConfig:
 
 @dataclass
 class CurriculumConfig:
-    """Training aids the evaluation never sees (isli.train.curriculum.curriculum_params): start values of env fields
-    that fade linearly into the trained env's values over the first fade_fraction of the updates."""
+    """Training aids the evaluation never sees (isli.train.curriculum): start values of env fields that fade linearly
+    into the trained env's values over the first fade_fraction of the updates, and a speed mixture that does not."""
 
     fade_fraction: float = 0.5  # fraction of the updates over which aids fade (chosen: the second half is unaided)
     r_p: Optional[float] = None  # m, start value of r_p (null: no aid)
@@ -85,8 +85,8 @@ class CurriculumConfig:
     # start value of env.boid_arrive_share, the chance that an episode's leader is a boid_arrive leader (null: no aid;
     # env.leader_rule paper only): the paper's leader leads from the front, and a prober rarely touches anyone
     boid_arrive_share: Optional[float] = None
-    # [lo, hi] m/s, not a fade: the agents' v_max of each training env, spread evenly over [lo, hi] for the whole run
-    # (null: every env at env.v_max); isli.train.curriculum.speed_mixture
+    # [lo, hi] m/s holding env.v_max, not a fade: the agents' v_max of each training env, spread evenly over [lo, hi)
+    # for the whole run (null: every env at env.v_max); isli.train.curriculum.speed_mixture
     v_max_mix: Optional[List[float]] = None
 
 

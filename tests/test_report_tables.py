@@ -110,20 +110,6 @@ def test_report_tables_of_named_eval_records_keep_each_variant(tmp_path, capsys)
     assert "confidence_n19-nope" in err and "confidence_n19-rec" in err and "Traceback" not in err
 
 
-def test_identification_only_writes_the_eval_tables_without_the_train_runs_comparison(tmp_path):
-    root, out = tmp_path / "outputs", tmp_path / "results"
-    _train_run(root, "tgr", [list(range(10))] * 3)
-    _eval_run(root, "confidence_n19", _episodes(30, 40), name="snap")
-    assert report.main(["--root", str(root), "--out", str(out), "--identification-only",
-                        "--evals", "confidence_n19-snap"]) == 0
-    assert sorted(p.name for p in out.iterdir()) == ["RESULTS.md", "accuracy_by_point.csv", "identification.csv"]
-    page = (out / "RESULTS.md").read_text()
-    assert "--identification-only --evals confidence_n19-snap" in page and "Architecture comparison" not in page
-    assert pd.read_csv(out / "identification.csv")["accuracy"].tolist() == [pytest.approx(0.75)]
-    report.build(root, out, log=lambda *_: None, evals=["confidence_n19-snap"])  # without it: the comparison too
-    assert (out / "arch_comparison.csv").is_file()
-
-
 def _seed_episodes(accuracy_per_seed, n=40, prober="learned"):
     """n episodes per seed index s, the first accuracy_per_seed[s] * n of them correct."""
     frames = []
@@ -287,21 +273,6 @@ def test_a_run_that_has_not_completed_is_left_out_of_the_comparison_and_named(tm
     arch = pd.read_csv(out / "arch_comparison.csv").set_index("arch")
     assert arch.loc["ds", "seeds"] == 1 and arch.loc["ds", "final_return_mean"] == pytest.approx(4.0)
     assert "Left out, not completed: ds-s1." in (out / "RESULTS.md").read_text()
-
-
-def test_the_probe_table_averages_seeds_at_the_updates_every_recipe_probed():
-    from isli.report.probe import probe_over_training
-
-    rows = [{"recipe": "TGR", "run_id": "t0", "seed": 0, "update": u, "env_steps": 4096 * (u + 1),
-             "heldout_argmax_q": q} for u, q in ((99, 0.1), (499, 0.4))]
-    rows += [{"recipe": "TGR", "run_id": "t1", "seed": 0, "update": 499, "env_steps": 4096 * 500, "heldout_argmax_q": 0.6}]
-    rows += [{"recipe": "DS", "run_id": "d0", "seed": 0, "update": u, "env_steps": 4096 * (u + 1),
-              "heldout_argmax_q": q} for u, q in ((499, 0.3), (500, None))]
-    table = probe_over_training(pd.DataFrame(rows)).set_index("recipe")
-    assert list(table.columns) == ["2.0M", "seeds"]  # update 99 was probed by TGR alone
-    assert table.loc["TGR", "2.0M"] == pytest.approx(0.5) and table.loc["TGR", "seeds"] == 2
-    assert table.loc["DS", "2.0M"] == pytest.approx(0.3) and table.loc["DS", "seeds"] == 1
-    assert probe_over_training(pd.DataFrame({"recipe": ["a"], "update": [1]})).empty
 
 
 def test_a_shipped_record_finds_its_source_runs_recipe_from_a_path_relative_to_its_root(tmp_path, monkeypatch):

@@ -70,10 +70,14 @@ def test_the_speed_mixture_spreads_the_envs_over_its_range_by_the_golden_ratio()
     assert make_setup(compose_typed(["+arch=ds", "preset=smoke"])).speeds is None  # the default: no mixture
 
 
-@pytest.mark.parametrize("mix", ["[0.5,0.3]", "[0.3]", "[0,0.5]"])
-def test_a_bad_speed_mixture_is_one_line(mix):
-    with pytest.raises(ValueError, match=r"curriculum.v_max_mix=.* must be \[lo, hi\] m/s with 0 < lo <= hi"):
+@pytest.mark.parametrize("mix,match", [
+    ("[0.5,0.3]", r"must be \[lo, hi\] m/s with 0 < lo <= hi < inf"), ("[0.3]", "with 0 < lo <= hi < inf"),
+    ("[0,0.5]", "with 0 < lo <= hi < inf"), ("[0.3,inf]", "with 0 < lo <= hi < inf"),
+    ("[0.35,0.5]", "must hold env.v_max=0.3, the speed that the checkpoint selection and the evaluation read")])
+def test_a_bad_speed_mixture_is_one_line(mix, match):
+    with pytest.raises(ValueError, match=match) as err:
         make_setup(compose_typed(["+arch=ds", "preset=smoke", f"curriculum.v_max_mix={mix}"]))
+    assert str(err.value).startswith("curriculum.v_max_mix=") and "\n" not in str(err.value)
 
 
 def test_each_training_env_steps_at_its_own_speed():

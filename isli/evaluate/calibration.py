@@ -86,7 +86,7 @@ def fit_likelihoods(rollouts: Rollouts, est, grid: FitGrid, kind: str, setting: 
     prober), fitted on SPLIT_FIT episodes at grid.fit_ns x grid.fit_vs, with its temperature fitted on every other
     episode when est.fit_temperature; each saved as likelihood-<kind>-<setting>-ar<k>-seed<s>.npz in save_dir.
     at_num_agents = n (est.fit_per_num_agents): fitted at N = n alone instead of grid.fit_ns, saved as
-    likelihood-<kind>-<setting>-ar<k>-n<n>-seed<s>.npz, its notes prefixed with N = n."""
+    likelihood-<kind>-<setting>-ar<k>-n<n>-seed<s>.npz, its notes naming N = n (<kind>/<setting>/N = n/seed s: ...)."""
     from isli.estimator.features import dataset_from_episodes
     from isli.estimator.posterior import fit_temperature
 

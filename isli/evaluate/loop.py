@@ -33,7 +33,9 @@ class Evaluation:
         self.vs = grid_v_max(ev)
         self.ars = action_repeats(ev)
         est = ev.estimator
-        self.fit_ns = sorted(dict.fromkeys(int(n) for n in est.fit_num_agents))
+        # with a fit per tested N, fit_num_agents is unused: the envs checked are the tested ones
+        pooled = sorted(dict.fromkeys(int(n) for n in est.fit_num_agents))
+        self.fit_ns = list(self.ns) if est.fit_per_num_agents else pooled
         self.fit_vs = [float(v) for v in est.fit_v_max] if est.fit_v_max is not None else [source.train_v_max]
         self.base_env = dict(source.container["env"])
         self.base_env.update(dict(ev.env))

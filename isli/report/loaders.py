@@ -112,6 +112,16 @@ def _read_parquet(row, name: str, **assign) -> pd.DataFrame:
 Loaded = tuple[dict, pd.DataFrame]
 
 
+def probe_point(run_path) -> str:
+    """Where a train run's held-out probe played, from its config.yaml (train.heldout_*; the schema's defaults where
+    an older config lacks them), e.g. "N = 19, v 0.3, 200 episodes"."""
+    from isli.config import TrainLoopConfig
+
+    train, default = read_config(run_path).get("train") or {}, TrainLoopConfig()
+    n, v, e = (train.get(k, getattr(default, k)) for k in ("heldout_num_agents", "heldout_v_max", "heldout_episodes"))
+    return f"N = {int(n)}, v {float(v):g}, {int(e)} episodes"
+
+
 def load_return_curves(index: pd.DataFrame) -> Loaded:
     """Train runs labelled sweep arch_comparison, else the runs of one recipe trained with several encoders (today's
     sweep, which carries no label: isli.report.recipes.encoder_comparison), else every train run; not failed ones,
@@ -137,7 +147,8 @@ def load_return_curves(index: pd.DataFrame) -> Loaded:
         raise MissingInputs(f"no metrics.parquet in the train runs ({source}) — run `{SWEEP_COMMANDS['arch_comparison']}`")
     recipes = label_runs_by_recipe(runs)
     metrics = pd.concat([_read_parquet(r, "metrics.parquet", run_id=r["run_id"], arch=r["arch"],
-                                       recipe=recipes[r["run_id"]]) for _, r in runs.iterrows()], ignore_index=True)
+                                       recipe=recipes[r["run_id"]], probe=probe_point(r["path"]))
+                         for _, r in runs.iterrows()], ignore_index=True)
     if metrics["episode_return"].isna().all():
         raise MissingInputs(f"the train runs ({source}) logged no episode_return yet — run `{SWEEP_COMMANDS['arch_comparison']}`")
     return {"metrics": metrics, "source": source, "unfinished": unfinished}, runs

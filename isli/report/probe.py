@@ -8,8 +8,8 @@ import pandas as pd
 def probe_over_training(metrics: pd.DataFrame) -> pd.DataFrame:
     """One row per recipe, one column per update that every recipe probed (its env steps in the name, e.g.
     "2.0M"), each cell the mean heldout_argmax_q over that recipe's seeds; plus "seeds". metrics: rows of update,
-    env_steps, heldout_argmax_q, run_id, seed and recipe (isli.report.loaders.load_return_curves). Empty where no
-    run logged the probe."""
+    env_steps, heldout_argmax_q, run_id, seed and recipe, and where given probe, whose values per recipe become its
+    "probe" column (isli.report.loaders.load_return_curves). Empty where no run logged the probe."""
     if "heldout_argmax_q" not in metrics:
         return pd.DataFrame()
     probes = metrics.dropna(subset=["heldout_argmax_q"])
@@ -21,4 +21,7 @@ def probe_over_training(metrics: pd.DataFrame) -> pd.DataFrame:
     steps = probes.groupby("update")["env_steps"].max()
     table.columns = [f"{steps[u] / 1e6:.1f}M" for u in table.columns]
     seeds = metrics[["recipe", "run_id", "seed"]].drop_duplicates().groupby("recipe").size()
-    return table.assign(seeds=seeds).reset_index()
+    table = table.assign(seeds=seeds)
+    if "probe" in probes:  # where each recipe's probe played (isli.report.loaders.probe_point)
+        table = table.assign(probe=probes.groupby("recipe")["probe"].agg(lambda p: "; ".join(sorted(set(p)))))
+    return table.reset_index()

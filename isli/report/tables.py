@@ -1,6 +1,6 @@
 """`make report`: the result tables of the tracked runs, as CSV and one generated markdown page.
 
-    python -m isli.report.tables [--root outputs] [--out results]
+    python -m isli.report.tables [--root outputs] [--out results] [--evals EVAL_ID ...] [--identification-only]
 
 Reads the run index (never wandb) like `isli.report.figures`, and writes into --out:
 
@@ -193,8 +193,8 @@ def _training_tables(index, out: Path, log) -> tuple[list, list]:
         if len(probe):
             probe.to_csv(out / "heldout_probe.csv", index=False)
             written.append(out / "heldout_probe.csv")
-            lines += ["### The held-out probe over training (argmax q, 200 greedy episodes at N = 19, v 0.3; mean over "
-                      "the completed seeds)", "", numbers_markdown(probe, 3), ""]
+            lines += ["### The held-out probe over training (argmax q of greedy episodes at each recipe's probe "
+                      "point; mean over the completed seeds)", "", numbers_markdown(probe, 3), ""]
     except MissingInputs as err:
         lines += ["## Architecture comparison", "", f"Skipped: {err}", ""]
         log(f"[report] skipped arch_comparison: {err}")

@@ -28,7 +28,7 @@ def validate_run_config(cfg) -> None:
     validate_ppo(cfg.ppo)
     _, model = validate_model(cfg.arch, cfg.model)
     check_leader_head(cfg.ppo, model)
-    validate_curriculum(cfg.curriculum, str(cfg.env.leader_rule))
+    validate_curriculum(cfg.curriculum, str(cfg.env.leader_rule), float(cfg.env.v_max))
     env_values(cfg.env)
 
 

@@ -10,13 +10,14 @@ CURRICULUM_FIELDS = ("r_p", "w_ld", "prober_dist_min", "prober_dist_max", "boid_
 """Env fields a curriculum may start elsewhere; each fades linearly into the evaluated env's value."""
 
 
-def validate_curriculum(curriculum, leader_rule="paper"):
+def validate_curriculum(curriculum, leader_rule="paper", env_v_max=None):
     """A frozen (fade_fraction, ((field, start), ...)) or None; one clear error for a bad value. `leader_rule`, the
-    env's, allows a boid_arrive_share aid only under the paper's law (it mixes boid_arrive leaders into it)."""
+    env's, allows a boid_arrive_share aid only under the paper's law (it mixes boid_arrive leaders into it);
+    `env_v_max`, the env's, must lie in a speed mixture's range (speed_mixture, not a fade)."""
     if curriculum is None:
         return None
     items = dataclasses.asdict(curriculum) if dataclasses.is_dataclass(curriculum) else dict(curriculum)
-    _check_speed_mixture(items.pop("v_max_mix", None))  # not a fade: speed_mixture reads it
+    _check_speed_mixture(items.pop("v_max_mix", None), env_v_max)  # not a fade: speed_mixture reads it
     fade = float(items.pop("fade_fraction", 0.5))
     if not 0.0 < fade <= 1.0:
         raise ValueError(f"curriculum.fade_fraction={fade!r} must lie in (0, 1]")
@@ -38,13 +39,19 @@ def validate_curriculum(curriculum, leader_rule="paper"):
     return (fade, tuple(starts)) if starts else None
 
 
-def _check_speed_mixture(mix) -> None:
+def _check_speed_mixture(mix, env_v_max=None) -> None:
     if mix is None:
         return
-    bounds = list(mix)
-    if len(bounds) != 2 or not 0.0 < float(bounds[0]) <= float(bounds[1]):
-        raise ValueError(f"curriculum.v_max_mix={bounds!r} must be [lo, hi] m/s with 0 < lo <= hi (or null for no "
-                         "aid)")
+    import math
+
+    bounds = [float(v) for v in mix]
+    if len(bounds) != 2 or not 0.0 < bounds[0] <= bounds[1] < math.inf:
+        raise ValueError(f"curriculum.v_max_mix={bounds!r} must be [lo, hi] m/s with 0 < lo <= hi < inf (or null for "
+                         "no aid)")
+    if env_v_max is not None and not bounds[0] <= float(env_v_max) <= bounds[1]:
+        # the checkpoint selection and the evaluation's calibration episodes play at env.v_max, the trained speed
+        raise ValueError(f"curriculum.v_max_mix={bounds!r} must hold env.v_max={float(env_v_max):g}, the speed that "
+                         "the checkpoint selection and the evaluation read as the trained one")
 
 
 def speed_mixture(curriculum, num_envs: int):

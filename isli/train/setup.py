@@ -4,7 +4,8 @@ the curriculum (Setup), and the types the update carries (Transition, RunnerStat
 The numbers that set no shape and no code path (TRACED_PPO, the env params' leaves, the number of updates)
 enter the compiled programs as arguments, not as constants (`traced_values`, `with_traced`): one program then
 serves every learning rate, discount, speed or run length of the same shapes, and a run whose shapes were
-compiled before, in this process or in the persistent cache, compiles nothing.
+compiled before, in this process or in the persistent cache, compiles nothing. The per-env speeds of a speed mixture
+(curriculum.v_max_mix) are the one exception: constants of the program, which a run compiles once.
 
 Shapes: T = ppo.num_steps (rollout length = S5 training sequence), B = ppo.num_envs.
 """
@@ -102,7 +103,7 @@ def make_setup(cfg: IsliConfig) -> Setup:
     tx = optimiser(ppo, num_updates)
     net = make_actor_critic(cfg.arch, cfg.model)
     check_leader_head(ppo, net)
-    curriculum = validate_curriculum(cfg.curriculum, str(cfg.env.leader_rule))
+    curriculum = validate_curriculum(cfg.curriculum, str(cfg.env.leader_rule), float(cfg.env.v_max))
     return Setup(ppo=ppo, net=net, env_params=isli_env.make_params(cfg.env), tx=tx, num_updates=num_updates,
                  curriculum=curriculum, speeds=speed_mixture(cfg.curriculum, ppo.num_envs))
 
