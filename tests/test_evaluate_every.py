@@ -82,6 +82,14 @@ def test_a_smoke_or_barely_trained_run_is_passed_over_and_the_line_says_why(tmp_
     assert "using the shipped prober: tgr-shipped" in message
     run(mine, "tgr-mine", 1_000_000, "cpu_n6")  # from the threshold on, the user's own run comes first
     assert choose_run(mine, shipped)[0] == str(mine / "runs" / "tgr-mine")
+    run(mine, "tgr-mixed", 9_000_000, "cpu", ret=99.0)  # the longest, but trained over several flock speeds
+    RunRecord(mine / "runs" / "tgr-mixed").write_config({"curriculum": {"v_max_mix": [0.23, 0.5]}})
+    assert choose_run(mine, shipped)[0] == str(mine / "runs" / "tgr-mine")
+    from isli.runs.best import passed_over
+    from isli.runs.record import run_index
+
+    assert ("tgr-mixed (trained over flock speeds [0.23, 0.5] (curriculum.v_max_mix), not at one speed as the paper's)"
+            in passed_over(run_index(mine)))
 
 
 def test_evaluate_all_picks_the_best_completed_tgr_run(trained, tmp_path):

@@ -27,14 +27,34 @@ def _completed_train_runs(index: pd.DataFrame, arch: str | None) -> pd.DataFrame
 
 
 def why_not_counted(run: pd.Series) -> str | None:
-    """Why a completed train run does not count as a trained prober (None: it counts): a plumbing preset, or
-    fewer than COUNTS_FROM_ENV_STEPS env steps."""
+    """Why a completed train run does not count as a trained prober (None: it counts): a plumbing preset, fewer
+    than COUNTS_FROM_ENV_STEPS env steps, or training over several flock speeds (curriculum.v_max_mix), a
+    departure from the paper's single training speed that is evaluated only where it is named (run=...)."""
     preset, steps = run.get("preset"), _as_float(run.get("env_steps"))
     if preset in PLUMBING_PRESETS:
         return f"preset {preset} checks the code, it trains no prober"
     if not steps >= COUNTS_FROM_ENV_STEPS:
         return f"{steps:,.0f} env steps, fewer than the {COUNTS_FROM_ENV_STEPS:,} a prober needs to identify"
+    mix = _speed_mixture(run.get("path"))
+    if mix is not None:
+        return f"trained over flock speeds {list(mix)} (curriculum.v_max_mix), not at one speed as the paper's"
     return None
+
+
+def _speed_mixture(path):
+    """A run folder's curriculum.v_max_mix (None: none, or no readable config there)."""
+    from pathlib import Path
+
+    from isli.runs.record import RunRecord
+
+    if not isinstance(path, str) or not path:
+        return None
+    record = RunRecord(Path(path))
+    try:
+        config = record.read_config() if record.config_path.exists() else {}
+    except ValueError:  # a config that does not parse: the index already reads such a run as it can
+        return None
+    return ((config or {}).get("curriculum") or {}).get("v_max_mix")
 
 
 def _as_float(value) -> float:
