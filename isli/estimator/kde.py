@@ -123,8 +123,9 @@ class KDELikelihood:
                        n_leader=int(z["n_leader"]), n_follower=int(z["n_follower"]))
 
 
-def _axis_weights(grid: np.ndarray, v: np.ndarray):
-    """Lower index and weight of v on a regular grid (clamped to the ends)."""
+def axis_weights(grid: np.ndarray, v: np.ndarray):
+    """(i0, i1, w): the grid indices either side of each v and the weight of i1, on a regular grid (clamped to the
+    ends): the bilinear lookup's one axis, shared by KDELikelihood.log_ratio and isli.estimator.logit."""
     n = grid.shape[0]
     if n == 1:
         i0 = np.zeros(v.shape, dtype=np.intp)
@@ -136,8 +137,8 @@ def _axis_weights(grid: np.ndarray, v: np.ndarray):
 
 def _bilinear(tg, xg, tab, t, x) -> np.ndarray:
     t, x = np.broadcast_arrays(t, x)
-    ti0, ti1, wt = _axis_weights(tg, t)
-    xi0, xi1, wx = _axis_weights(xg, x)
+    ti0, ti1, wt = axis_weights(tg, t)
+    xi0, xi1, wx = axis_weights(xg, x)
     a = tab[ti0, xi0] * (1 - wx) + tab[ti0, xi1] * wx
     b = tab[ti1, xi0] * (1 - wx) + tab[ti1, xi1] * wx
     return a * (1 - wt) + b * wt

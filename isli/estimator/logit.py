@@ -28,7 +28,7 @@ from scipy import sparse
 from scipy.optimize import minimize
 
 from isli.estimator.features import InteractionDataset
-from isli.estimator.kde import KDELikelihood, _axis_weights
+from isli.estimator.kde import KDELikelihood, axis_weights
 
 # chosen: the smoothness strengths the held-out half chooses from, a decade apart, from a table that follows the
 # data cell by cell to one that is nearly linear; on make train's seed 0 (N 6..19, 128 episodes) a grid ending at
@@ -61,8 +61,8 @@ def leader_steps(dataset: InteractionDataset):
 def bilinear_design(time_grid: np.ndarray, feature_grid: np.ndarray, t: np.ndarray, x: np.ndarray):
     """The sparse (M, T X) matrix B with (B theta)[m] = the bilinear interpolation of the table theta (row-major
     (T, X)) at (t[m], x[m]), clamped to the grid: KDELikelihood.log_ratio as a linear map of its table."""
-    t0, t1, wt = _axis_weights(time_grid, t)
-    x0, x1, wx = _axis_weights(feature_grid, x)
+    t0, t1, wt = axis_weights(time_grid, t)
+    x0, x1, wx = axis_weights(feature_grid, x)
     X = feature_grid.size
     cols = np.concatenate([t0 * X + x0, t0 * X + x1, t1 * X + x0, t1 * X + x1])
     vals = np.concatenate([(1 - wt) * (1 - wx), (1 - wt) * wx, wt * (1 - wx), wt * wx])
