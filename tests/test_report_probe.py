@@ -1,12 +1,12 @@
 """The held-out probe's table over training (isli.report.probe) and where each run's probe played
-(isli.report.loaders.probe_point), checked against values worked out by hand."""
+(isli.report.probe.probe_point), checked against values worked out by hand."""
 from __future__ import annotations
 
 import pandas as pd
 import pytest
 import yaml
 
-from isli.report.loaders import probe_point
+from isli.report.probe import probe_point
 from isli.report.probe import probe_over_training
 
 

@@ -14,6 +14,7 @@ from isli.runs.paths import shown_path
 from isli.runs.record import SHIPPED_ROOT, read_parquet_file, run_index, source_folder
 from isli.report.frames import (check_trajectory, condition_references, disconnection_event, headline_rate,
                                  learned_isli)
+from isli.report.probe import probe_point
 from isli.report.recipes import encoder_comparison, label_runs_by_recipe, read_config
 
 # Where one recorded episode is wanted, eval experiments are searched in this order.
@@ -110,16 +111,6 @@ def _read_parquet(row, name: str, **assign) -> pd.DataFrame:
 # ---------------------------------------------------------------------------------------------
 
 Loaded = tuple[dict, pd.DataFrame]
-
-
-def probe_point(run_path) -> str:
-    """Where a train run's held-out probe played, from its config.yaml (train.heldout_*; the schema's defaults where
-    an older config lacks them), e.g. "N = 19, v 0.3, 200 episodes"."""
-    from isli.config import TrainLoopConfig
-
-    train, default = read_config(run_path).get("train") or {}, TrainLoopConfig()
-    n, v, e = (train.get(k, getattr(default, k)) for k in ("heldout_num_agents", "heldout_v_max", "heldout_episodes"))
-    return f"N = {int(n)}, v {float(v):g}, {int(e)} episodes"
 
 
 def load_return_curves(index: pd.DataFrame) -> Loaded:

@@ -1,8 +1,9 @@
-"""The held-out probe over training, per recipe: argmax q at N = 19 (isli/train/heldout.py) against env steps, the
-mean over the recipe's seeds, at the updates where every recipe compared logged a probe."""
-from __future__ import annotations
+"""The held-out probe over training, per recipe: argmax q at each run's probe point (isli/train/heldout.py) against
+env steps, the mean over the recipe's seeds, at the updates where every recipe compared logged a probe."""
 
 import pandas as pd
+
+from isli.report.recipes import read_config
 
 
 def probe_over_training(metrics: pd.DataFrame) -> pd.DataFrame:
@@ -22,6 +23,16 @@ def probe_over_training(metrics: pd.DataFrame) -> pd.DataFrame:
     table.columns = [f"{steps[u] / 1e6:.1f}M" for u in table.columns]
     seeds = metrics[["recipe", "run_id", "seed"]].drop_duplicates().groupby("recipe").size()
     table = table.assign(seeds=seeds)
-    if "probe" in probes:  # where each recipe's probe played (isli.report.loaders.probe_point)
+    if "probe" in probes:  # where each recipe's probe played (probe_point below)
         table = table.assign(probe=probes.groupby("recipe")["probe"].agg(lambda p: "; ".join(sorted(set(p)))))
     return table.reset_index()
+
+
+def probe_point(run_path) -> str:
+    """Where a train run's held-out probe played, from its config.yaml (train.heldout_*; the schema's defaults where
+    an older config lacks them), e.g. "N = 19, v 0.3, 200 episodes"."""
+    from isli.config import TrainLoopConfig
+
+    train, default = read_config(run_path).get("train") or {}, TrainLoopConfig()
+    n, v, e = (train.get(k, getattr(default, k)) for k in ("heldout_num_agents", "heldout_v_max", "heldout_episodes"))
+    return f"N = {int(n)}, v {float(v):g}, {int(e)} episodes"
