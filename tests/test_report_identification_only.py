@@ -22,3 +22,11 @@ def test_identification_only_writes_the_eval_tables_without_the_train_runs_compa
     assert (out / "arch_comparison.csv").is_file()
 
 
+
+
+def test_identification_only_with_nothing_to_report_names_the_evaluation_not_the_training_sweep(tmp_path):
+    root, out, said = tmp_path / "outputs", tmp_path / "results", []
+    _train_run(root, "tgr", [list(range(10))] * 3)  # train runs alone: nothing an identification page reads
+    assert report.build(root, out, log=said.append, identification_only=True) == []
+    hint = [line for line in said if "nothing to report" in line]
+    assert len(hint) == 1 and "make sweep-arch" not in hint[0] and "make generalize" in hint[0]

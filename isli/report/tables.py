@@ -243,8 +243,9 @@ def build(root: str | Path, out: str | Path, log=print, evals=None, identificati
         lines.append(f"- skipped {line}")
         log(f"[report] skipped {line}")
     if not written:  # a page of nothing would replace the tables already there (a fresh clone's results/)
-        log(f"[report] nothing to report under {root}, so nothing written: run `{SWEEP_COMMANDS['arch_comparison']}` "
-            f"and `{EVAL_COMMANDS['generalization']}` first; the shipped prober's tables are in results/gallery/ "
+        first = "" if identification_only else f"`{SWEEP_COMMANDS['arch_comparison']}` and "
+        log(f"[report] nothing to report under {root}, so nothing written: run {first}"
+            f"`{EVAL_COMMANDS['generalization']}` first; the shipped prober's tables are in results/gallery/ "
             "(python -m isli.report.tables --root trained --out results/gallery)")
         return []
     (out / "RESULTS.md").write_text("\n".join(lines) + "\n")
