@@ -22,8 +22,6 @@ def test_identification_only_writes_the_eval_tables_without_the_train_runs_compa
     assert (out / "arch_comparison.csv").is_file()
 
 
-
-
 def test_identification_only_with_nothing_to_report_names_the_evaluation_not_the_training_sweep(tmp_path):
     root, out, said = tmp_path / "outputs", tmp_path / "results", []
     _train_run(root, "tgr", [list(range(10))] * 3)  # train runs alone: nothing an identification page reads

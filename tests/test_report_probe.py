@@ -6,8 +6,7 @@ import pandas as pd
 import pytest
 import yaml
 
-from isli.report.probe import probe_point
-from isli.report.probe import probe_over_training
+from isli.report.probe import probe_over_training, probe_point
 
 
 def test_the_probe_table_averages_seeds_at_the_updates_every_recipe_probed():

@@ -1,5 +1,6 @@
 """The held-out probe over training, per recipe: argmax q at each run's probe point (isli/train/heldout.py) against
 env steps, the mean over the recipe's seeds, at the updates where every recipe compared logged a probe."""
+from __future__ import annotations
 
 import pandas as pd
 
