@@ -11,11 +11,16 @@ from isli.report.frames import markdown_table
 
 
 def numbers_markdown(frame: pd.DataFrame, digits: int = 4) -> str:
-    """Numbers to `digits` significant figures; strings as they are."""
+    """Numbers to `digits` significant figures, a dash where there is none (the s.d. and interval of one seed);
+    strings as they are."""
     if frame.empty:
         return "(none)"
-    shown = frame.apply(lambda col: col.map(lambda x: f"{x:.{digits}g}" if isinstance(x, float) else x))
+    shown = frame.apply(lambda col: col.map(lambda x: _number(x, digits) if isinstance(x, float) else x))
     return markdown_table(shown)
+
+
+def _number(x: float, digits: int) -> str:
+    return f"{x:.{digits}g}" if math.isfinite(x) else "–"
 
 
 def _pct(x) -> str:
