@@ -232,3 +232,14 @@ def test_plots_draw_tables_and_compute_nothing():
             if isinstance(node, ast.ImportFrom) and (node.module or "").startswith("isli.estimator"):
                 found.append(f"{path.name}:{node.lineno} imports {node.module}")
     assert found == []
+
+
+def test_the_return_and_targeting_figures_give_one_recipe_one_colour():
+    from isli.report.plots.common import palette, recipe_colors
+
+    returns = recipe_colors(["TGR (ours)", "GAT+DS", "GAT+(DS+RN)", "DS"])
+    targeting = recipe_colors(["TGR (ours) (3 seeds)", "DS (3 seeds)", "GAT+DS (3 seeds)", "GAT+(DS+RN) (1 seed)"])
+    assert list(returns) == ["DS", "GAT+(DS+RN)", "GAT+DS", "TGR (ours)"]  # ours last: drawn on top
+    assert [returns[r] for r in returns] == list(palette(4))
+    assert all(targeting[f"{r} ({n})"] == returns[r] for r, n in
+               [("TGR (ours)", "3 seeds"), ("DS", "3 seeds"), ("GAT+DS", "3 seeds"), ("GAT+(DS+RN)", "1 seed")])

@@ -63,6 +63,18 @@ def palette(n: int) -> list:
     return sns.color_palette("colorblind" if n <= 10 else "tab20", max(n, 1))
 
 
+def recipe_order(labels) -> list:
+    """The recipes of a training figure in drawing order: alphabetical, ours (TGR) last, so it is drawn on top."""
+    return sorted(dict.fromkeys(labels), key=lambda r: (str(r).startswith("TGR"), str(r)))
+
+
+def recipe_colors(labels) -> dict:
+    """label -> colour by recipe_order, so the return and targeting figures give one recipe one colour (a targeting
+    label is its recipe's name and a seed count, which sorts as the name alone does)."""
+    ordered = recipe_order(labels)
+    return dict(zip(ordered, palette(len(ordered))))
+
+
 LEGEND_ROW_IN = 0.16  # the height of one legend row at 7 pt
 
 

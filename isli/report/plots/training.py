@@ -7,7 +7,7 @@ from pathlib import Path
 import pandas as pd
 
 from isli.report.plots.common import (Written, axes_above_legend, legend_below, legend_height, legend_width, new_figure,
-                                      palette, save_figure, style)
+                                      recipe_colors, recipe_order, save_figure, style)
 from isli.report.frames import markdown_table
 from isli.report.recipes import ARCH_LABELS
 
@@ -20,8 +20,8 @@ def fig_return_curves(bands: pd.DataFrame, out_dir: Path | str, *, footer: str |
     bands: isli.report.figure_tables.return_bands (recipe, arch, env_steps, mean, lo, hi, seeds); left_out: the runs
     not drawn because they have not completed, named in the title.
     """
-    recipes = sorted(bands["recipe"].unique(), key=lambda r: (str(r).startswith("TGR"), str(r)))  # ours last, on top
-    colors = dict(zip(recipes, palette(len(recipes))))
+    recipes = recipe_order(bands["recipe"].unique())
+    colors = recipe_colors(recipes)
     seeds = {r: int(bands.loc[bands["recipe"] == r, "seeds"].iloc[0]) for r in recipes}
     archs = sorted({ARCH_LABELS.get(a, a) for a in bands["arch"]})
     with style():
@@ -91,9 +91,9 @@ def fig_targeting_curves(curves: pd.DataFrame, out_dir: Path | str, *, chance: f
     with style():
         fig = new_figure(legend_width(labels, 8.4), 3.6 + legend_height(len(labels) + 1), footer)
         axes, legend_ax = axes_above_legend(fig, 3.6, len(labels) + 1, panels=2)
-        colors = palette(len(labels))
-        for color, label in zip(colors, labels):
-            d = curves[curves["label"] == label]
+        colors = recipe_colors(labels)
+        for label in labels:
+            color, d = colors[label], curves[curves["label"] == label]
             for ax, col in zip(axes, ("leader_share", "argmax_correct")):
                 ax.plot(d["env_steps"], d[col], color=color, lw=1.5, label=label)
         for ax, title in zip(axes, ("leader's share of interactions", "most-touched agent is the leader")):
