@@ -80,10 +80,10 @@ def _has(row, *files: str) -> list[str]:
 
 
 def best_eval_command(index: pd.DataFrame, experiment: str) -> str:
-    """'`python -m isli.evaluate +experiment=NAME run=FOLDER` (the best train run, ID)', as a hint prints it."""
-    best, on = best_train_run(index), "the best train run"
-    if best is None:  # nothing trained here: the TGR prober committed with the repository (`make evaluate`'s fallback;
-        # the other encoders shipped beside it for the arch comparison are not what it evaluates)
+    """'`python -m isli.evaluate +experiment=NAME run=FOLDER` (the best TGR run, ID)', as a hint prints it: the run
+    `make evaluate` takes (isli.evaluate.every.choose_run), not an arch comparison's other encoders."""
+    best, on = best_train_run(index, arch="tgr"), "the best TGR run"
+    if best is None:  # no TGR run trained here: the prober committed with the repository (`make evaluate`'s fallback)
         best, on = best_train_run(run_index(SHIPPED_ROOT), arch="tgr"), "the shipped prober"
     on = f" ({on}, {best['run_id']})" if best is not None else ""
     return f"`{eval_command(experiment, best['path'] if best is not None else None)}`{on}"

@@ -15,16 +15,17 @@ def numbers_markdown(frame: pd.DataFrame, digits: int = 4) -> str:
     strings as they are."""
     if frame.empty:
         return "(none)"
-    shown = frame.apply(lambda col: col.map(lambda x: _number(x, digits) if isinstance(x, float) else x))
+    shown = frame.apply(lambda col: col.map(lambda x: _or_dash(x, f"{{:.{digits}g}}") if isinstance(x, float) else x))
     return markdown_table(shown)
 
 
-def _number(x: float, digits: int) -> str:
-    return f"{x:.{digits}g}" if math.isfinite(x) else "–"
+def _or_dash(x, template: str) -> str:
+    """x in `template`, or a dash where there is no number (None, NaN, inf)."""
+    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else template.format(x)
 
 
 def _pct(x) -> str:
-    return "–" if x is None or (isinstance(x, float) and not math.isfinite(x)) else f"{100 * x:.1f}%"
+    return _or_dash(x if x is None else 100 * x, "{:.1f}%")
 
 
 def _oracle_bound(head: pd.DataFrame) -> list:
