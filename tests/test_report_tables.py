@@ -277,15 +277,16 @@ def test_a_run_that_has_not_completed_is_left_out_of_the_comparison_and_named(tm
 
 def test_a_shipped_record_finds_its_source_runs_recipe_from_a_path_relative_to_its_root(tmp_path, monkeypatch):
     """isli.runs.ship stores the evaluated run relative to the record's root: the seed table groups by that run's
-    recipe hash from any working directory, and names the run id where its folder is not there."""
+    recipe hash and encoder from any working directory, and names the run id where its folder is not there."""
     from isli.report.seeds import _recipe
     from isli.runs.record import recipe_hash
 
     root = tmp_path / "trained" / "long_budget"
-    RunRecord(root / "runs" / "tgr-a").write_config({"seed": 2, "ppo": {"lr": 0.001}})
+    config = {"seed": 2, "ppo": {"lr": 0.001}, "arch": {"name": "tgr"}}
+    RunRecord(root / "runs" / "tgr-a").write_config(config)
     record = root / "evals" / "confidence_n19-x"
     monkeypatch.chdir(tmp_path.parent)  # not the repository root, not the record's root
     summary = {"source_path": "runs/tgr-a", "source_run": "tgr-a"}
     (root / "runs" / "tgr-a" / "summary.json").write_text("{}")
-    assert _recipe(record, summary) == recipe_hash({"seed": 2, "ppo": {"lr": 0.001}})[:10]
-    assert _recipe(record, {"source_path": "runs/tgr-gone", "source_run": "tgr-gone"}) == "run tgr-gone"
+    assert _recipe(record, summary) == (recipe_hash(config)[:10], "tgr")
+    assert _recipe(record, {"source_path": "runs/tgr-gone", "source_run": "tgr-gone"}) == ("run tgr-gone", "?")

@@ -81,3 +81,22 @@ def seed_spread_markdown(spread: pd.DataFrame) -> str:
         "ECE mean / worst seed": [f"{m:.3f} / {w:.3f}" for m, w in zip(spread["ece_mean"], spread["ece_max"])],
         "chance": spread["chance"].map(_pct)})
     return markdown_table(view)
+
+
+RANKING_TITLE = ("Ranking of the encoders over trained seeds (Welch's t against the reference; one-way ANOVA over "
+                 "the encoders with several seeds; seeds per encoder to separate each difference at the 5% level "
+                 "with 80% power, normal approximation)")
+
+
+def ranking_markdown(ranking: pd.DataFrame) -> str:
+    view = pd.DataFrame({
+        "experiment": ranking["experiment"], "variant": ranking["variant"], "posterior": ranking["estimator_mode"],
+        "setting": ranking["env_setting"], "rank": ranking["rank"], "encoder": ranking["arch"],
+        "seeds": ranking["seeds"], "mean accuracy": ranking["accuracy_mean"].map(_pct),
+        "s.d.": ranking["accuracy_sd"].map(_pct),
+        "vs reference": [_or_dash(100 * d, "{:+.1f} points") for d in ranking["difference"]],
+        "Welch p": ranking["welch_p"].map(lambda p: _or_dash(p, "{:.2f}")),
+        "s.d. assumed": ranking["sd_assumed"].map(_pct),
+        "seeds to separate": ranking["seeds_to_separate"].map(lambda n: _or_dash(n, "{:.0f}")),
+        "ANOVA p": ranking["anova_p"].map(lambda p: _or_dash(p, "{:.2f}"))})
+    return markdown_table(view)

@@ -20,26 +20,29 @@ from isli.runs.record import RunRecord, read_parquet_file, recipe_hash, source_f
 SPREAD_GROUP = ["experiment", "estimator_mode", "variant", "prober", "env_setting", "control_hz", "recipe"]
 
 
-def _recipe(record_path, summary) -> str:
-    """The source run's recipe hash (10 hex), or its run id where its folder is not on this machine."""
+def _recipe(record_path, summary) -> tuple[str, str]:
+    """(the source run's recipe hash (10 hex), its encoder), or (its run id, "?") where its folder is not on this
+    machine."""
     source = source_folder(record_path, summary)
     if source is not None and (source / "config.yaml").exists():
-        return recipe_hash(RunRecord(source).read_config())[:10]
-    return f"run {summary.get('source_run')}"
+        config = RunRecord(source).read_config()
+        return recipe_hash(config)[:10], str((config.get("arch") or {}).get("name", "?"))
+    return f"run {summary.get('source_run')}", "?"
 
 
 def per_seed_rows(experiment: str, run, summary, mode: str, variant: str) -> pd.DataFrame:
     """One row per (learned prober, env setting, control rate, trained seed) of one eval record: episodes,
-    accuracy, argmax q, ECE and chance (the mean of 1/N) of that seed's episodes, with its source run and recipe."""
+    accuracy, argmax q, ECE and chance (the mean of 1/N) of that seed's episodes, with its source run, recipe
+    and encoder."""
     path = Path(run["path"]) / "episodes.parquet"
     if not path.exists():
         return pd.DataFrame()
     episodes = read_parquet_file(path)
     episodes = episodes[episodes["prober"].map(lambda p: p in KINDS and KINDS[p].seeded)]
-    recipe, rows = _recipe(run["path"], summary), []
+    (recipe, arch), rows = _recipe(run["path"], summary), []
     for (prober, setting, repeat, seed), g in episodes.groupby(["prober", "env_setting", "action_repeat", "seed"]):
         rows.append({"experiment": experiment, "estimator_mode": mode, "variant": variant, "prober": prober,
-                     "env_setting": setting, "control_hz": 20 / int(repeat), "recipe": recipe,
+                     "env_setting": setting, "control_hz": 20 / int(repeat), "recipe": recipe, "arch": arch,
                      "source_run": summary.get("source_run"), "seed": int(seed), "episodes": len(g),
                      "accuracy": float(g["correct"].mean()), "chance": float((1.0 / g["num_agents"]).mean()),
                      "argmax_q": float(g["argmax_correct"].mean()) if "argmax_correct" in g else math.nan,

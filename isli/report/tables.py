@@ -19,6 +19,8 @@ Reads the run index (never wandb) like `isli.report.figures`, and writes into --
   per v_max row (isli.report.surface).
 * ``identification_seeds.csv``: per condition of a learned prober, each trained seed's accuracy and their
   spread (mean, s.d., Student-t 95% interval over seeds; `isli.report.seeds`).
+* ``encoder_ranking.csv``: where one condition holds several encoders, each against TGR over seeds: Welch's p,
+  ANOVA p and the seeds per encoder that would separate the difference (`isli.report.ranking`).
 * ``RESULTS.md``: those tables in markdown, with the machine and preset that made them.
 
 A table whose runs do not exist yet is left out with one line naming the command that makes it.
@@ -40,8 +42,10 @@ from isli.report.provenance import machine_of
 from isli.runs.record import RunRecord, read_parquet_file, run_index
 from isli.train.job import FINAL_FRACTION, final_window
 from isli.report.frames import learned_isli
-from isli.report.markdown import headline_markdown, numbers_markdown, seed_spread_markdown
+from isli.report.markdown import RANKING_TITLE, headline_markdown, numbers_markdown, ranking_markdown, \
+    seed_spread_markdown
 from isli.report.probe import probe_over_training
+from isli.report.ranking import encoder_ranking, verdict
 from isli.report.seeds import per_seed_rows, seed_spread
 from isli.report.surface import surface_rows, surface_with_bound
 from isli.runs.cli import OneLineParser
@@ -126,8 +130,9 @@ def _variant(run, summary) -> tuple[str, str]:
 
 def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame,
                                                                    pd.DataFrame, list[str]]:
-    """(headline per condition, accuracy per point, generalization surface, spread over trained seeds,
-    skipped-experiment lines) of the latest record of each experiment, or of the eval records `evals` names."""
+    """(headline per condition, accuracy per point, generalization surface, one row per trained seed (`seed_spread`
+    and `encoder_ranking` read them), skipped-experiment lines) of the latest record of each experiment, or of
+    the eval records `evals` names."""
     heads, points, surface, seeds = [], [], pd.DataFrame(), []
     found, skipped = _eval_runs(index, evals)
     for experiment, run in found:
@@ -161,7 +166,7 @@ def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame
                        .reset_index())
     head = pd.DataFrame(heads)
     point = pd.concat(points, ignore_index=True) if points else pd.DataFrame()
-    return head, point, surface, seed_spread(pd.concat(seeds, ignore_index=True) if seeds else pd.DataFrame()), skipped
+    return head, point, surface, pd.concat(seeds, ignore_index=True) if seeds else pd.DataFrame(), skipped
 
 
 def _other_posterior(condition: dict) -> str:
@@ -216,9 +221,11 @@ def build(root: str | Path, out: str | Path, log=print, evals=None, identificati
              f"Preset(s): {', '.join(presets) or '?'}. Machine(s): {'; '.join(machines) or '?'}.", ""]
     written, training = ([], []) if identification_only else _training_tables(index, out, log)
     lines += training
-    head, point, surface, spread, skipped = identification_tables(index, evals)
+    head, point, surface, seed_rows, skipped = identification_tables(index, evals)
+    spread, ranking = seed_spread(seed_rows), encoder_ranking(seed_rows)
     for name, frame in (("identification.csv", head), ("accuracy_by_point.csv", point),
-                        ("generalization_surface.csv", surface), ("identification_seeds.csv", spread)):
+                        ("generalization_surface.csv", surface), ("identification_seeds.csv", spread),
+                        ("encoder_ranking.csv", ranking)):
         if len(frame):
             frame.to_csv(out / name, index=False)
             written.append(out / name)
@@ -227,6 +234,8 @@ def build(root: str | Path, out: str | Path, log=print, evals=None, identificati
         lines += ["## Spread over trained seeds (learned probers; Student-t 95% interval of the mean over seeds; "
                   "their oracle bound and the passive classifier are in the identification table above)", "",
                   seed_spread_markdown(spread[spread["seeds"] > 1]), ""]
+    if len(ranking):
+        lines += [f"## {RANKING_TITLE}", "", ranking_markdown(ranking), "", *(f"- {v}" for v in verdict(ranking)), ""]
     if len(surface):
         lines += ["## Generalization surface of the learned prober (accuracy, mean over trained seeds)", "",
                   numbers_markdown(surface.pivot(index="num_agents", columns="v_max", values="accuracy")
