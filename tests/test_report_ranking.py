@@ -46,7 +46,7 @@ def test_pooled_sd_assumes_a_one_seed_encoder_spreads_as_the_other():
 def _seed_rows(accuracies_by_arch: dict, experiment="arch_comparison_n19") -> pd.DataFrame:
     return pd.DataFrame([{"experiment": experiment, "estimator_mode": "snapshot", "variant": "", "prober": "learned",
                           "env_setting": "isli", "control_hz": 20.0, "arch": arch, "source_run": f"{arch}-{i}",
-                          "seed": 0, "accuracy": acc}
+                          "seed": 0, "accuracy": acc, "chance": 1 / 19}
                          for arch, accs in accuracies_by_arch.items() for i, acc in enumerate(accs)])
 
 
@@ -62,6 +62,7 @@ def test_encoder_ranking_orders_by_mean_and_compares_each_encoder_with_tgr():
     assert rn["seeds_to_separate"] == math.ceil(2 * Z ** 2 * 0.04 / 0.05 ** 2)  # ceil(251.2) = 252
     assert math.isnan(tgr["difference"]) and math.isnan(tgr["welch_p"])
     assert (rank["anova_p"] == anova_p([[0.4, 0.6, 0.8], [0.7, 0.8, 0.9]])).all()
+    assert rank["chance"].tolist() == pytest.approx([1 / 19] * 3)
     (line,) = verdict(encoder_ranking(rows))
     assert "tgr does not come first (ds does)" in line and "no encoder is separated from tgr" in line
 
@@ -91,5 +92,6 @@ def test_the_report_writes_the_ranking_of_encoders_evaluated_in_one_experiment(t
     rank = pd.read_csv(out / "encoder_ranking.csv").set_index("arch")
     assert rank.loc["ds", "rank"] == 1 and rank.loc["ds", "difference"] == pytest.approx(0.3)
     assert rank.loc["ds", "welch_p"] == pytest.approx(welch_p([0.8, 0.9], [0.5, 0.6]))
+    assert rank.loc["ds", "chance"] == pytest.approx(1 / 19)
     page = (out / "RESULTS.md").read_text()
     assert "## Ranking of the encoders" in page and "tgr does not come first (ds does)" in page

@@ -98,5 +98,5 @@ def ranking_markdown(ranking: pd.DataFrame) -> str:
         "Welch p": ranking["welch_p"].map(lambda p: _or_dash(p, "{:.2f}")),
         "s.d. assumed": ranking["sd_assumed"].map(_pct),
         "seeds to separate": ranking["seeds_to_separate"].map(lambda n: _or_dash(n, "{:.0f}")),
-        "ANOVA p": ranking["anova_p"].map(lambda p: _or_dash(p, "{:.2f}"))})
+        "ANOVA p": ranking["anova_p"].map(lambda p: _or_dash(p, "{:.2f}")), "chance": ranking["chance"].map(_pct)})
     return markdown_table(view)

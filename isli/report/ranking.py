@@ -51,11 +51,20 @@ def anova_p(groups: list) -> float:
     return float(stats.f_oneway(*groups).pvalue) if len(groups) > 1 else math.nan
 
 
+def _against(acc: np.ndarray, ref: np.ndarray, is_reference: bool) -> dict:
+    """An encoder's comparison with the reference's seeds (NaN on the reference's own row)."""
+    if is_reference:
+        return dict.fromkeys(("difference", "welch_p", "sd_assumed", "seeds_to_separate"), math.nan)
+    diff, sd = float(acc.mean() - ref.mean()), pooled_sd(acc, ref)
+    return {"difference": diff, "welch_p": welch_p(acc, ref), "sd_assumed": sd,
+            "seeds_to_separate": seeds_to_separate(diff, sd)}
+
+
 def encoder_ranking(rows: pd.DataFrame, reference: str = "tgr") -> pd.DataFrame:
     """Per condition with several encoders, one row per encoder (best mean first): seeds, mean and s.d. of its
     seeds' accuracies, its rank, and against `reference` the difference, Welch's p, the s.d. assumed
-    (`pooled_sd`) and `seeds_to_separate`; `anova_p` over the condition's encoders with several seeds is on
-    every row of it. `rows` are per-seed rows (isli.report.seeds.per_seed_rows) with an `arch` column."""
+    (`pooled_sd`) and `seeds_to_separate`; `anova_p` over the condition's encoders with several seeds and the
+    condition's chance (the mean of 1/N) are on every row of it. `rows` are per-seed rows (isli.report.seeds.per_seed_rows) with an `arch` column."""
     if rows.empty or "arch" not in rows:
         return pd.DataFrame()
     rows = rows.drop_duplicates(RANKING_GROUP + ["source_run", "seed"], keep="last")
@@ -68,16 +77,11 @@ def encoder_ranking(rows: pd.DataFrame, reference: str = "tgr") -> pd.DataFrame:
         order = sorted(by_arch, key=lambda arch: -by_arch[arch].mean())
         for rank, arch in enumerate(order, start=1):
             acc = by_arch[arch]
-            diff = float(acc.mean() - ref.mean())
-            sd = pooled_sd(acc, ref)
             out.append({**dict(zip(RANKING_GROUP, key)), "arch": arch, "rank": rank, "seeds": acc.size,
                         "accuracy_mean": float(acc.mean()),
                         "accuracy_sd": float(acc.std(ddof=1)) if acc.size > 1 else math.nan,
-                        "reference": reference, "difference": diff if arch != reference else math.nan,
-                        "welch_p": welch_p(acc, ref) if arch != reference else math.nan,
-                        "sd_assumed": sd if arch != reference else math.nan,
-                        "seeds_to_separate": seeds_to_separate(diff, sd) if arch != reference else math.nan,
-                        "anova_p": anova})
+                        "reference": reference, **_against(acc, ref, is_reference=arch == reference),
+                        "anova_p": anova, "chance": float(g["chance"].mean())})
     return pd.DataFrame(out)
 
 
@@ -88,7 +92,8 @@ def verdict(ranking: pd.DataFrame, alpha: float = 0.05) -> list[str]:
         ref = g["reference"].iloc[0]
         first = g.loc[g["rank"] == 1, "arch"].iloc[0]
         apart = [a for a, p in zip(g["arch"], g["welch_p"]) if np.isfinite(p) and p < alpha]
-        lines.append(f"{key[0]} ({key[2] or 'default'}, {key[4]}): {ref} "
+        where = dict(zip(RANKING_GROUP, key))
+        lines.append(f"{where['experiment']} ({where['variant'] or 'default'}, {where['env_setting']}): {ref} "
                      + ("comes first" if first == ref else f"does not come first ({first} does)")
                      + "; " + (f"separated from {ref} at the {alpha:g} level: {', '.join(apart)}" if apart
                                else f"no encoder is separated from {ref} at the {alpha:g} level")
