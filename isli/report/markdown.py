@@ -43,9 +43,14 @@ def _anchor(head: pd.DataFrame, prober: str) -> list:
 
 def headline_markdown(head: pd.DataFrame) -> str:
     """The identification table in a reader's units (percent, intervals in brackets); each row beside chance, its
-    oracle bound (the best oracle), the passive motion classifier and the paper, where the record has them."""
+    oracle bound (the best oracle), the passive motion classifier and the paper, where the record has them or
+    borrows them (rows with a `measured_in`, isli.report.references: they give their numbers and are not shown)."""
     if head.empty:
         return "(none)"
+    bound, passive = _oracle_bound(head), _anchor(head, "motion_classifier")
+    if "measured_in" in head:
+        own = head["measured_in"].isna().to_numpy()
+        head, bound, passive = head[own], [b for b, o in zip(bound, own) if o], [p for p, o in zip(passive, own) if o]
     view = pd.DataFrame({
         "experiment": head["experiment"], "variant": head["variant"], "posterior": head["estimator_mode"],
         # records of several trained runs (seeds, encoders) in one table: the row names the run it evaluated
@@ -56,8 +61,8 @@ def headline_markdown(head: pd.DataFrame) -> str:
                               for a, lo, hi in zip(head["accuracy"], head["ci_low"], head["ci_high"])],
         "argmax q": head["argmax_q"].map(_pct), "leader share": head["leader_share"].map(
             lambda x: f"{x:.2f}" if pd.notna(x) else "–"),
-        "chance": head["chance"].map(_pct), "oracle bound": list(map(_pct, _oracle_bound(head))),
-        "passive classifier": list(map(_pct, _anchor(head, "motion_classifier"))),
+        "chance": head["chance"].map(_pct), "oracle bound": list(map(_pct, bound)),
+        "passive classifier": list(map(_pct, passive)),
         "paper": head["paper_accuracy"].map(_pct),
         "ECE": head["ece"].map(lambda x: f"{x:.3f}" if pd.notna(x) else "–"),
         "other posterior, same episodes": head["other_posterior"],

@@ -1,6 +1,7 @@
 """`make report`: the result tables of the tracked runs, as CSV and one generated markdown page.
 
-    python -m isli.report.tables [--root outputs] [--out results] [--evals EVAL_ID ...] [--identification-only]
+    python -m isli.report.tables [--root outputs] [--out results] [--evals EVAL_ID ...] [--references EVAL_ID ...]
+                                 [--identification-only]
 
 Reads the run index (never wandb) like `isli.report.figures`, and writes into --out:
 
@@ -12,7 +13,8 @@ Reads the run index (never wandb) like `isli.report.figures`, and writes into --
 * ``identification.csv``: per completed eval experiment and condition (prober, env setting,
   control rate), the headline: accuracy with its Wilson 95% interval, chance, ECE, Brier, mean
   confidence, the fraction identified and the median time to identification, the mean return,
-  and the paper's accuracy where the paper gives one.
+  and the paper's accuracy where the paper gives one. A record that ran the learned prober alone takes its oracle
+  bound and passive classifier from a --references record that measured the same episodes (isli.report.references).
 * ``accuracy_by_point.csv``: the same per (N, v_max) point, pooled over trained seeds.
 * ``generalization_surface.csv``: the learned prober's surface, mean and s.d. over trained seeds.
 * ``generalization_bound.csv`` and ``generalization_rows.csv``: that surface beside its oracle bound, per point and
@@ -34,23 +36,18 @@ from pathlib import Path
 import pandas as pd
 
 from isli.estimator.metrics import t_interval
-from isli.estimator.names import MODES as POSTERIOR_MODES
-from isli.evaluate.config import EVAL_EXPERIMENTS
-from isli.report.loaders import EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, latest_eval_run, load_return_curves
-from isli.report.provenance import machine_of
-
-from isli.runs.record import RunRecord, read_parquet_file, run_index
-from isli.train.job import FINAL_FRACTION, final_window
-from isli.report.frames import learned_isli
+from isli.report.identification import identification_tables, with_references
+from isli.report.loaders import EVAL_COMMANDS, SWEEP_COMMANDS, MissingInputs, load_return_curves
 from isli.report.markdown import RANKING_TITLE, headline_markdown, numbers_markdown, ranking_markdown, \
     seed_spread_markdown
 from isli.report.probe import probe_over_training
+from isli.report.provenance import machine_of
 from isli.report.ranking import encoder_ranking, verdict
-from isli.report.seeds import per_seed_rows, seed_spread
+from isli.report.seeds import seed_spread
 from isli.report.surface import surface_rows, surface_with_bound
 from isli.runs.cli import OneLineParser
-
-EXPERIMENTS = EVAL_EXPERIMENTS
+from isli.runs.record import run_index
+from isli.train.job import FINAL_FRACTION, final_window
 
 
 def seed_final_returns(metrics: pd.DataFrame) -> pd.DataFrame:
@@ -94,88 +91,6 @@ def arch_table(metrics: pd.DataFrame, runs: pd.DataFrame) -> pd.DataFrame:
     return pd.DataFrame(rows).sort_values("final_return_mean", ascending=False, ignore_index=True)
 
 
-SESSION_KEYS = ("run=", "output_root=", "progress=", "+experiment=", "eval.probers=", "eval.env_settings=")
-"""Overrides that say where an evaluation ran or which of its rows it holds, not what a row measured (each row names
-its prober and setting): left out of a row's `variant`, so records that differ only in these pool over seeds."""
-
-
-def _eval_runs(index: pd.DataFrame, evals) -> tuple[list[tuple[str, pd.Series]], list[str]]:
-    """(experiment, index row) of the latest completed record of each experiment, or of exactly the records
-    `evals` names (several per experiment allowed), and the lines of what was skipped."""
-    if evals:
-        rows = index.set_index("run_id", drop=False)
-        missing = [e for e in evals if e not in rows.index]
-        if missing:
-            evals_there = index.loc[index["job_type"] == "eval", "run_id"] if len(index) else []
-            raise MissingInputs(f"no eval record {missing} in the index; eval records there: "
-                                f"{', '.join(evals_there) or 'none'}")
-        return [(str(rows.loc[e, "experiment"]), rows.loc[e]) for e in evals], []
-    found, skipped = [], []
-    for experiment in EXPERIMENTS:
-        try:
-            found.append((experiment, latest_eval_run(index, experiment, "accuracy.parquet")))
-        except MissingInputs as err:
-            skipped.append(f"{experiment}: {err}")
-    return found, skipped
-
-
-def _variant(run, summary) -> tuple[str, str]:
-    """(the estimator's posterior mode, from the record's resolved config; the overrides that set this record
-    apart from its experiment file). A record from before the mode existed ran the paper's recursion."""
-    config = RunRecord(run["path"]).read_config() if (Path(run["path"]) / "config.yaml").exists() else {}
-    mode = ((config.get("eval") or {}).get("estimator") or {}).get("mode", "recursive")
-    words = str(summary.get("overrides") or "").split()
-    return mode, " ".join(w for w in words if not w.startswith(SESSION_KEYS))
-
-
-def identification_tables(index: pd.DataFrame, evals=None) -> tuple[pd.DataFrame, pd.DataFrame, pd.DataFrame,
-                                                                   pd.DataFrame, list[str]]:
-    """(headline per condition, accuracy per point, generalization surface, one row per trained seed (`seed_spread`
-    and `encoder_ranking` read them), skipped-experiment lines) of the latest record of each experiment, or of
-    the eval records `evals` names."""
-    heads, points, surface, seeds = [], [], pd.DataFrame(), []
-    found, skipped = _eval_runs(index, evals)
-    for experiment, run in found:
-        summary = pd.read_json(Path(run["path"]) / "summary.json", typ="series")
-        mode, variant = _variant(run, summary)
-        seeds.append(per_seed_rows(experiment, run, summary, mode, variant))
-        for c in summary.get("conditions") or []:
-            ci = c.get("accuracy_ci") or [math.nan, math.nan]
-            heads.append({"experiment": experiment, "variant": variant, "estimator_mode": mode, "prober": c["prober"],
-                          "env_setting": c["env_setting"],
-                          "control_hz": 20 / int(c["action_repeat"]), "episodes": c.get("episodes"),
-                          "accuracy": c.get("accuracy"), "ci_low": ci[0], "ci_high": ci[1], "chance": c.get("chance"),
-                          "argmax_q": c.get("argmax_accuracy"), "leader_share": c.get("mean_leader_share"),
-                          "paper_accuracy": summary.get("paper_accuracy") if c["prober"] == "learned" else None,
-                          "ece": c.get("ece"), "brier": c.get("brier"), "mean_confidence": c.get("mean_confidence"),
-                          "other_posterior": _other_posterior(c),
-                          "identified_fraction": c.get("identified_fraction"),
-                          "median_time_to_id_s": c.get("median_time_to_id_s"), "mean_return": c.get("mean_return"),
-                          "median_recovery_time_s": c.get("median_recovery_time_s"),
-                          "recovered_fraction": c.get("recovered_fraction"), "eval_run": run["run_id"],
-                          "source_run": summary.get("source_run")})
-        acc = read_parquet_file(Path(run["path"]) / "accuracy.parquet")
-        points.append(acc.assign(experiment=experiment, eval_run=run["run_id"]))
-        if experiment == "generalization":
-            s = read_parquet_file(Path(run["path"]) / "surface.parquet")
-            s = learned_isli(s)
-            surface = (s.groupby(["num_agents", "v_max"])
-                       .agg(seeds=("seed", "nunique"), episodes=("episodes", "sum"), accuracy=("accuracy", "mean"),
-                            accuracy_sd=("accuracy", "std"), mean_return=("mean_return", "mean"),
-                            mean_return_sd=("mean_return", "std"), is_training_point=("is_training_point", "any"))
-                       .reset_index())
-    head = pd.DataFrame(heads)
-    point = pd.concat(points, ignore_index=True) if points else pd.DataFrame()
-    return head, point, surface, pd.concat(seeds, ignore_index=True) if seeds else pd.DataFrame(), skipped
-
-
-def _other_posterior(condition: dict) -> str:
-    """The same episodes under the other posterior mode(s), e.g. "recursive 71.0%, ECE 0.290" ("–" in older records)."""
-    shown = [f"{m} {100 * condition[f'accuracy_{m}']:.1f}%, ECE {condition[f'ece_{m}']:.3f}" for m in POSTERIOR_MODES
-             if condition.get(f"accuracy_{m}") is not None]
-    return "; ".join(shown) or "–"
-
-
 def _training_tables(index, out: Path, log) -> tuple[list, list]:
     """(files written, page lines): the encoder comparison of the completed train runs and their held-out probe."""
     written, lines = [], []
@@ -206,9 +121,11 @@ def _training_tables(index, out: Path, log) -> tuple[list, list]:
     return written, lines
 
 
-def build(root: str | Path, out: str | Path, log=print, evals=None, identification_only=False) -> list[Path]:
-    """Write every table that has its inputs (the identification tables of exactly `evals`, when given; those
-    alone, without the train runs' tables, when identification_only); return the files written."""
+def build(root: str | Path, out: str | Path, log=print, evals=None, identification_only=False,
+          references=None) -> list[Path]:
+    """Write every table that has its inputs (the identification tables of exactly `evals`, when given, beside the
+    reference rows they borrow from `references`; those alone, without the train runs' tables, when
+    identification_only); return the files written."""
     root, out = Path(root), Path(out)
     out.mkdir(parents=True, exist_ok=True)
     index = run_index(root)
@@ -217,11 +134,13 @@ def build(root: str | Path, out: str | Path, log=print, evals=None, identificati
     lines = ["# Results tables", "",
              f"Generated by `python -m isli.report.tables --root {root} --out {out}"
              f"{' --identification-only' if identification_only else ''}"
-             f"{' --evals ' + ' '.join(evals) if evals else ''}` from the run index under `{root}/`.",
+             f"{' --evals ' + ' '.join(evals) if evals else ''}"
+             f"{' --references ' + ' '.join(references) if references else ''}` from the run index under `{root}/`.",
              f"Preset(s): {', '.join(presets) or '?'}. Machine(s): {'; '.join(machines) or '?'}.", ""]
     written, training = ([], []) if identification_only else _training_tables(index, out, log)
     lines += training
     head, point, surface, seed_rows, skipped = identification_tables(index, evals)
+    head = with_references(index, head, references)
     spread, ranking = seed_spread(seed_rows), encoder_ranking(seed_rows)
     for name, frame in (("identification.csv", head), ("accuracy_by_point.csv", point),
                         ("generalization_surface.csv", surface), ("identification_seeds.csv", spread),
@@ -230,6 +149,10 @@ def build(root: str | Path, out: str | Path, log=print, evals=None, identificati
             frame.to_csv(out / name, index=False)
             written.append(out / name)
     lines += ["## Leader identification (Bayesian KDE estimator; Wilson 95% intervals)", "", headline_markdown(head), ""]
+    if "measured_in" in head:
+        lines += [f"The oracle bound and passive classifier of {', '.join(sorted(set(g)))} were measured on the same "
+                  f"episodes in {ref}." for ref, g in head.dropna(subset=["measured_in"]).groupby("measured_in")["eval_run"]]
+        lines += [""]
     if len(spread) and (spread["seeds"] > 1).any():
         lines += ["## Spread over trained seeds (learned probers; Student-t 95% interval of the mean over seeds; "
                   "their oracle bound and the passive classifier are in the identification table above)", "",
@@ -271,6 +194,9 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--evals", nargs="+", metavar="EVAL_ID",
                         help="the identification tables of exactly these eval records (default: the latest of each "
                              "experiment)")
+    parser.add_argument("--references", nargs="+", metavar="EVAL_ID",
+                        help="with --evals: records whose oracles and passive classifier stand beside the --evals "
+                             "records that measured the same episodes without them")
     parser.add_argument("--identification-only", action="store_true",
                         help="the identification tables alone, without the train runs' encoder comparison")
     args = parser.parse_args(argv)
@@ -278,9 +204,13 @@ def main(argv: list[str] | None = None) -> int:
         print(f"[report] no folder {args.root!r}: nothing has been run there (make paper-cpu)", file=sys.stderr)
         return 2
     try:
-        if args.evals:  # named records are checked before any table is written
-            _eval_runs(run_index(args.root), args.evals)
-        build(args.root, args.out, evals=args.evals, identification_only=args.identification_only)
+        if args.references and not args.evals:
+            parser.error("--references needs --evals: the records that borrow the references' oracle rows")
+        if args.evals:  # named records (and what they borrow) are checked before any table is written
+            index = run_index(args.root)
+            with_references(index, identification_tables(index, args.evals)[0], args.references)
+        build(args.root, args.out, evals=args.evals, identification_only=args.identification_only,
+              references=args.references)
     except MissingInputs as err:
         print(f"[report] {err}", file=sys.stderr)
         return 2
