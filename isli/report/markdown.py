@@ -47,10 +47,11 @@ def headline_markdown(head: pd.DataFrame) -> str:
     borrows them (rows with a `measured_in`, isli.report.references: they give their numbers and are not shown)."""
     if head.empty:
         return "(none)"
-    bound, passive = _oracle_bound(head), _anchor(head, "motion_classifier")
+    bound = pd.Series(_oracle_bound(head), index=head.index)
+    passive = pd.Series(_anchor(head, "motion_classifier"), index=head.index)
     if "measured_in" in head:
-        own = head["measured_in"].isna().to_numpy()
-        head, bound, passive = head[own], [b for b, o in zip(bound, own) if o], [p for p, o in zip(passive, own) if o]
+        own = head["measured_in"].isna()
+        head, bound, passive = head[own], bound[own], passive[own]
     view = pd.DataFrame({
         "experiment": head["experiment"], "variant": head["variant"], "posterior": head["estimator_mode"],
         # records of several trained runs (seeds, encoders) in one table: the row names the run it evaluated
@@ -61,8 +62,8 @@ def headline_markdown(head: pd.DataFrame) -> str:
                               for a, lo, hi in zip(head["accuracy"], head["ci_low"], head["ci_high"])],
         "argmax q": head["argmax_q"].map(_pct), "leader share": head["leader_share"].map(
             lambda x: f"{x:.2f}" if pd.notna(x) else "–"),
-        "chance": head["chance"].map(_pct), "oracle bound": list(map(_pct, bound)),
-        "passive classifier": list(map(_pct, passive)),
+        "chance": head["chance"].map(_pct), "oracle bound": bound.map(_pct),
+        "passive classifier": passive.map(_pct),
         "paper": head["paper_accuracy"].map(_pct),
         "ECE": head["ece"].map(lambda x: f"{x:.3f}" if pd.notna(x) else "–"),
         "other posterior, same episodes": head["other_posterior"],

@@ -64,7 +64,8 @@ def encoder_ranking(rows: pd.DataFrame, reference: str = "tgr") -> pd.DataFrame:
     """Per condition with several encoders, one row per encoder (best mean first): seeds, mean and s.d. of its
     seeds' accuracies, its rank, and against `reference` the difference, Welch's p, the s.d. assumed
     (`pooled_sd`) and `seeds_to_separate`; `anova_p` over the condition's encoders with several seeds and the
-    condition's chance (the mean of 1/N) are on every row of it. `rows` are per-seed rows (isli.report.seeds.per_seed_rows) with an `arch` column."""
+    condition's chance (the mean of 1/N) are on every row of it. `rows` are per-seed rows
+    (isli.report.seeds.per_seed_rows) with an `arch` column."""
     if rows.empty or "arch" not in rows:
         return pd.DataFrame()
     rows = rows.drop_duplicates(RANKING_GROUP + ["source_run", "seed"], keep="last")

@@ -9,6 +9,7 @@ the same env (the evaluated runs' `env` config with the evaluation's `eval.env`,
 """
 from __future__ import annotations
 
+import json
 from pathlib import Path
 
 import pandas as pd
@@ -43,7 +44,7 @@ def env_identity(path: Path) -> tuple:
     trained = RunRecord(source).read_config() if source and (source / "config.yaml").exists() else {}
     env = {k: v for k, v in (trained.get("env") or {}).items() if k not in ("num_agents", "v_max")}
     own = config.get("eval") or {}
-    return repr(sorted(env.items())), *(repr(own.get(node)) for node in ENV_NODES)
+    return tuple(json.dumps(node, sort_keys=True, default=str) for node in (env, *(own.get(n) for n in ENV_NODES)))
 
 
 def borrowed_references(head: pd.DataFrame, reference_head: pd.DataFrame, paths: dict) -> pd.DataFrame:

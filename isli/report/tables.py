@@ -127,8 +127,11 @@ def build(root: str | Path, out: str | Path, log=print, evals=None, identificati
     reference rows they borrow from `references`; those alone, without the train runs' tables, when
     identification_only); return the files written."""
     root, out = Path(root), Path(out)
-    out.mkdir(parents=True, exist_ok=True)
     index = run_index(root)
+    # read (and refuse) every named record and what it borrows before anything is written
+    head, point, surface, seed_rows, skipped = identification_tables(index, evals)
+    head = with_references(index, head, references)
+    out.mkdir(parents=True, exist_ok=True)
     machines = sorted({m for m in map(machine_of, index.get("path", [])) if m})
     presets = sorted({str(p) for p in index.get("preset", pd.Series(dtype=object)).dropna()})
     lines = ["# Results tables", "",
@@ -139,8 +142,6 @@ def build(root: str | Path, out: str | Path, log=print, evals=None, identificati
              f"Preset(s): {', '.join(presets) or '?'}. Machine(s): {'; '.join(machines) or '?'}.", ""]
     written, training = ([], []) if identification_only else _training_tables(index, out, log)
     lines += training
-    head, point, surface, seed_rows, skipped = identification_tables(index, evals)
-    head = with_references(index, head, references)
     spread, ranking = seed_spread(seed_rows), encoder_ranking(seed_rows)
     for name, frame in (("identification.csv", head), ("accuracy_by_point.csv", point),
                         ("generalization_surface.csv", surface), ("identification_seeds.csv", spread),
@@ -206,9 +207,6 @@ def main(argv: list[str] | None = None) -> int:
     try:
         if args.references and not args.evals:
             parser.error("--references needs --evals: the records that borrow the references' oracle rows")
-        if args.evals:  # named records (and what they borrow) are checked before any table is written
-            index = run_index(args.root)
-            with_references(index, identification_tables(index, args.evals)[0], args.references)
         build(args.root, args.out, evals=args.evals, identification_only=args.identification_only,
               references=args.references)
     except MissingInputs as err:
